@@ -1,0 +1,5 @@
+//! The `rocktrack` command line (work in progress).
+
+fn main() {
+    println!("rocktrack: not yet implemented");
+}

@@ -1,0 +1,1 @@
+//! rocktrack-shape: The shape pipeline detector of rocktrack: percentile thresholds, blobs, area filter, outer contours, Hu descriptors. (Work in progress.)
