@@ -1,5 +1,112 @@
-//! rocktrack's project tasks (placeholder until the foundation issue lands the real xtask).
+//! rocktrack's project tasks, run as `cargo xtask <task>` (alias in `.cargo/config.toml`).
+//!
+//! The xtask is deliberately light: std only, and it shells out to cargo. Tasks:
+//!
+//! * `ci` — what a developer runs before pushing: `cargo fmt --check`, clippy with
+//!   `-D warnings`, the README's test command, and docs with warnings denied.
+//! * `reproduce` — the main job: builds the `rocktrack` binary in release and runs every
+//!   experiment in `configs/paper` and `configs/real`, printing Tables 1 and 2 beside the
+//!   paper's numbers and writing `target/reproduce/REPORT.md` with the figures.
+//! * `experiment FILE...` — runs chosen experiment files the same way.
+//!
+//! The tidy checks (`xtask/tests/tidy.rs`) run inside `cargo test`.
 
-fn main() {
-    println!("xtask: nothing yet");
+use std::env;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// The README's test command; `.ci/run` runs exactly this and a tidy test checks both agree.
+const TEST_COMMAND: &[&str] = &["test", "--workspace"];
+
+fn main() -> ExitCode {
+    let args: Vec<String> = env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("ci") => ci(),
+        Some("reproduce") => reproduce(&[]),
+        Some("experiment") if args.len() > 1 => reproduce(&args[1..]),
+        Some("experiment") => Err("usage: cargo xtask experiment FILE...".to_string()),
+        _ => Err(usage()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("xtask: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn usage() -> String {
+    "usage: cargo xtask <ci | reproduce | experiment FILE...>".to_string()
+}
+
+fn workspace_root() -> PathBuf {
+    // Invariant: xtask lives one directory below the workspace root.
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask has a parent directory")
+        .to_path_buf()
+}
+
+fn cargo(args: &[&str], envs: &[(&str, &str)]) -> Result<(), String> {
+    let cargo = env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    eprintln!("xtask: cargo {}", args.join(" "));
+    let status = Command::new(&cargo)
+        .args(args)
+        .envs(envs.iter().copied())
+        .current_dir(workspace_root())
+        .status()
+        .map_err(|e| format!("cannot run {cargo}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("`cargo {}` failed ({status})", args.join(" ")))
+    }
+}
+
+fn ci() -> Result<(), String> {
+    cargo(&["fmt", "--all", "--", "--check"], &[])?;
+    cargo(
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
+        &[],
+    )?;
+    cargo(TEST_COMMAND, &[])?;
+    cargo(
+        &["doc", "--workspace", "--no-deps"],
+        &[("RUSTDOCFLAGS", "-D warnings")],
+    )
+}
+
+fn reproduce(files: &[String]) -> Result<(), String> {
+    let root = workspace_root();
+    let mut args: Vec<String> = [
+        "run",
+        "--release",
+        "--quiet",
+        "--package",
+        "rocktrack-cli",
+        "--",
+        "experiment",
+        "--report",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.push(root.join("target/reproduce").display().to_string());
+    if files.is_empty() {
+        for dir in ["configs/paper", "configs/real"] {
+            args.push(root.join(dir).display().to_string());
+        }
+    } else {
+        args.extend(files.iter().cloned());
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    cargo(&refs, &[])
 }
