@@ -1,0 +1,267 @@
+//! MOTChallenge text files (`gt/gt.txt`, tracker results): one box per line,
+//! `frame,id,x,y,w,h,conf[,x3d,y3d,z3d]`, the layout py-motmetrics (`motmetrics/io.py`,
+//! `load_motchallenge`) and TrackEval read. Boxes use the half-open convention of
+//! [`rocktrack_core::BBox`]: `x,y` is the top-left corner and `w,h` the size in pixels.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use rocktrack_core::{BBox, FrameLabels, FrameNumber, LabelledBox, TrackId};
+
+use crate::IoError;
+use crate::atomic::write_atomic;
+
+const COLUMN_NAMES: [&str; 10] = [
+    "frame", "id", "x", "y", "w", "h", "conf", "x3d", "y3d", "z3d",
+];
+
+/// Reads a MOTChallenge text file.
+///
+/// Returns one [`FrameLabels`] per frame that has at least one box, frames ascending, boxes in
+/// file order. Lines hold 6 to 10 comma-separated columns (spaces around commas are allowed, and
+/// so are whitespace-only separators as py-motmetrics accepts); blank lines are skipped. With 6
+/// columns the confidence is 1. Columns 8–10 (3-D world coordinates) are ignored.
+///
+/// # Errors
+/// [`IoError::Open`] when the file cannot be read, and every error of [`parse_mot`].
+pub fn read_mot(path: &Path) -> Result<Vec<FrameLabels>, IoError> {
+    let text = std::fs::read_to_string(path).map_err(|source| IoError::Open {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_mot(&text, path)
+}
+
+/// Parses MOTChallenge text; `source` names the file in errors. See [`read_mot`].
+///
+/// # Errors
+/// [`IoError::Parse`] (with the 1-based line and the column) for: fewer than 6 or more than
+/// 10 columns, a frame number that is not an integer ≥ 1, an id that is not a non-negative
+/// integer, a non-finite coordinate, a negative width or height, a non-finite confidence, or an
+/// id that appears twice in one frame.
+pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError> {
+    let mut frames: BTreeMap<u32, Vec<LabelledBox>> = BTreeMap::new();
+    let mut seen: BTreeSet<(u32, u64)> = BTreeSet::new();
+    for (line_idx, raw) in text.lines().enumerate() {
+        let line_no = line_idx + 1;
+        let line = raw.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = if line.contains(',') {
+            line.split(',').map(str::trim).collect()
+        } else {
+            line.split_whitespace().collect()
+        };
+        if !(6..=10).contains(&fields.len()) {
+            return Err(IoError::parse(
+                source,
+                line_no,
+                "line",
+                format!(
+                    "expected 6 to 10 columns (frame,id,x,y,w,h,conf,...), found {}",
+                    fields.len()
+                ),
+            ));
+        }
+        let err = |col: usize, message: String| {
+            IoError::parse(
+                source,
+                line_no,
+                format!("column {} ({})", col + 1, COLUMN_NAMES[col]),
+                message,
+            )
+        };
+        let frame = parse_integer(fields[0])
+            .filter(|&v| (1..=u32::MAX as u64).contains(&v))
+            .ok_or_else(|| {
+                err(
+                    0,
+                    format!(
+                        "expected an integer frame number >= 1, found {:?}",
+                        fields[0]
+                    ),
+                )
+            })? as u32;
+        let id = parse_integer(fields[1]).ok_or_else(|| {
+            err(
+                1,
+                format!("expected a non-negative integer id, found {:?}", fields[1]),
+            )
+        })?;
+        let mut nums = [0.0f64; 4];
+        for (k, num) in nums.iter_mut().enumerate() {
+            let col = 2 + k;
+            *num = parse_finite(fields[col]).ok_or_else(|| {
+                err(
+                    col,
+                    format!("expected a finite number, found {:?}", fields[col]),
+                )
+            })?;
+        }
+        let bbox = BBox::new(nums[0], nums[1], nums[2], nums[3]).map_err(|_| {
+            let col = if nums[2] < 0.0 { 4 } else { 5 };
+            err(
+                col,
+                format!(
+                    "width and height must be non-negative, found {:?}",
+                    fields[col]
+                ),
+            )
+        })?;
+        let confidence = match fields.get(6) {
+            Some(s) => parse_finite(s)
+                .ok_or_else(|| err(6, format!("expected a finite number, found {s:?}")))?,
+            None => 1.0,
+        };
+        if !seen.insert((frame, id)) {
+            return Err(err(1, format!("id {id} appears twice in frame {frame}")));
+        }
+        frames.entry(frame).or_default().push(LabelledBox {
+            id: TrackId(id),
+            bbox,
+            confidence,
+        });
+    }
+    Ok(frames
+        .into_iter()
+        .map(|(frame, boxes)| FrameLabels {
+            // Invariant: frame >= 1 was checked when parsing.
+            frame: FrameNumber::new(frame).expect("frame >= 1 checked above"),
+            boxes,
+        })
+        .collect())
+}
+
+/// Writes `frames` as a MOTChallenge file, atomically (temporary file, then rename).
+///
+/// Lines are `frame,id,x,y,w,h,conf,-1,-1,-1` (the 10-column layout of MOTChallenge ground truth
+/// as py-motmetrics reads it), frames in ascending order (stable for repeated frame numbers),
+/// boxes in the given order. Floats are written in Rust's shortest round-trip form, so
+/// [`read_mot`] gives back exactly the same values; whole numbers have no decimal point (`399`).
+///
+/// # Errors
+/// [`IoError::Write`] when the file cannot be written.
+pub fn write_mot(path: &Path, frames: &[FrameLabels]) -> Result<(), IoError> {
+    write_atomic(path, mot_to_string(frames).as_bytes())
+}
+
+/// The text [`write_mot`] writes.
+pub fn mot_to_string(frames: &[FrameLabels]) -> String {
+    let mut order: Vec<&FrameLabels> = frames.iter().collect();
+    order.sort_by_key(|f| f.frame);
+    let mut out = String::new();
+    for f in order {
+        for b in &f.boxes {
+            // Invariant: writing to a String cannot fail.
+            writeln!(
+                out,
+                "{},{},{},{},{},{},{},-1,-1,-1",
+                f.frame.get(),
+                b.id.0,
+                b.bbox.x,
+                b.bbox.y,
+                b.bbox.width,
+                b.bbox.height,
+                b.confidence
+            )
+            .expect("writing to a String cannot fail");
+        }
+    }
+    out
+}
+
+/// An integer, also accepting integral float text such as `3.0` (some trackers write ids so).
+fn parse_integer(s: &str) -> Option<u64> {
+    if let Ok(v) = s.parse::<u64>() {
+        return Some(v);
+    }
+    let f: f64 = s.parse().ok()?;
+    (f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f <= u64::MAX as f64).then_some(f as u64)
+}
+
+fn parse_finite(s: &str) -> Option<f64> {
+    s.parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Vec<FrameLabels>, IoError> {
+        parse_mot(text, Path::new("gt.txt"))
+    }
+
+    #[test]
+    fn reads_six_to_ten_columns_and_sorts_frames() {
+        let text = "2,5,1.5,2,3,4,0.5\n\n1,1,0,0,10,20\n1,0,3,4,5,6,1,-1,-1,-1\n";
+        let frames = parse(text).unwrap();
+        assert_eq!(frames.len(), 2);
+        assert_eq!(frames[0].frame.get(), 1);
+        assert_eq!(frames[0].boxes[0].id, TrackId(1));
+        assert_eq!(frames[0].boxes[0].confidence, 1.0);
+        assert_eq!(frames[0].boxes[1].id, TrackId(0));
+        assert_eq!(
+            frames[1].boxes[0].bbox,
+            BBox::new(1.5, 2.0, 3.0, 4.0).unwrap()
+        );
+        assert_eq!(frames[1].boxes[0].confidence, 0.5);
+    }
+
+    #[test]
+    fn accepts_spaces_and_whitespace_separators() {
+        let a = parse("1, 2, 3, 4, 5, 6, 1\n").unwrap();
+        let b = parse("1 2 3 4 5 6 1\n").unwrap();
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn writes_shortest_round_trip_floats() {
+        let frames = vec![FrameLabels {
+            frame: FrameNumber::new(3).unwrap(),
+            boxes: vec![LabelledBox {
+                id: TrackId(7),
+                bbox: BBox::new(399.0, 0.1, 1.0 / 3.0, 121.0).unwrap(),
+                confidence: 1.0,
+            }],
+        }];
+        let text = mot_to_string(&frames);
+        assert_eq!(text, "3,7,399,0.1,0.3333333333333333,121,1,-1,-1,-1\n");
+        assert_eq!(parse(&text).unwrap(), frames);
+    }
+
+    #[track_caller]
+    fn check_error(text: &str, line: usize, field: &str) {
+        let err = parse(text).unwrap_err();
+        match &err {
+            IoError::Parse {
+                line: l, field: f, ..
+            } => {
+                assert_eq!((*l, f.as_str()), (line, field), "{err}");
+            }
+            other => panic!("expected a parse error, got {other:?}"),
+        }
+        let msg = err.to_string();
+        assert!(msg.starts_with(&format!("gt.txt:{line}: ")), "{msg}");
+    }
+
+    #[test]
+    fn malformed_lines_are_located() {
+        check_error("1,1,0,0,1,1\n1,2,0,0,1\n", 2, "line");
+        check_error("1,1,0,0,1,1,1,1,1,1,1\n", 1, "line");
+        check_error("0,1,0,0,1,1\n", 1, "column 1 (frame)");
+        check_error("x,1,0,0,1,1\n", 1, "column 1 (frame)");
+        check_error("1,-1,0,0,1,1\n", 1, "column 2 (id)");
+        check_error("1,1,abc,0,1,1\n", 1, "column 3 (x)");
+        check_error("1,1,0,nan,1,1\n", 1, "column 4 (y)");
+        check_error("1,1,0,0,-1,1\n", 1, "column 5 (w)");
+        check_error("1,1,0,0,1,-2\n", 1, "column 6 (h)");
+        check_error("1,1,0,0,1,1,inf\n", 1, "column 7 (conf)");
+        check_error(
+            "\n1,1,0,0,1,1\n2,1,0,0,1,1\n1,1,5,5,1,1\n",
+            4,
+            "column 2 (id)",
+        );
+    }
+}
