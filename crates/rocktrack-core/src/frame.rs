@@ -110,8 +110,12 @@ mod tests {
 
     #[test]
     fn rgb_frame_rejects_mismatched_planes() {
-        let err = RgbFrame::new(Plane::zeros((2, 3)), Plane::zeros((2, 3)), Plane::zeros((3, 2)))
-            .unwrap_err();
+        let err = RgbFrame::new(
+            Plane::zeros((2, 3)),
+            Plane::zeros((2, 3)),
+            Plane::zeros((3, 2)),
+        )
+        .unwrap_err();
         assert_eq!(
             err,
             CoreError::PlaneShapeMismatch {

@@ -128,7 +128,7 @@ impl BBox {
         let y0 = self.y.max(0.0);
         let x1 = self.right().min(width);
         let y1 = self.bottom().min(height);
-        (x1 > x0 && y1 > y0).then(|| BBox {
+        (x1 > x0 && y1 > y0).then_some(BBox {
             x: x0,
             y: y0,
             width: x1 - x0,
@@ -180,7 +180,10 @@ mod tests {
     #[test]
     fn clip_to_frame() {
         let b = BBox::new(-2.0, 5.0, 4.0, 10.0).unwrap();
-        assert_eq!(b.clip(10.0, 8.0), Some(BBox::new(0.0, 5.0, 2.0, 3.0).unwrap()));
+        assert_eq!(
+            b.clip(10.0, 8.0),
+            Some(BBox::new(0.0, 5.0, 2.0, 3.0).unwrap())
+        );
         assert_eq!(b.clip(10.0, 5.0), None);
     }
 

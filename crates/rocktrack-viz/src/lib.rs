@@ -382,7 +382,7 @@ fn normalise(plane: ArrayView2<'_, f32>) -> Plane {
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
         });
-    if !(hi > lo) {
+    if hi <= lo || !hi.is_finite() {
         return Plane::zeros(plane.dim());
     }
     plane.mapv(|v| {
