@@ -1,0 +1,420 @@
+//! Connected components of a binary mask (spec §1.7 step 5–6 and §2.3; paper eq. 8–9 for the
+//! area), with a run-based two-pass union-find labeller.
+//!
+//! Pass one splits every row into runs of foreground pixels and unites each run with the
+//! touching runs of the row above (a two-pointer merge); union by smaller index keeps every
+//! root at the first run of its component in raster order. Pass two resolves the roots in run
+//! order, so labels come out in the canonical order — by first pixel in raster order — without
+//! a sort, and accumulates area, box and centroid per run.
+
+use ndarray::{Array2, ArrayView2, Axis, Slice};
+use serde::{Deserialize, Serialize};
+
+use rocktrack_core::{BBox, Detection, Point};
+
+/// Pixel adjacency of foreground components.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Connectivity {
+    /// Edge neighbours only (N, S, E, W).
+    Four,
+    /// Edge and corner neighbours (spec DEFAULT; OpenCV's outer borders are 8-connected).
+    #[default]
+    Eight,
+}
+
+/// An integer pixel position: column `x`, row `y`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct PixelCoord {
+    /// Column.
+    pub x: usize,
+    /// Row.
+    pub y: usize,
+}
+
+/// A horizontal run of foreground pixels `x_start .. x_end` (end exclusive) on row `y`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Run {
+    /// Row.
+    pub y: usize,
+    /// First column of the run.
+    pub x_start: usize,
+    /// One past the last column of the run.
+    pub x_end: usize,
+    /// Label of the component the run belongs to (≥ 1).
+    pub label: u32,
+}
+
+impl Run {
+    /// Number of pixels in the run.
+    pub fn len(&self) -> usize {
+        self.x_end - self.x_start
+    }
+
+    /// Always `false`: runs hold at least one pixel.
+    pub fn is_empty(&self) -> bool {
+        self.x_end == self.x_start
+    }
+}
+
+/// One connected component of foreground pixels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Blob {
+    /// Label in the label image and in [`Run::label`], ≥ 1; the `i`-th blob in canonical order
+    /// has label `i + 1` (filtering keeps the original labels).
+    pub label: u32,
+    /// The blob's first pixel in raster order (top-most row, then left-most column).
+    pub first_pixel: PixelCoord,
+    /// Number of pixels (zeroth raster moment, paper eq. 9).
+    pub area: usize,
+    /// Tight integer box of the pixels.
+    pub bbox: BBox,
+    /// Mean pixel-centre coordinate of the pixels.
+    pub centroid: Point,
+}
+
+impl Blob {
+    /// The blob as a detection (no shape, no track id, confidence 1).
+    pub fn to_detection(&self) -> Detection {
+        Detection::new(self.bbox, self.centroid, self.area as f64)
+    }
+
+    /// Inclusive pixel bounds `(x_min, y_min, x_max, y_max)` of the blob.
+    pub fn pixel_bounds(&self) -> (usize, usize, usize, usize) {
+        // The box holds exact small integers by construction.
+        let (x, y) = (self.bbox.x as usize, self.bbox.y as usize);
+        (
+            x,
+            y,
+            x + self.bbox.width as usize - 1,
+            y + self.bbox.height as usize - 1,
+        )
+    }
+}
+
+/// Components as runs: cheap to compute, enough for stats and per-blob crops.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunComponents {
+    /// All foreground runs in raster order, each with its component label.
+    pub runs: Vec<Run>,
+    /// Components in canonical order (first pixel in raster order); `blobs[i].label == i + 1`.
+    pub blobs: Vec<Blob>,
+    /// `(height, width)` of the mask.
+    pub dim: (usize, usize),
+}
+
+impl RunComponents {
+    /// The label image: 0 for background, the blob's label elsewhere.
+    pub fn label_image(&self) -> Array2<u32> {
+        let mut labels = Array2::<u32>::zeros(self.dim);
+        for r in &self.runs {
+            labels
+                .row_mut(r.y)
+                .slice_axis_mut(Axis(0), Slice::from(r.x_start..r.x_end))
+                .fill(r.label);
+        }
+        labels
+    }
+
+    /// The mask of the blob with label `label`, cropped to its box and padded by `pad` pixels
+    /// of background on every side; returns the crop and the image position of its `[0, 0]`
+    /// pixel as `(x, y)` offsets (which may be negative by up to `pad`).
+    ///
+    /// # Panics
+    /// If no blob has that label.
+    pub fn blob_crop(&self, label: u32, pad: usize) -> (Array2<bool>, (isize, isize)) {
+        let blob = self
+            .blobs
+            .iter()
+            .find(|b| b.label == label)
+            .unwrap_or_else(|| panic!("no blob with label {label}"));
+        let (x0, y0, x1, y1) = blob.pixel_bounds();
+        let mut crop = Array2::from_elem((y1 - y0 + 1 + 2 * pad, x1 - x0 + 1 + 2 * pad), false);
+        let first = self.runs.partition_point(|r| r.y < y0);
+        for r in self.runs[first..].iter().take_while(|r| r.y <= y1) {
+            if r.label == label {
+                let (a, b) = (r.x_start - x0 + pad, r.x_end - x0 + pad);
+                crop.row_mut(r.y - y0 + pad)
+                    .slice_axis_mut(Axis(0), Slice::from(a..b))
+                    .fill(true);
+            }
+        }
+        (
+            crop,
+            (x0 as isize - pad as isize, y0 as isize - pad as isize),
+        )
+    }
+}
+
+/// Components with a label image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Components {
+    /// `[y, x]` label image: 0 = background, blob `i` (canonical order) has label `i + 1`.
+    pub labels: Array2<u32>,
+    /// Components in canonical order: by first pixel in raster order.
+    pub blobs: Vec<Blob>,
+}
+
+/// Connected components of `mask` with their label image (OpenCV
+/// `connectedComponentsWithStats`, relabelled in canonical order).
+pub fn connected_components(mask: ArrayView2<'_, bool>, conn: Connectivity) -> Components {
+    let rc = label_runs(mask, conn);
+    Components {
+        labels: rc.label_image(),
+        blobs: rc.blobs,
+    }
+}
+
+/// Connected components of `mask` as labelled runs and blob statistics, without building a
+/// label image.
+pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponents {
+    let (height, width) = mask.dim();
+    let mut runs: Vec<Run> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    // A run of the row above touches one of this row if their column ranges, widened by one
+    // for 8-connectivity, intersect.
+    let reach = usize::from(conn == Connectivity::Eight);
+    let mut prev = 0..0;
+    let mut scratch = Vec::new();
+    for y in 0..height {
+        let row = mask.row(y);
+        let row: &[bool] = match row.as_slice() {
+            Some(r) => r,
+            None => {
+                scratch.clear();
+                scratch.extend(row.iter().copied());
+                &scratch
+            }
+        };
+        let start = runs.len();
+        push_runs(row, y, &mut runs, &mut parent);
+        let cur = start..runs.len();
+        let (mut i, mut j) = (prev.start, cur.start);
+        while i < prev.end && j < cur.end {
+            let (p, c) = (runs[i], runs[j]);
+            if p.x_start < c.x_end + reach && c.x_start < p.x_end + reach {
+                union(&mut parent, i, j);
+            }
+            match p.x_end.cmp(&c.x_end) {
+                std::cmp::Ordering::Less => i += 1,
+                std::cmp::Ordering::Greater => j += 1,
+                std::cmp::Ordering::Equal => {
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        prev = cur;
+    }
+    // Every parent index is ≤ its own index, so one forward pass flattens the forest and a
+    // second assigns labels in order of the roots, i.e. in canonical order.
+    let mut acc: Vec<Acc> = Vec::new();
+    for r in 0..runs.len() {
+        let p = parent[r] as usize;
+        let root = parent[p];
+        parent[r] = root;
+        let label = if root as usize == r {
+            acc.push(Acc::new(runs[r]));
+            acc.len() as u32
+        } else {
+            runs[root as usize].label
+        };
+        runs[r].label = label;
+        acc[label as usize - 1].add(runs[r]);
+    }
+    let blobs = acc
+        .iter()
+        .enumerate()
+        .map(|(i, a)| a.blob(i as u32 + 1))
+        .collect();
+    RunComponents {
+        runs,
+        blobs,
+        dim: (height, width),
+    }
+}
+
+/// Pushes the foreground runs of one row; each run starts as its own set.
+fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>) {
+    let w = row.len();
+    let mut x = 0;
+    while x < w {
+        x = find_from(row, x, true);
+        if x >= w {
+            break;
+        }
+        let end = find_from(row, x, false);
+        // Invariant: a frame holds fewer than 2^32 runs (it has fewer than 2^32 pixels).
+        parent.push(u32::try_from(runs.len()).expect("fewer than 2^32 runs"));
+        runs.push(Run {
+            y,
+            x_start: x,
+            x_end: end,
+            label: 0,
+        });
+        x = end;
+    }
+}
+
+/// First index `≥ from` holding `value`, or `row.len()`.
+fn find_from(row: &[bool], from: usize, value: bool) -> usize {
+    const CHUNK: usize = 32;
+    let mut x = from;
+    // Skip whole chunks that hold only `!value`; the fold has no early exit, so it compiles
+    // to wide compares.
+    while x + CHUNK <= row.len() {
+        let chunk = &row[x..x + CHUNK];
+        let hit = if value {
+            chunk.iter().fold(false, |a, &b| a | b)
+        } else {
+            !chunk.iter().fold(true, |a, &b| a & b)
+        };
+        if hit {
+            break;
+        }
+        x += CHUNK;
+    }
+    match row[x..].iter().position(|&b| b == value) {
+        Some(off) => x + off,
+        None => row.len(),
+    }
+}
+
+fn find(parent: &mut [u32], mut a: usize) -> usize {
+    while parent[a] as usize != a {
+        let g = parent[parent[a] as usize];
+        parent[a] = g;
+        a = g as usize;
+    }
+    a
+}
+
+fn union(parent: &mut [u32], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    // The smaller index becomes the root, so parents never point forward.
+    match ra.cmp(&rb) {
+        std::cmp::Ordering::Less => parent[rb] = ra as u32,
+        std::cmp::Ordering::Greater => parent[ra] = rb as u32,
+        std::cmp::Ordering::Equal => {}
+    }
+}
+
+/// Running statistics of one component.
+struct Acc {
+    first: PixelCoord,
+    area: u64,
+    sum_x: u64,
+    sum_y: u64,
+    x_min: usize,
+    x_max: usize,
+    y_min: usize,
+    y_max: usize,
+}
+
+impl Acc {
+    fn new(r: Run) -> Self {
+        Self {
+            first: PixelCoord {
+                x: r.x_start,
+                y: r.y,
+            },
+            area: 0,
+            sum_x: 0,
+            sum_y: 0,
+            x_min: r.x_start,
+            x_max: r.x_end - 1,
+            y_min: r.y,
+            y_max: r.y,
+        }
+    }
+
+    fn add(&mut self, r: Run) {
+        let n = (r.x_end - r.x_start) as u64;
+        self.area += n;
+        // Σ x over x_start ..= x_end − 1.
+        self.sum_x += (r.x_start as u64 + r.x_end as u64 - 1) * n / 2;
+        self.sum_y += r.y as u64 * n;
+        self.x_min = self.x_min.min(r.x_start);
+        self.x_max = self.x_max.max(r.x_end - 1);
+        self.y_max = self.y_max.max(r.y);
+    }
+
+    fn blob(&self, label: u32) -> Blob {
+        let a = self.area as f64;
+        Blob {
+            label,
+            first_pixel: self.first,
+            area: self.area as usize,
+            bbox: BBox::from_pixel_range(self.x_min, self.y_min, self.x_max, self.y_max),
+            centroid: Point::new(self.sum_x as f64 / a, self.sum_y as f64 / a),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::array;
+
+    #[test]
+    fn diagonal_pixels_join_only_with_eight_connectivity() {
+        let m = array![[true, false], [false, true]];
+        assert_eq!(
+            connected_components(m.view(), Connectivity::Four)
+                .blobs
+                .len(),
+            2
+        );
+        let c = connected_components(m.view(), Connectivity::Eight);
+        assert_eq!(c.blobs.len(), 1);
+        assert_eq!(c.labels, array![[1u32, 0], [0, 1]]);
+        assert_eq!(c.blobs[0].centroid, Point::new(0.5, 0.5));
+    }
+
+    #[test]
+    fn u_shape_merges_late_and_keeps_canonical_order() {
+        // The right arm starts a second set that merges into the first on the bottom row.
+        let m = array![
+            [true, false, true, false, true],
+            [true, false, true, false, false],
+            [true, true, true, false, false],
+        ];
+        let c = connected_components(m.view(), Connectivity::Four);
+        assert_eq!(c.blobs.len(), 2);
+        assert_eq!(c.blobs[0].first_pixel, PixelCoord { x: 0, y: 0 });
+        assert_eq!(c.blobs[0].area, 7);
+        assert_eq!(c.blobs[1].first_pixel, PixelCoord { x: 4, y: 0 });
+        assert_eq!(c.labels[[2, 2]], 1);
+        assert_eq!(c.labels[[0, 4]], 2);
+    }
+
+    #[test]
+    fn crops_are_padded() {
+        let m = array![
+            [false, false, false],
+            [false, true, true],
+            [false, false, true]
+        ];
+        let rc = label_runs(m.view(), Connectivity::Eight);
+        let (crop, off) = rc.blob_crop(1, 1);
+        assert_eq!(off, (0, 0));
+        assert_eq!(
+            crop,
+            array![
+                [false, false, false, false],
+                [false, true, true, false],
+                [false, false, true, false],
+                [false, false, false, false],
+            ]
+        );
+    }
+
+    #[test]
+    fn non_standard_layout_masks() {
+        let m = array![[true, false, false], [true, false, true]];
+        let t = m.t();
+        let c = connected_components(t, Connectivity::Four);
+        assert_eq!(c.blobs.len(), 2);
+        assert_eq!(c.labels, array![[1u32, 1], [0, 0], [0, 2]]);
+    }
+}
