@@ -29,9 +29,15 @@
 //! ```
 
 mod atomic;
+mod codec;
 mod error;
 mod mot;
 
 pub use atomic::write_atomic;
+pub use codec::{
+    BitDepth, DEFAULT_MAX_PIXELS, ReadOptions, decode_frame, encode_frame, encode_png_rgb,
+    read_binary_mask, read_frame, read_image_dim, read_label_mask, write_frame, write_jpeg_rgb,
+    write_png_mask, write_png_plane, write_png_rgb,
+};
 pub use error::IoError;
 pub use mot::{mot_to_string, parse_mot, read_mot, write_mot};

@@ -1,0 +1,532 @@
+//! Image decoding and encoding: PNG, JPEG, PGM/PPM (PNM) and TIFF, 8- and 16-bit, grey,
+//! grey+alpha, RGB and RGBA, to and from the planar `f32` frames of [`rocktrack_core`].
+//!
+//! # Value scaling
+//!
+//! Decoded samples land in `[0, 255]`: 8-bit samples as they are, 16-bit samples divided by 257
+//! (so `65535 → 255` and an 8-bit value `v` stored as 16-bit `257·v` decodes to exactly `v`),
+//! 32-bit float samples (TIFF) multiplied by 255. Alpha is dropped: grey+alpha becomes
+//! [`Frame::Grey`], RGBA becomes [`Frame::Rgb`].
+//!
+//! Encoding inverts this: a value `v` is clamped to `[0, 255]` (NaN becomes 0) and written as
+//! `round(v)` in 8 bits or `round(257·v)` in 16 bits, so decoding what was encoded gives the
+//! same values for 8-bit data and for any 16-bit sample `s` (`s / 257` round-trips).
+
+use std::io::Cursor;
+use std::path::Path;
+
+use image::{
+    DynamicImage, ImageBuffer, ImageDecoder, ImageError, ImageFormat, ImageReader, Limits, Luma,
+    Rgb,
+};
+use ndarray::{Array2, ArrayView2};
+use rocktrack_core::{Frame, Mask, Plane, RgbFrame};
+
+use crate::IoError;
+use crate::atomic::write_atomic;
+
+/// Default pixel limit of [`ReadOptions`]: 100 megapixels.
+pub const DEFAULT_MAX_PIXELS: u64 = 100_000_000;
+
+/// Options for decoding images.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// Largest accepted `width · height`, checked from the header before any pixel is decoded
+    /// (a guard against decompression bombs). Default [`DEFAULT_MAX_PIXELS`].
+    pub max_pixels: u64,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self {
+            max_pixels: DEFAULT_MAX_PIXELS,
+        }
+    }
+}
+
+/// Sample depth of an encoded image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BitDepth {
+    /// 8 bits per sample: `round(v)`.
+    Eight,
+    /// 16 bits per sample: `round(257·v)`.
+    Sixteen,
+}
+
+/// Decodes the image at `path` (format from its content, else its extension).
+///
+/// # Errors
+/// [`IoError::Open`] if the file cannot be read, [`IoError::Empty`] for a 0-byte file,
+/// [`IoError::Unsupported`] for an unknown format or pixel layout, [`IoError::TooLarge`] when
+/// the header announces more than `opts.max_pixels` pixels, [`IoError::Decode`] for truncated
+/// or corrupt data.
+pub fn read_frame(path: &Path, opts: &ReadOptions) -> Result<Frame, IoError> {
+    let bytes = read_bytes(path)?;
+    decode_frame(&bytes, path, opts)
+}
+
+/// Decodes an in-memory image; `source` names it in errors (its extension is the format hint
+/// when the content has no recognisable signature). See [`read_frame`].
+///
+/// # Errors
+/// As [`read_frame`], without [`IoError::Open`].
+pub fn decode_frame(bytes: &[u8], source: &Path, opts: &ReadOptions) -> Result<Frame, IoError> {
+    let img = decode_dynamic(bytes, source, opts)?;
+    frame_from_dynamic(img, source)
+}
+
+/// Width and height of the image at `path`, read from its header only, as `(height, width)`.
+///
+/// # Errors
+/// As [`read_frame`], except that no limit applies and corrupt pixel data is not detected.
+pub fn read_image_dim(path: &Path) -> Result<(usize, usize), IoError> {
+    let bytes = read_bytes(path)?;
+    let (w, h) = header_dims(&bytes, path)?;
+    Ok((h as usize, w as usize))
+}
+
+/// Writes `frame` to `path` in the format named by the extension (`png`, `tif`/`tiff`,
+/// `pgm`/`ppm`/`pnm`, `jpg`/`jpeg` at quality 95), atomically. A grey frame is written as
+/// grey, a colour frame as RGB. `ppm` with a grey frame writes three equal channels; `pgm` with
+/// a colour frame is an error.
+///
+/// # Errors
+/// [`IoError::Encode`] for an unknown extension, an empty frame, 16-bit JPEG or a colour PGM;
+/// [`IoError::Write`] when the file cannot be written.
+pub fn write_frame(path: &Path, frame: &Frame, depth: BitDepth) -> Result<(), IoError> {
+    let bytes = encode_frame(frame, path, depth)?;
+    write_atomic(path, &bytes)
+}
+
+/// Encodes `frame` as [`write_frame`] would for `path`, without writing anything.
+///
+/// # Errors
+/// [`IoError::Encode`] as for [`write_frame`].
+pub fn encode_frame(frame: &Frame, path: &Path, depth: BitDepth) -> Result<Vec<u8>, IoError> {
+    let kind = OutputKind::from_path(path)?;
+    if frame.width() == 0 || frame.height() == 0 {
+        return Err(encode_err(path, "image has zero width or height"));
+    }
+    let frame_for_kind;
+    let frame = match (kind, frame) {
+        (OutputKind::Pgm, Frame::Rgb(_)) => {
+            return Err(encode_err(path, "a pgm file holds grey images only"));
+        }
+        (OutputKind::Ppm, Frame::Grey(p)) => {
+            frame_for_kind = Frame::Rgb(RgbFrame::from_grey(p));
+            &frame_for_kind
+        }
+        _ => frame,
+    };
+    let img = dynamic_from_frame(frame, depth);
+    let mut out = Cursor::new(Vec::new());
+    let result = match kind {
+        OutputKind::Png => img.write_to(&mut out, ImageFormat::Png),
+        OutputKind::Tiff => img.write_to(&mut out, ImageFormat::Tiff),
+        OutputKind::Pgm | OutputKind::Ppm | OutputKind::Pnm => {
+            // Binary PGM (P5) / PPM (P6) written directly: the `image` encoder refuses 16-bit
+            // samples through `DynamicImage`. Samples are big-endian as Netpbm specifies.
+            return Ok(encode_pnm(frame, depth));
+        }
+        OutputKind::Jpeg { quality } => {
+            if depth == BitDepth::Sixteen {
+                return Err(encode_err(path, "jpeg holds 8-bit samples only"));
+            }
+            let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality);
+            img.write_with_encoder(enc)
+        }
+    };
+    result.map_err(|e| encode_err(path, e.to_string()))?;
+    Ok(out.into_inner())
+}
+
+/// Writes one plane as a grey PNG, atomically; values scaled as in the module docs.
+///
+/// # Errors
+/// [`IoError::Encode`] for an empty plane, [`IoError::Write`] when writing fails.
+pub fn write_png_plane(
+    path: &Path,
+    plane: ArrayView2<'_, f32>,
+    depth: BitDepth,
+) -> Result<(), IoError> {
+    let bytes = encode_png_frame(&Frame::Grey(plane.to_owned()), path, depth)?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes a mask as an 8-bit grey PNG, foreground 255 and background 0, atomically.
+///
+/// # Errors
+/// [`IoError::Encode`] for an empty mask, [`IoError::Write`] when writing fails.
+pub fn write_png_mask(path: &Path, mask: ArrayView2<'_, bool>) -> Result<(), IoError> {
+    let plane = mask.mapv(|m| if m { 255.0 } else { 0.0 });
+    let bytes = encode_png_frame(&Frame::Grey(plane), path, BitDepth::Eight)?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes a colour frame as an 8-bit RGB PNG, atomically.
+///
+/// # Errors
+/// [`IoError::Encode`] for an empty frame, [`IoError::Write`] when writing fails.
+pub fn write_png_rgb(path: &Path, frame: &RgbFrame) -> Result<(), IoError> {
+    let bytes = encode_png_frame(&Frame::Rgb(frame.clone()), path, BitDepth::Eight)?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes a colour frame as a baseline JPEG of `quality` (clamped to `1..=100`), atomically.
+///
+/// # Errors
+/// [`IoError::Encode`] for an empty frame, [`IoError::Write`] when writing fails.
+pub fn write_jpeg_rgb(path: &Path, frame: &RgbFrame, quality: u8) -> Result<(), IoError> {
+    if frame.dim().0 == 0 || frame.dim().1 == 0 {
+        return Err(encode_err(path, "image has zero width or height"));
+    }
+    let img = dynamic_from_frame(&Frame::Rgb(frame.clone()), BitDepth::Eight);
+    let mut out = Cursor::new(Vec::new());
+    let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality.clamp(1, 100));
+    img.write_with_encoder(enc)
+        .map_err(|e| encode_err(path, e.to_string()))?;
+    write_atomic(path, &out.into_inner())
+}
+
+/// The bytes of an 8-bit RGB PNG of `frame` (for embedding, hashing or writing elsewhere).
+///
+/// # Errors
+/// [`IoError::Encode`] naming `<memory>.png` when the frame is empty.
+pub fn encode_png_rgb(frame: &RgbFrame) -> Result<Vec<u8>, IoError> {
+    encode_png_frame(
+        &Frame::Rgb(frame.clone()),
+        Path::new("<memory>.png"),
+        BitDepth::Eight,
+    )
+}
+
+/// Decodes a binary mask: a pixel is foreground when any of its colour (or grey) samples is
+/// non-zero; alpha is ignored.
+///
+/// # Errors
+/// As [`read_frame`] with the default [`ReadOptions`].
+pub fn read_binary_mask(path: &Path) -> Result<Mask, IoError> {
+    let frame = read_frame(path, &ReadOptions::default())?;
+    Ok(match frame {
+        Frame::Grey(p) => p.mapv(|v| v != 0.0),
+        Frame::Rgb(f) => {
+            let (r, g, b) = (f.r(), f.g(), f.b());
+            Array2::from_shape_fn(f.dim(), |ix| r[ix] != 0.0 || g[ix] != 0.0 || b[ix] != 0.0)
+        }
+    })
+}
+
+/// Decodes an instance-label mask: each pixel's integer sample is its instance id (0 is
+/// background). Grey 8- or 16-bit images give their raw sample (no /257 scaling); an RGB image
+/// gives `(r << 16) | (g << 8) | b` of its 8-bit samples, so every distinct colour is a
+/// distinct id.
+///
+/// # Errors
+/// As [`read_frame`] with the default [`ReadOptions`]; [`IoError::Unsupported`] for float or
+/// 16-bit colour images.
+pub fn read_label_mask(path: &Path) -> Result<Array2<u32>, IoError> {
+    let bytes = read_bytes(path)?;
+    let img = decode_dynamic(&bytes, path, &ReadOptions::default())?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let vec: Vec<u32> = match img {
+        DynamicImage::ImageLuma8(b) => b.into_raw().into_iter().map(u32::from).collect(),
+        DynamicImage::ImageLumaA8(b) => b.pixels().map(|p| u32::from(p.0[0])).collect(),
+        DynamicImage::ImageLuma16(b) => b.into_raw().into_iter().map(u32::from).collect(),
+        DynamicImage::ImageLumaA16(b) => b.pixels().map(|p| u32::from(p.0[0])).collect(),
+        DynamicImage::ImageRgb8(b) => b.pixels().map(|p| rgb_id(p.0)).collect(),
+        DynamicImage::ImageRgba8(b) => b
+            .pixels()
+            .map(|p| rgb_id([p.0[0], p.0[1], p.0[2]]))
+            .collect(),
+        other => {
+            return Err(IoError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!(
+                    "label masks must be 8/16-bit grey or 8-bit colour, found {:?}",
+                    other.color()
+                ),
+            });
+        }
+    };
+    // Invariant: the decoder returns exactly width·height samples.
+    Ok(Array2::from_shape_vec((h, w), vec).expect("decoder returns width*height samples"))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Helpers.
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutputKind {
+    Png,
+    Tiff,
+    Pgm,
+    Ppm,
+    Pnm,
+    Jpeg { quality: u8 },
+}
+
+impl OutputKind {
+    fn from_path(path: &Path) -> Result<Self, IoError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        Ok(match ext.as_str() {
+            "png" => OutputKind::Png,
+            "tif" | "tiff" => OutputKind::Tiff,
+            "pgm" => OutputKind::Pgm,
+            "ppm" => OutputKind::Ppm,
+            "pnm" => OutputKind::Pnm,
+            "jpg" | "jpeg" => OutputKind::Jpeg { quality: 95 },
+            _ => {
+                return Err(encode_err(
+                    path,
+                    format!(
+                        "unknown image extension {ext:?} (png, tif, tiff, pgm, ppm, pnm, jpg, jpeg)"
+                    ),
+                ));
+            }
+        })
+    }
+}
+
+fn encode_pnm(frame: &Frame, depth: BitDepth) -> Vec<u8> {
+    let (h, w) = frame.dim();
+    let (magic, samples): (&str, Vec<f32>) = match frame {
+        Frame::Grey(p) => ("P5", p.iter().copied().collect()),
+        Frame::Rgb(f) => ("P6", interleave(f, |v| v)),
+    };
+    let maxval = match depth {
+        BitDepth::Eight => 255,
+        BitDepth::Sixteen => 65535,
+    };
+    let mut out = format!("{magic}\n{w} {h}\n{maxval}\n").into_bytes();
+    match depth {
+        BitDepth::Eight => out.extend(samples.iter().map(|&v| to_u8(v))),
+        BitDepth::Sixteen => {
+            for &v in &samples {
+                out.extend_from_slice(&to_u16(v).to_be_bytes());
+            }
+        }
+    }
+    out
+}
+
+fn rgb_id(p: [u8; 3]) -> u32 {
+    (u32::from(p[0]) << 16) | (u32::from(p[1]) << 8) | u32::from(p[2])
+}
+
+fn encode_err(path: &Path, reason: impl Into<String>) -> IoError {
+    IoError::Encode {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+fn encode_png_frame(frame: &Frame, path: &Path, depth: BitDepth) -> Result<Vec<u8>, IoError> {
+    if frame.width() == 0 || frame.height() == 0 {
+        return Err(encode_err(path, "image has zero width or height"));
+    }
+    let mut out = Cursor::new(Vec::new());
+    dynamic_from_frame(frame, depth)
+        .write_to(&mut out, ImageFormat::Png)
+        .map_err(|e| encode_err(path, e.to_string()))?;
+    Ok(out.into_inner())
+}
+
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    let bytes = std::fs::read(path).map_err(|source| IoError::Open {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if bytes.is_empty() {
+        return Err(IoError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(bytes)
+}
+
+fn reader<'a>(bytes: &'a [u8], path: &Path) -> Result<ImageReader<Cursor<&'a [u8]>>, IoError> {
+    let mut reader = ImageReader::new(Cursor::new(bytes));
+    if let Ok(format) = ImageFormat::from_path(path) {
+        reader.set_format(format);
+    }
+    // Guessing from an in-memory cursor cannot fail with an io error; map it rather than unwrap.
+    let reader = reader.with_guessed_format().map_err(|e| IoError::Decode {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    if reader.format().is_none() {
+        return Err(IoError::Unsupported {
+            path: path.to_path_buf(),
+            what: "unrecognised image format (png, jpeg, pnm, tiff are read)".into(),
+        });
+    }
+    Ok(reader)
+}
+
+fn header_dims(bytes: &[u8], path: &Path) -> Result<(u32, u32), IoError> {
+    let mut r = reader(bytes, path)?;
+    r.limits(Limits::no_limits());
+    r.into_dimensions().map_err(|e| image_err(path, e))
+}
+
+fn decode_dynamic(bytes: &[u8], path: &Path, opts: &ReadOptions) -> Result<DynamicImage, IoError> {
+    let (width, height) = header_dims(bytes, path)?;
+    if u64::from(width) * u64::from(height) > opts.max_pixels {
+        return Err(IoError::TooLarge {
+            path: path.to_path_buf(),
+            width,
+            height,
+            limit: opts.max_pixels,
+        });
+    }
+    let mut r = reader(bytes, path)?;
+    let mut limits = Limits::default();
+    // Room for the largest accepted image at 16-bit RGBA plus decoder working memory.
+    limits.max_alloc = Some((opts.max_pixels.saturating_mul(16)).max(512 << 20));
+    r.limits(limits);
+    let decoder = r.into_decoder().map_err(|e| image_err(path, e))?;
+    if decoder.dimensions() != (width, height) {
+        return Err(IoError::Decode {
+            path: path.to_path_buf(),
+            reason: "header dimensions changed between reads".into(),
+        });
+    }
+    DynamicImage::from_decoder(decoder).map_err(|e| image_err(path, e))
+}
+
+fn image_err(path: &Path, e: ImageError) -> IoError {
+    let path = path.to_path_buf();
+    match e {
+        ImageError::Unsupported(u) => IoError::Unsupported {
+            path,
+            what: u.to_string(),
+        },
+        ImageError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            IoError::Decode {
+                path,
+                reason: format!("truncated file ({io})"),
+            }
+        }
+        other => IoError::Decode {
+            path,
+            reason: other.to_string(),
+        },
+    }
+}
+
+fn plane_from_samples<T: Copy>(
+    w: usize,
+    h: usize,
+    samples: &[T],
+    channels: usize,
+    channel: usize,
+    f: impl Fn(T) -> f32,
+) -> Plane {
+    Array2::from_shape_fn(
+        (h, w),
+        |(y, x)| f(samples[(y * w + x) * channels + channel]),
+    )
+}
+
+fn frame_from_samples<T: Copy>(
+    w: usize,
+    h: usize,
+    samples: &[T],
+    channels: usize,
+    colour: bool,
+    f: impl Fn(T) -> f32 + Copy,
+) -> Frame {
+    if colour {
+        let r = plane_from_samples(w, h, samples, channels, 0, f);
+        let g = plane_from_samples(w, h, samples, channels, 1, f);
+        let b = plane_from_samples(w, h, samples, channels, 2, f);
+        // Invariant: the three planes share the shape (h, w).
+        Frame::Rgb(RgbFrame::new(r, g, b).expect("planes share one shape"))
+    } else {
+        Frame::Grey(plane_from_samples(w, h, samples, channels, 0, f))
+    }
+}
+
+fn frame_from_dynamic(img: DynamicImage, path: &Path) -> Result<Frame, IoError> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let u8f = |v: u8| f32::from(v);
+    let u16f = |v: u16| f32::from(v) / 257.0;
+    let f32f = |v: f32| v * 255.0;
+    Ok(match &img {
+        DynamicImage::ImageLuma8(b) => frame_from_samples(w, h, b.as_raw(), 1, false, u8f),
+        DynamicImage::ImageLumaA8(b) => frame_from_samples(w, h, b.as_raw(), 2, false, u8f),
+        DynamicImage::ImageRgb8(b) => frame_from_samples(w, h, b.as_raw(), 3, true, u8f),
+        DynamicImage::ImageRgba8(b) => frame_from_samples(w, h, b.as_raw(), 4, true, u8f),
+        DynamicImage::ImageLuma16(b) => frame_from_samples(w, h, b.as_raw(), 1, false, u16f),
+        DynamicImage::ImageLumaA16(b) => frame_from_samples(w, h, b.as_raw(), 2, false, u16f),
+        DynamicImage::ImageRgb16(b) => frame_from_samples(w, h, b.as_raw(), 3, true, u16f),
+        DynamicImage::ImageRgba16(b) => frame_from_samples(w, h, b.as_raw(), 4, true, u16f),
+        DynamicImage::ImageRgb32F(b) => frame_from_samples(w, h, b.as_raw(), 3, true, f32f),
+        DynamicImage::ImageRgba32F(b) => frame_from_samples(w, h, b.as_raw(), 4, true, f32f),
+        other => {
+            return Err(IoError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!("pixel layout {:?}", other.color()),
+            });
+        }
+    })
+}
+
+fn to_u8(v: f32) -> u8 {
+    // NaN maps to 0 through `clamp`'s NaN-propagation followed by the saturating cast.
+    v.clamp(0.0, 255.0).round() as u8
+}
+
+fn to_u16(v: f32) -> u16 {
+    (v.clamp(0.0, 255.0) * 257.0).round() as u16
+}
+
+fn dynamic_from_frame(frame: &Frame, depth: BitDepth) -> DynamicImage {
+    let (h, w) = frame.dim();
+    let (w32, h32) = (w as u32, h as u32);
+    match (frame, depth) {
+        (Frame::Grey(p), BitDepth::Eight) => {
+            let raw: Vec<u8> = p.iter().map(|&v| to_u8(v)).collect();
+            // Invariant: `raw` holds exactly w·h samples in row-major order.
+            DynamicImage::ImageLuma8(
+                ImageBuffer::<Luma<u8>, _>::from_raw(w32, h32, raw).expect("w*h samples"),
+            )
+        }
+        (Frame::Grey(p), BitDepth::Sixteen) => {
+            let raw: Vec<u16> = p.iter().map(|&v| to_u16(v)).collect();
+            // Invariant: `raw` holds exactly w·h samples in row-major order.
+            DynamicImage::ImageLuma16(
+                ImageBuffer::<Luma<u16>, _>::from_raw(w32, h32, raw).expect("w*h samples"),
+            )
+        }
+        (Frame::Rgb(f), BitDepth::Eight) => {
+            let raw = interleave(f, to_u8);
+            // Invariant: `raw` holds exactly 3·w·h samples in row-major order.
+            DynamicImage::ImageRgb8(
+                ImageBuffer::<Rgb<u8>, _>::from_raw(w32, h32, raw).expect("3*w*h samples"),
+            )
+        }
+        (Frame::Rgb(f), BitDepth::Sixteen) => {
+            let raw = interleave(f, to_u16);
+            // Invariant: `raw` holds exactly 3·w·h samples in row-major order.
+            DynamicImage::ImageRgb16(
+                ImageBuffer::<Rgb<u16>, _>::from_raw(w32, h32, raw).expect("3*w*h samples"),
+            )
+        }
+    }
+}
+
+fn interleave<T>(f: &RgbFrame, conv: impl Fn(f32) -> T) -> Vec<T> {
+    let (r, g, b) = (f.r(), f.g(), f.b());
+    let mut out = Vec::with_capacity(r.len() * 3);
+    for ((&r, &g), &b) in r.iter().zip(g.iter()).zip(b.iter()) {
+        out.push(conv(r));
+        out.push(conv(g));
+        out.push(conv(b));
+    }
+    out
+}
