@@ -25,12 +25,19 @@
 //! assert!(matches!(d, ShapeDistance::Value(v) if (v - 0.358161).abs() < 1e-6));
 //! ```
 
+mod border;
 mod distance;
+mod error;
 mod hu;
 mod moments;
 mod point;
 
+pub use border::{
+    BorderKind, ChainApprox, Contour, RetrievalMode, find_contours, outer_contours,
+    trace_outer_border,
+};
 pub use distance::{DegenerateRule, HU_EPSILON, ShapeDistance, ShapeMetric, shape_distance};
+pub use error::ContourError;
 pub use hu::{hu_moments, shape_descriptor};
 pub use moments::{Moments, polygon_moments, polygon_moments_f64, raster_moments};
 pub use point::PixelPoint;
