@@ -1,0 +1,256 @@
+//! Separable and 2-D correlation of `f32` planes with OpenCV `sepFilter2D` / `filter2D`
+//! semantics (correlation, anchor at the kernel centre, `delta = 0`). Used by the Gaussian
+//! pyramid (spec §1.2) and the Gabor orientation filters (spec §1.3).
+//!
+//! Every output sample is the sum `Σ_t k_t · s_t` accumulated from `0.0` in tap order, whether
+//! it lies in the interior (computed row-wise, one tap at a time, so the compiler vectorises
+//! it) or on the border (computed per sample through [`Border`]); rows are processed in
+//! parallel only for large planes and each row's arithmetic does not depend on the split.
+
+use ndarray::{ArrayView2, CowArray, Ix2};
+use rayon::prelude::*;
+use rocktrack_core::Plane;
+
+use crate::{Border, Kernel1d, Kernel2d};
+
+/// Correlates `src` with `kx` along x, then with `ky` along y (OpenCV `sepFilter2D(src,
+/// CV_32F, kx, ky, anchor centred, delta 0, border)`).
+///
+/// Named after the OpenCV call; it does not flip the kernels (no difference for symmetric
+/// kernels). For [`Border::Constant`] the outside of the image is the constant in 2-D, so
+/// rows outside the image contribute `c · Σ kx` to the y pass. Output shape = input shape.
+pub fn convolve_separable(
+    src: ArrayView2<'_, f32>,
+    kx: &Kernel1d,
+    ky: &Kernel1d,
+    border: Border,
+) -> Plane {
+    let (h, w) = src.dim();
+    if h == 0 || w == 0 {
+        return Plane::zeros((h, w));
+    }
+    let src = contiguous(src);
+    let tmp = h_pass(as_slice(&src), h, w, kx.taps(), border);
+    let out = v_pass(&tmp, h, w, ky.taps(), row_border(border, kx.taps()));
+    plane_from_vec(h, w, out)
+}
+
+/// Correlates `src` with the 2-D kernel `k` (OpenCV `filter2D(src, CV_32F, k, anchor
+/// centred, delta 0, border)`): `dst[y, x] = Σ_{i,j} k[i, j] · src[y + i - ry, x + j - rx]`
+/// with out-of-image samples given by `border`. Output shape = input shape.
+pub fn filter_2d(src: ArrayView2<'_, f32>, k: &Kernel2d, border: Border) -> Plane {
+    let (h, w) = src.dim();
+    if h == 0 || w == 0 {
+        return Plane::zeros((h, w));
+    }
+    let taps = k.taps();
+    let (kh, kw) = taps.dim();
+    let (ry, rx) = (kh / 2, kw / 2);
+    let src = contiguous(src);
+    let s = as_slice(&src);
+    // Pad once so the accumulation loop below is branch-free.
+    let pw = w + 2 * rx;
+    let ph = h + 2 * ry;
+    let mut padded = vec![0.0f32; ph * pw];
+    for (py, prow) in padded.chunks_exact_mut(pw).enumerate() {
+        match border.index(py as isize - ry as isize, h) {
+            Some(sy) => pad_row(&s[sy * w..(sy + 1) * w], rx, border, prow),
+            None => prow.fill(constant_of(border)),
+        }
+    }
+    let mut out = vec![0.0f32; h * w];
+    for_each_row(&mut out, w, |y, drow| {
+        for i in 0..kh {
+            let prow = &padded[(y + i) * pw..(y + i + 1) * pw];
+            for j in 0..kw {
+                axpy(drow, taps[[i, j]], &prow[j..j + w]);
+            }
+        }
+    });
+    plane_from_vec(h, w, out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Crate-internal building blocks, shared with the pyramid and Gabor modules.
+
+/// Rows with at least this many output samples in total are split over rayon threads.
+pub(crate) const PAR_MIN_SAMPLES: usize = 1 << 15;
+
+/// A standard-layout (row-major, contiguous) view of `src`, copying only when needed.
+pub(crate) fn contiguous(src: ArrayView2<'_, f32>) -> CowArray<'_, f32, Ix2> {
+    if src.is_standard_layout() {
+        CowArray::from(src)
+    } else {
+        CowArray::from(src.as_standard_layout().into_owned())
+    }
+}
+
+/// The contiguous row-major data of a standard-layout array.
+pub(crate) fn as_slice<'a>(a: &'a CowArray<'_, f32, Ix2>) -> &'a [f32] {
+    // Invariant: `contiguous` always returns a standard-layout array.
+    a.as_slice().expect("standard layout arrays are contiguous")
+}
+
+/// Wraps row-major data of length `h * w` as a plane.
+pub(crate) fn plane_from_vec(h: usize, w: usize, data: Vec<f32>) -> Plane {
+    // Invariant: every caller allocates exactly `h * w` samples.
+    Plane::from_shape_vec((h, w), data).expect("buffer length equals height * width")
+}
+
+/// Runs `f(row_index, row)` over the `w`-wide rows of `dst`, in parallel for large outputs.
+/// Rows are independent, so the result does not depend on the thread count.
+pub(crate) fn for_each_row<F>(dst: &mut [f32], w: usize, f: F)
+where
+    F: Fn(usize, &mut [f32]) + Sync + Send,
+{
+    if w == 0 {
+        return;
+    }
+    if dst.len() >= PAR_MIN_SAMPLES {
+        dst.par_chunks_mut(w)
+            .enumerate()
+            .for_each(|(y, row)| f(y, row));
+    } else {
+        dst.chunks_mut(w).enumerate().for_each(|(y, row)| f(y, row));
+    }
+}
+
+/// `dst += k · src` element-wise (equal lengths); the vectorised inner loop of every pass.
+#[inline]
+pub(crate) fn axpy(dst: &mut [f32], k: f32, src: &[f32]) {
+    for (d, &s) in dst.iter_mut().zip(src) {
+        *d += k * s;
+    }
+}
+
+/// The constant of a constant border (0 for the others, where it is never read).
+pub(crate) fn constant_of(border: Border) -> f32 {
+    match border {
+        Border::Constant(c) => c,
+        _ => 0.0,
+    }
+}
+
+/// The border of the y pass of a separable filter: a constant border becomes the x-filtered
+/// constant row, `Σ_t kx_t · c` accumulated in tap order like every other sample.
+pub(crate) fn row_border(border: Border, kx: &[f32]) -> Border {
+    match border {
+        Border::Constant(c) => Border::Constant(kx.iter().fold(0.0f32, |acc, &k| acc + k * c)),
+        other => other,
+    }
+}
+
+/// Correlates every row of the `h x w` plane `src` with `taps` along x.
+pub(crate) fn h_pass(src: &[f32], h: usize, w: usize, taps: &[f32], border: Border) -> Vec<f32> {
+    let mut out = vec![0.0f32; h * w];
+    for_each_row(&mut out, w, |y, drow| {
+        correlate_row(&src[y * w..(y + 1) * w], taps, border, drow);
+    });
+    out
+}
+
+/// Correlates every column of the `h x w` plane `src` with `taps` along y, row-wise.
+pub(crate) fn v_pass(src: &[f32], h: usize, w: usize, taps: &[f32], border: Border) -> Vec<f32> {
+    let r = (taps.len() / 2) as isize;
+    let c = constant_of(border);
+    let mut out = vec![0.0f32; h * w];
+    for_each_row(&mut out, w, |y, drow| {
+        for (t, &k) in taps.iter().enumerate() {
+            match border.index(y as isize + t as isize - r, h) {
+                Some(sy) => axpy(drow, k, &src[sy * w..(sy + 1) * w]),
+                None => drow.iter_mut().for_each(|d| *d += k * c),
+            }
+        }
+    });
+    out
+}
+
+/// Correlates one row with `taps` (anchor centred) into `dst` (same length as `src`).
+pub(crate) fn correlate_row(src: &[f32], taps: &[f32], border: Border, dst: &mut [f32]) {
+    let n = src.len();
+    let r = taps.len() / 2;
+    dst.fill(0.0);
+    // Interior: every tap lands inside the row, no index mapping.
+    let (a, b) = if n > 2 * r { (r, n - r) } else { (n, n) };
+    if a < b {
+        let m = b - a;
+        let interior = &mut dst[a..b];
+        for (t, &k) in taps.iter().enumerate() {
+            axpy(interior, k, &src[t..t + m]);
+        }
+    }
+    for x in (0..a).chain(b..n) {
+        let mut acc = 0.0f32;
+        for (t, &k) in taps.iter().enumerate() {
+            acc += k * border.sample(src, x as isize + t as isize - r as isize);
+        }
+        dst[x] = acc;
+    }
+}
+
+/// Writes `row` extended by `r` samples on each side through `border` into `dst`
+/// (length `row.len() + 2r`).
+fn pad_row(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
+    let n = row.len();
+    dst[r..r + n].copy_from_slice(row);
+    for i in 0..r {
+        dst[i] = border.sample(row, i as isize - r as isize);
+        dst[r + n + i] = border.sample(row, (n + i) as isize);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use ndarray::{Array2, array};
+
+    use super::*;
+
+    /// Textbook 2-D correlation with explicit border mapping, for cross-checking.
+    fn naive(src: &Plane, k: &Array2<f32>, border: Border) -> Plane {
+        let (h, w) = src.dim();
+        let (kh, kw) = k.dim();
+        Plane::from_shape_fn((h, w), |(y, x)| {
+            let mut acc = 0.0f64;
+            for i in 0..kh {
+                for j in 0..kw {
+                    let yy = border.index(y as isize + i as isize - (kh / 2) as isize, h);
+                    let xx = border.index(x as isize + j as isize - (kw / 2) as isize, w);
+                    let v = match (yy, xx) {
+                        (Some(a), Some(b)) => src[[a, b]],
+                        _ => constant_of(border),
+                    };
+                    acc += f64::from(k[[i, j]]) * f64::from(v);
+                }
+            }
+            acc as f32
+        })
+    }
+
+    #[test]
+    fn separable_and_2d_agree_with_naive_on_every_border() {
+        let src = Plane::from_shape_fn((5, 3), |(y, x)| (y * 7 + x * 3) as f32 % 11.0);
+        let kx = Kernel1d::new(vec![1.0, -2.0, 0.5, 3.0, 1.0]).unwrap();
+        let ky = Kernel1d::new(vec![0.25, 0.5, 0.25]).unwrap();
+        let k2 = Array2::from_shape_fn((3, 5), |(i, j)| ky.taps()[i] * kx.taps()[j]);
+        for border in [Border::Reflect101, Border::Replicate, Border::Constant(4.0)] {
+            let want = naive(&src, &k2, border);
+            let sep = convolve_separable(src.view(), &kx, &ky, border);
+            let two = filter_2d(src.view(), &Kernel2d::new(k2.clone()).unwrap(), border);
+            for ((a, b), c) in sep.iter().zip(&two).zip(&want) {
+                assert!((a - c).abs() < 1e-4 && (b - c).abs() < 1e-4, "{border:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn one_pixel_reflects_onto_itself() {
+        let src = array![[3.0f32]];
+        let out = convolve_separable(
+            src.view(),
+            &Kernel1d::binomial9(),
+            &Kernel1d::binomial9(),
+            Border::Reflect101,
+        );
+        assert_eq!(out, array![[3.0f32]]);
+    }
+}

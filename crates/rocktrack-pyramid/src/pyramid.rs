@@ -1,0 +1,301 @@
+//! REDUCE (blur, then keep the even samples) and dyadic Gaussian pyramids, spec §1.2
+//! (Itti, Koch & Niebur 1998, "nine spatial scales"; Burt & Adelson 1983 for REDUCE).
+//!
+//! [`pyr_down`] is OpenCV `pyrDown` with its default size and `BORDER_REFLECT_101`: the 5×5
+//! binomial `[1 4 6 4 1]ᵀ[1 4 6 4 1] / 256`, even samples kept, output `⌈h/2⌉ × ⌈w/2⌉`.
+//! It is fused: for each kept row the y pass is formed over the full width (contiguous, so it
+//! vectorises), then the x pass is evaluated at the kept columns only.
+
+use std::ops::Range;
+
+use ndarray::ArrayView2;
+use rocktrack_core::Plane;
+
+use crate::convolve::{as_slice, contiguous, for_each_row, plane_from_vec};
+use crate::{Border, Kernel1d};
+
+/// How the size of a reduced axis follows from the size `n` of its source axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SizeRule {
+    /// `⌈n/2⌉`, OpenCV `pyrDown` (the spec DEFAULT): 640×480 ends at level 8 as 3×2.
+    #[default]
+    Ceil,
+    /// `max(1, ⌊n/2⌋)`, iNVT's `decXY` for sizes ≥ 2; a 1-sample axis stays 1 sample (iNVT
+    /// would produce an empty image, which no later stage can use).
+    Floor,
+}
+
+impl SizeRule {
+    /// The reduced size of an axis of `n` samples (0 stays 0).
+    pub fn reduced(self, n: usize) -> usize {
+        match (self, n) {
+            (_, 0) => 0,
+            (SizeRule::Ceil, n) => n.div_ceil(2),
+            (SizeRule::Floor, n) => (n / 2).max(1),
+        }
+    }
+}
+
+/// One OpenCV `pyrDown` step: `[1 4 6 4 1]/16` in y and x with [`Border::Reflect101`], even
+/// rows and columns kept, output shape `(⌈h/2⌉, ⌈w/2⌉)`.
+///
+/// Each sample is formed as in OpenCV, `((a + e) + 4 (b + d) + 6 c)` per axis with integer
+/// weights and one final multiplication by `1/256`, so integer-valued inputs give exact results.
+/// OpenCV filters x first and y second; this filters y first, so on non-integer inputs the two
+/// differ by rounding only (≤ 1e-6 relative, tested against OpenCV's vectors).
+pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
+    let (h, w) = src.dim();
+    let (dh, dw) = (SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w));
+    if dh == 0 || dw == 0 {
+        return Plane::zeros((dh, dw));
+    }
+    let src = contiguous(src);
+    let s = as_slice(&src);
+    let mut out = vec![0.0f32; dh * dw];
+    // The interior of the x pass: kept columns whose five taps all lie inside the row.
+    let inner = interior(dw, w, 2);
+    for_each_row(&mut out, dw, |yo, drow| {
+        let row = |t: isize| {
+            // Invariant: reflect-101 always maps into 0..h.
+            let sy = Border::Reflect101
+                .index(2 * yo as isize + t, h)
+                .expect("reflect-101 maps inside");
+            &s[sy * w..(sy + 1) * w]
+        };
+        let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
+        let mut buf = vec![0.0f32; w];
+        for (x, b) in buf.iter_mut().enumerate() {
+            *b = (r0[x] + r4[x]) + 4.0 * (r1[x] + r3[x]) + 6.0 * r2[x];
+        }
+        let tap = |p: isize| Border::Reflect101.sample(&buf, p);
+        for xo in (0..inner.start).chain(inner.end..dw) {
+            let c = 2 * xo as isize;
+            drow[xo] = ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
+                * (1.0 / 256.0);
+        }
+        if !inner.is_empty() {
+            let first = 2 * inner.start - 2;
+            let wins = buf[first..].windows(5).step_by(2);
+            for (d, v) in drow[inner.clone()].iter_mut().zip(wins) {
+                *d = ((v[0] + v[4]) + 4.0 * (v[1] + v[3]) + 6.0 * v[2]) * (1.0 / 256.0);
+            }
+        }
+    });
+    plane_from_vec(dh, dw, out)
+}
+
+/// One general REDUCE step: correlate with `kernel` in y and x ([`Border::Reflect101`]), keep
+/// the even rows and columns, output size by `rule`. Only the kept samples are computed.
+///
+/// `reduce(src, &Kernel1d::binomial5(), SizeRule::Ceil)` equals [`pyr_down`] up to rounding
+/// (the taps are multiplied one by one instead of being grouped by symmetry).
+pub fn reduce(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule) -> Plane {
+    let (h, w) = src.dim();
+    let (dh, dw) = (rule.reduced(h), rule.reduced(w));
+    if dh == 0 || dw == 0 {
+        return Plane::zeros((dh, dw));
+    }
+    let src = contiguous(src);
+    let s = as_slice(&src);
+    let taps = kernel.taps();
+    let r = kernel.radius();
+    let inner = interior(dw, w, r);
+    let mut out = vec![0.0f32; dh * dw];
+    for_each_row(&mut out, dw, |yo, drow| {
+        let mut buf = vec![0.0f32; w];
+        for (t, &k) in taps.iter().enumerate() {
+            // Invariant: reflect-101 always maps into 0..h.
+            let sy = Border::Reflect101
+                .index((2 * yo + t) as isize - r as isize, h)
+                .expect("reflect-101 maps inside");
+            crate::convolve::axpy(&mut buf, k, &s[sy * w..(sy + 1) * w]);
+        }
+        for xo in (0..inner.start).chain(inner.end..dw) {
+            let mut acc = 0.0f32;
+            for (t, &k) in taps.iter().enumerate() {
+                acc += k * Border::Reflect101.sample(&buf, (2 * xo + t) as isize - r as isize);
+            }
+            drow[xo] = acc;
+        }
+        if !inner.is_empty() {
+            let first = 2 * inner.start - r;
+            let d = &mut drow[inner.clone()];
+            for (t, &k) in taps.iter().enumerate() {
+                for (o, &v) in d.iter_mut().zip(buf[first + t..].iter().step_by(2)) {
+                    *o += k * v;
+                }
+            }
+        }
+    });
+    plane_from_vec(dh, dw, out)
+}
+
+/// A Gaussian pyramid: level 0 is the input, level `k + 1` is REDUCE of level `k`.
+///
+/// The levels are private and only built by the constructors, so the invariant holds by
+/// construction. Levels are indexed like Itti's scales σ (0-based, spec conventions).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pyramid {
+    levels: Vec<Plane>,
+    kernel: Kernel1d,
+    rule: SizeRule,
+}
+
+impl Pyramid {
+    /// The spec-default pyramid (§1.2): `n_levels` levels (9 for Itti's σ = 0..8) built with
+    /// [`pyr_down`] (OpenCV `buildPyramid` with `maxlevel = n_levels - 1`).
+    ///
+    /// # Panics
+    /// If `n_levels == 0` (a pyramid always has its input as level 0).
+    pub fn gaussian(src: ArrayView2<'_, f32>, n_levels: usize) -> Self {
+        Self::build(
+            src,
+            n_levels,
+            Kernel1d::binomial5(),
+            SizeRule::Ceil,
+            pyr_down,
+        )
+    }
+
+    /// A pyramid whose REDUCE step is [`reduce`] with `kernel` and `rule` (for example the
+    /// 9-tap binomial with [`SizeRule::Floor`] for iNVT-like pyramids).
+    ///
+    /// # Panics
+    /// If `n_levels == 0`.
+    pub fn with_kernel(
+        src: ArrayView2<'_, f32>,
+        n_levels: usize,
+        kernel: &Kernel1d,
+        rule: SizeRule,
+    ) -> Self {
+        Self::build(src, n_levels, kernel.clone(), rule, |p| {
+            reduce(p, kernel, rule)
+        })
+    }
+
+    /// Level `k` (level 0 is the input).
+    ///
+    /// # Panics
+    /// If `k >= self.n_levels()`.
+    pub fn level(&self, k: usize) -> ArrayView2<'_, f32> {
+        assert!(
+            k < self.levels.len(),
+            "pyramid level {k} requested, the pyramid has {} levels",
+            self.levels.len()
+        );
+        self.levels[k].view()
+    }
+
+    /// Number of levels, at least 1.
+    pub fn n_levels(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// All levels, finest first.
+    pub fn levels(&self) -> &[Plane] {
+        &self.levels
+    }
+
+    /// The kernel of the REDUCE step.
+    pub fn kernel(&self) -> &Kernel1d {
+        &self.kernel
+    }
+
+    /// The size rule of the REDUCE step.
+    pub fn size_rule(&self) -> SizeRule {
+        self.rule
+    }
+
+    fn build(
+        src: ArrayView2<'_, f32>,
+        n_levels: usize,
+        kernel: Kernel1d,
+        rule: SizeRule,
+        step: impl Fn(ArrayView2<'_, f32>) -> Plane,
+    ) -> Self {
+        assert!(n_levels >= 1, "a pyramid needs at least one level");
+        let mut levels = Vec::with_capacity(n_levels);
+        levels.push(src.to_owned());
+        for k in 1..n_levels {
+            let next = step(levels[k - 1].view());
+            levels.push(next);
+        }
+        Self {
+            levels,
+            kernel,
+            rule,
+        }
+    }
+}
+
+/// Output columns `xo` (of `dw`) whose taps `2xo - r ..= 2xo + r` all lie inside `0..w`.
+fn interior(dw: usize, w: usize, r: usize) -> Range<usize> {
+    let start = r.div_ceil(2);
+    // Largest xo with 2xo + r <= w - 1.
+    let end = if w > r {
+        ((w - 1 - r) / 2 + 1).min(dw)
+    } else {
+        0
+    };
+    if start < end { start..end } else { 0..0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use ndarray::array;
+
+    use super::*;
+
+    #[test]
+    fn size_rules() {
+        assert_eq!(
+            (0..6)
+                .map(|n| SizeRule::Ceil.reduced(n))
+                .collect::<Vec<_>>(),
+            vec![0, 1, 1, 2, 2, 3]
+        );
+        assert_eq!(
+            (0..6)
+                .map(|n| SizeRule::Floor.reduced(n))
+                .collect::<Vec<_>>(),
+            vec![0, 1, 1, 1, 2, 2]
+        );
+    }
+
+    #[test]
+    fn interior_columns() {
+        assert_eq!(interior(320, 640, 2), 1..319);
+        assert_eq!(interior(3, 5, 2), 1..2);
+        assert!(interior(2, 4, 2).is_empty());
+        assert_eq!(interior(1, 1, 2), 0..0);
+    }
+
+    #[test]
+    fn pyr_down_of_small_images() {
+        // 1x1 reflects onto itself.
+        assert_eq!(pyr_down(array![[5.0f32]].view()), array![[5.0f32]]);
+        // 1x3: [a b c] → columns 0 and 2: (6a + 8b + 2c)/16, (2a + 8b + 6c)/16.
+        let out = pyr_down(array![[16.0f32, 0.0, 0.0]].view());
+        assert_eq!(out, array![[6.0f32, 2.0]]);
+    }
+
+    #[test]
+    fn level_sizes_of_640x480() {
+        let p = Pyramid::gaussian(Plane::zeros((480, 640)).view(), 9);
+        let dims: Vec<_> = p.levels().iter().map(|l| l.dim()).collect();
+        assert_eq!(
+            dims,
+            vec![
+                (480, 640),
+                (240, 320),
+                (120, 160),
+                (60, 80),
+                (30, 40),
+                (15, 20),
+                (8, 10),
+                (4, 5),
+                (2, 3)
+            ]
+        );
+    }
+}
