@@ -53,6 +53,52 @@ pub enum BitDepth {
     Sixteen,
 }
 
+/// A borrowed frame to encode: what the writers take, so callers never clone pixels.
+#[derive(Debug, Clone, Copy)]
+pub enum FrameRef<'a> {
+    /// One intensity plane.
+    Grey(ArrayView2<'a, f32>),
+    /// A colour frame.
+    Rgb(&'a RgbFrame),
+}
+
+impl FrameRef<'_> {
+    /// `(height, width)` in pixels.
+    pub fn dim(&self) -> (usize, usize) {
+        match self {
+            FrameRef::Grey(p) => p.dim(),
+            FrameRef::Rgb(f) => f.dim(),
+        }
+    }
+}
+
+impl<'a> From<&'a Frame> for FrameRef<'a> {
+    fn from(f: &'a Frame) -> Self {
+        match f {
+            Frame::Grey(p) => FrameRef::Grey(p.view()),
+            Frame::Rgb(f) => FrameRef::Rgb(f),
+        }
+    }
+}
+
+impl<'a> From<&'a RgbFrame> for FrameRef<'a> {
+    fn from(f: &'a RgbFrame) -> Self {
+        FrameRef::Rgb(f)
+    }
+}
+
+impl<'a> From<&'a Plane> for FrameRef<'a> {
+    fn from(p: &'a Plane) -> Self {
+        FrameRef::Grey(p.view())
+    }
+}
+
+impl<'a> From<ArrayView2<'a, f32>> for FrameRef<'a> {
+    fn from(p: ArrayView2<'a, f32>) -> Self {
+        FrameRef::Grey(p)
+    }
+}
+
 /// Decodes the image at `path` (format from its content, else its extension).
 ///
 /// # Errors
@@ -85,15 +131,20 @@ pub fn read_image_dim(path: &Path) -> Result<(usize, usize), IoError> {
     Ok((h as usize, w as usize))
 }
 
-/// Writes `frame` to `path` in the format named by the extension (`png`, `tif`/`tiff`,
-/// `pgm`/`ppm`/`pnm`, `jpg`/`jpeg` at quality 95), atomically. A grey frame is written as
-/// grey, a colour frame as RGB. `ppm` with a grey frame writes three equal channels; `pgm` with
-/// a colour frame is an error.
+/// Writes `frame` (a [`Frame`], [`RgbFrame`], [`Plane`] or plane view) to `path` in the format
+/// named by the extension (`png`, `tif`/`tiff`, `pgm`/`ppm`/`pnm`, `jpg`/`jpeg` at quality
+/// 95), atomically. A grey frame is written as grey, a colour frame as RGB; `ppm` with a grey
+/// frame writes three equal channels, `pgm` with a colour frame is an error. Values are scaled
+/// as in the module docs.
 ///
 /// # Errors
 /// [`IoError::Encode`] for an unknown extension, an empty frame, 16-bit JPEG or a colour PGM;
 /// [`IoError::Write`] when the file cannot be written.
-pub fn write_frame(path: &Path, frame: &Frame, depth: BitDepth) -> Result<(), IoError> {
+pub fn write_frame<'a>(
+    path: &Path,
+    frame: impl Into<FrameRef<'a>>,
+    depth: BitDepth,
+) -> Result<(), IoError> {
     let bytes = encode_frame(frame, path, depth)?;
     write_atomic(path, &bytes)
 }
@@ -102,27 +153,37 @@ pub fn write_frame(path: &Path, frame: &Frame, depth: BitDepth) -> Result<(), Io
 ///
 /// # Errors
 /// [`IoError::Encode`] as for [`write_frame`].
-pub fn encode_frame(frame: &Frame, path: &Path, depth: BitDepth) -> Result<Vec<u8>, IoError> {
+pub fn encode_frame<'a>(
+    frame: impl Into<FrameRef<'a>>,
+    path: &Path,
+    depth: BitDepth,
+) -> Result<Vec<u8>, IoError> {
+    encode_frame_ref(frame.into(), path, depth)
+}
+
+fn encode_frame_ref(frame: FrameRef<'_>, path: &Path, depth: BitDepth) -> Result<Vec<u8>, IoError> {
     let kind = OutputKind::from_path(path)?;
-    if frame.width() == 0 || frame.height() == 0 {
+    let (h, w) = frame.dim();
+    if w == 0 || h == 0 {
         return Err(encode_err(path, "image has zero width or height"));
     }
-    let frame_for_kind;
-    let frame = match (kind, frame) {
-        (OutputKind::Pgm, Frame::Rgb(_)) => {
+    if w > u32::MAX as usize || h > u32::MAX as usize {
+        return Err(encode_err(path, "image is too large to encode"));
+    }
+    match (kind, frame) {
+        (OutputKind::Pgm, FrameRef::Rgb(_)) => {
             return Err(encode_err(path, "a pgm file holds grey images only"));
         }
-        (OutputKind::Ppm, Frame::Grey(p)) => {
-            frame_for_kind = Frame::Rgb(RgbFrame::from_grey(p));
-            &frame_for_kind
+        (OutputKind::Ppm, FrameRef::Grey(p)) => {
+            let grey_as_rgb = RgbFrame::from_grey(&p.to_owned());
+            return encode_frame_ref(FrameRef::Rgb(&grey_as_rgb), path, depth);
         }
-        _ => frame,
-    };
-    let img = dynamic_from_frame(frame, depth);
+        _ => {}
+    }
     let mut out = Cursor::new(Vec::new());
     let result = match kind {
-        OutputKind::Png => img.write_to(&mut out, ImageFormat::Png),
-        OutputKind::Tiff => img.write_to(&mut out, ImageFormat::Tiff),
+        OutputKind::Png => dynamic_from_frame(frame, depth).write_to(&mut out, ImageFormat::Png),
+        OutputKind::Tiff => dynamic_from_frame(frame, depth).write_to(&mut out, ImageFormat::Tiff),
         OutputKind::Pgm | OutputKind::Ppm | OutputKind::Pnm => {
             // Binary PGM (P5) / PPM (P6) written directly: the `image` encoder refuses 16-bit
             // samples through `DynamicImage`. Samples are big-endian as Netpbm specifies.
@@ -133,7 +194,7 @@ pub fn encode_frame(frame: &Frame, path: &Path, depth: BitDepth) -> Result<Vec<u
                 return Err(encode_err(path, "jpeg holds 8-bit samples only"));
             }
             let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality);
-            img.write_with_encoder(enc)
+            dynamic_from_frame(frame, depth).write_with_encoder(enc)
         }
     };
     result.map_err(|e| encode_err(path, e.to_string()))?;
@@ -149,7 +210,7 @@ pub fn write_png_plane(
     plane: ArrayView2<'_, f32>,
     depth: BitDepth,
 ) -> Result<(), IoError> {
-    let bytes = encode_png_frame(&Frame::Grey(plane.to_owned()), path, depth)?;
+    let bytes = encode_png(FrameRef::Grey(plane), path, depth)?;
     write_atomic(path, &bytes)
 }
 
@@ -159,7 +220,7 @@ pub fn write_png_plane(
 /// [`IoError::Encode`] for an empty mask, [`IoError::Write`] when writing fails.
 pub fn write_png_mask(path: &Path, mask: ArrayView2<'_, bool>) -> Result<(), IoError> {
     let plane = mask.mapv(|m| if m { 255.0 } else { 0.0 });
-    let bytes = encode_png_frame(&Frame::Grey(plane), path, BitDepth::Eight)?;
+    let bytes = encode_png(FrameRef::Grey(plane.view()), path, BitDepth::Eight)?;
     write_atomic(path, &bytes)
 }
 
@@ -168,7 +229,7 @@ pub fn write_png_mask(path: &Path, mask: ArrayView2<'_, bool>) -> Result<(), IoE
 /// # Errors
 /// [`IoError::Encode`] for an empty frame, [`IoError::Write`] when writing fails.
 pub fn write_png_rgb(path: &Path, frame: &RgbFrame) -> Result<(), IoError> {
-    let bytes = encode_png_frame(&Frame::Rgb(frame.clone()), path, BitDepth::Eight)?;
+    let bytes = encode_png(FrameRef::Rgb(frame), path, BitDepth::Eight)?;
     write_atomic(path, &bytes)
 }
 
@@ -177,13 +238,14 @@ pub fn write_png_rgb(path: &Path, frame: &RgbFrame) -> Result<(), IoError> {
 /// # Errors
 /// [`IoError::Encode`] for an empty frame, [`IoError::Write`] when writing fails.
 pub fn write_jpeg_rgb(path: &Path, frame: &RgbFrame, quality: u8) -> Result<(), IoError> {
-    if frame.dim().0 == 0 || frame.dim().1 == 0 {
+    let (h, w) = frame.dim();
+    if w == 0 || h == 0 {
         return Err(encode_err(path, "image has zero width or height"));
     }
-    let img = dynamic_from_frame(&Frame::Rgb(frame.clone()), BitDepth::Eight);
     let mut out = Cursor::new(Vec::new());
     let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality.clamp(1, 100));
-    img.write_with_encoder(enc)
+    dynamic_from_frame(FrameRef::Rgb(frame), BitDepth::Eight)
+        .write_with_encoder(enc)
         .map_err(|e| encode_err(path, e.to_string()))?;
     write_atomic(path, &out.into_inner())
 }
@@ -193,8 +255,8 @@ pub fn write_jpeg_rgb(path: &Path, frame: &RgbFrame, quality: u8) -> Result<(), 
 /// # Errors
 /// [`IoError::Encode`] naming `<memory>.png` when the frame is empty.
 pub fn encode_png_rgb(frame: &RgbFrame) -> Result<Vec<u8>, IoError> {
-    encode_png_frame(
-        &Frame::Rgb(frame.clone()),
+    encode_png(
+        FrameRef::Rgb(frame),
         Path::new("<memory>.png"),
         BitDepth::Eight,
     )
@@ -291,11 +353,11 @@ impl OutputKind {
     }
 }
 
-fn encode_pnm(frame: &Frame, depth: BitDepth) -> Vec<u8> {
+fn encode_pnm(frame: FrameRef<'_>, depth: BitDepth) -> Vec<u8> {
     let (h, w) = frame.dim();
     let (magic, samples): (&str, Vec<f32>) = match frame {
-        Frame::Grey(p) => ("P5", p.iter().copied().collect()),
-        Frame::Rgb(f) => ("P6", interleave(f, |v| v)),
+        FrameRef::Grey(p) => ("P5", p.iter().copied().collect()),
+        FrameRef::Rgb(f) => ("P6", interleave(f, |v| v)),
     };
     let maxval = match depth {
         BitDepth::Eight => 255,
@@ -324,8 +386,9 @@ fn encode_err(path: &Path, reason: impl Into<String>) -> IoError {
     }
 }
 
-fn encode_png_frame(frame: &Frame, path: &Path, depth: BitDepth) -> Result<Vec<u8>, IoError> {
-    if frame.width() == 0 || frame.height() == 0 {
+fn encode_png(frame: FrameRef<'_>, path: &Path, depth: BitDepth) -> Result<Vec<u8>, IoError> {
+    let (h, w) = frame.dim();
+    if w == 0 || h == 0 {
         return Err(encode_err(path, "image has zero width or height"));
     }
     let mut out = Cursor::new(Vec::new());
@@ -485,32 +548,32 @@ fn to_u16(v: f32) -> u16 {
     (v.clamp(0.0, 255.0) * 257.0).round() as u16
 }
 
-fn dynamic_from_frame(frame: &Frame, depth: BitDepth) -> DynamicImage {
+fn dynamic_from_frame(frame: FrameRef<'_>, depth: BitDepth) -> DynamicImage {
     let (h, w) = frame.dim();
     let (w32, h32) = (w as u32, h as u32);
     match (frame, depth) {
-        (Frame::Grey(p), BitDepth::Eight) => {
+        (FrameRef::Grey(p), BitDepth::Eight) => {
             let raw: Vec<u8> = p.iter().map(|&v| to_u8(v)).collect();
             // Invariant: `raw` holds exactly w·h samples in row-major order.
             DynamicImage::ImageLuma8(
                 ImageBuffer::<Luma<u8>, _>::from_raw(w32, h32, raw).expect("w*h samples"),
             )
         }
-        (Frame::Grey(p), BitDepth::Sixteen) => {
+        (FrameRef::Grey(p), BitDepth::Sixteen) => {
             let raw: Vec<u16> = p.iter().map(|&v| to_u16(v)).collect();
             // Invariant: `raw` holds exactly w·h samples in row-major order.
             DynamicImage::ImageLuma16(
                 ImageBuffer::<Luma<u16>, _>::from_raw(w32, h32, raw).expect("w*h samples"),
             )
         }
-        (Frame::Rgb(f), BitDepth::Eight) => {
+        (FrameRef::Rgb(f), BitDepth::Eight) => {
             let raw = interleave(f, to_u8);
             // Invariant: `raw` holds exactly 3·w·h samples in row-major order.
             DynamicImage::ImageRgb8(
                 ImageBuffer::<Rgb<u8>, _>::from_raw(w32, h32, raw).expect("3*w*h samples"),
             )
         }
-        (Frame::Rgb(f), BitDepth::Sixteen) => {
+        (FrameRef::Rgb(f), BitDepth::Sixteen) => {
             let raw = interleave(f, to_u16);
             // Invariant: `raw` holds exactly 3·w·h samples in row-major order.
             DynamicImage::ImageRgb16(

@@ -32,12 +32,18 @@ mod atomic;
 mod codec;
 mod error;
 mod mot;
+mod sequence;
 
 pub use atomic::write_atomic;
 pub use codec::{
-    BitDepth, DEFAULT_MAX_PIXELS, ReadOptions, decode_frame, encode_frame, encode_png_rgb,
-    read_binary_mask, read_frame, read_image_dim, read_label_mask, write_frame, write_jpeg_rgb,
-    write_png_mask, write_png_plane, write_png_rgb,
+    BitDepth, DEFAULT_MAX_PIXELS, FrameRef, ReadOptions, decode_frame, encode_frame,
+    encode_png_rgb, read_binary_mask, read_frame, read_image_dim, read_label_mask, write_frame,
+    write_jpeg_rgb, write_png_mask, write_png_plane, write_png_rgb,
 };
 pub use error::IoError;
 pub use mot::{mot_to_string, parse_mot, read_mot, write_mot};
+pub use sequence::{
+    IMAGE_EXTENSIONS, MotSequenceWriter, SeqInfo, Sequence, list_frames, natural_cmp,
+    parse_seqinfo, read_seqinfo, read_sequence, seqinfo_to_string, write_mot_sequence,
+    write_seqinfo,
+};
