@@ -1,0 +1,518 @@
+//! The Itti–Koch–Niebur saliency model (Itti, Koch & Niebur 1998, TPAMI 20(11); spec §1.2–
+//! §1.6): Gaussian pyramids, centre–surround feature maps, N(·), across-scale addition,
+//! conspicuity maps and S.
+
+use std::collections::BTreeMap;
+
+use ndarray::{ArrayView2, CowArray, Ix2};
+use rocktrack_core::{Frame, Plane};
+use serde::{Deserialize, Serialize};
+
+use crate::channels;
+use crate::normalize::{NormStats, normalize_in_place};
+use crate::ops::{self, GaborBank};
+use crate::params::{
+    AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, Rescale,
+    SaliencyParams,
+};
+
+/// The feature a centre–surround map measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeatureKind {
+    /// Intensity contrast `I(c, s)`.
+    Intensity,
+    /// Red/green double opponency `RG(c, s)`.
+    RedGreen,
+    /// Blue/yellow double opponency `BY(c, s)`.
+    BlueYellow,
+    /// Orientation contrast `O(c, s, θ)`.
+    Orientation,
+}
+
+/// One raw centre–surround feature map `|A(c) ⊖ B(s)|` at the centre level `c`, before N(·).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureMap {
+    /// What it measures.
+    pub kind: FeatureKind,
+    /// Centre level.
+    pub c: usize,
+    /// Surround level `c + δ`.
+    pub s: usize,
+    /// Orientation in degrees for [`FeatureKind::Orientation`], else `None`.
+    pub theta_deg: Option<f32>,
+    /// The map, at the size of level `c`.
+    pub map: Plane,
+}
+
+/// The map an N(·) call was applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "target", rename_all = "snake_case")]
+pub enum NormTarget {
+    /// A centre–surround feature map.
+    Feature {
+        /// Feature kind.
+        kind: FeatureKind,
+        /// Centre level.
+        c: usize,
+        /// Surround level.
+        s: usize,
+        /// Orientation in degrees (orientation maps only).
+        theta_deg: Option<f32>,
+    },
+    /// The across-scale sum of one orientation at the map level.
+    OrientationSum {
+        /// Orientation in degrees.
+        theta_deg: f32,
+    },
+    /// Ī, at the map level.
+    IntensityConspicuity,
+    /// C̄, at the map level.
+    ColourConspicuity,
+    /// Ō, at the map level.
+    OrientationConspicuity,
+}
+
+impl NormTarget {
+    /// The reference's label for this row: `I`, `RG`, `BY`, `O<θ>`, `O<θ>_sum`, `I_bar`,
+    /// `C_bar`, `O_bar`.
+    pub fn label(&self) -> String {
+        match self {
+            NormTarget::Feature {
+                kind, theta_deg, ..
+            } => match kind {
+                FeatureKind::Intensity => "I".into(),
+                FeatureKind::RedGreen => "RG".into(),
+                FeatureKind::BlueYellow => "BY".into(),
+                FeatureKind::Orientation => format!("O{}", theta_deg.unwrap_or(0.0)),
+            },
+            NormTarget::OrientationSum { theta_deg } => format!("O{theta_deg}_sum"),
+            NormTarget::IntensityConspicuity => "I_bar".into(),
+            NormTarget::ColourConspicuity => "C_bar".into(),
+            NormTarget::OrientationConspicuity => "O_bar".into(),
+        }
+    }
+}
+
+/// One row of the normalisation log.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NormRecord {
+    /// Which map.
+    pub target: NormTarget,
+    /// What N(·) saw and did.
+    pub stats: NormStats,
+}
+
+/// Everything the saliency model produced for one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SaliencyResult {
+    /// The saliency map S at the map level (≥ 0, finite).
+    pub saliency: Plane,
+    /// Intensity conspicuity Ī at the map level (before its final N).
+    pub intensity: Plane,
+    /// Colour conspicuity C̄ (before its final N); `None` for grey input.
+    pub colour: Option<Plane>,
+    /// Orientation conspicuity Ō (before its final N).
+    pub orientation: Plane,
+    /// The raw centre–surround maps (6 intensity, 12 colour, 24 orientation with the
+    /// defaults), when [`SaliencyParams::keep_feature_maps`] is set.
+    pub feature_maps: Option<Vec<FeatureMap>>,
+    /// One row per N(·) call, in evaluation order.
+    pub normalization_log: Vec<NormRecord>,
+    /// The level of S and the conspicuity maps.
+    pub map_level: usize,
+    /// `(height, width)` of every pyramid level, level 0 first.
+    pub level_dims: Vec<(usize, usize)>,
+}
+
+/// Computes the saliency model for one frame.
+///
+/// Grey frames run with the colour channel omitted; S is then the mean of the two remaining
+/// normalised conspicuity maps. For repeated calls prefer [`crate::SaliencyDetector`], which
+/// validates once and builds the orientation filters once.
+///
+/// # Panics
+/// If `params` fails [`SaliencyParams::validate`] (a contract violation: validate user
+/// input first), or if the frame is empty.
+pub fn saliency(frame: &Frame, params: &SaliencyParams) -> SaliencyResult {
+    if let Err(e) = params.validate() {
+        panic!("saliency called with invalid parameters: {e}");
+    }
+    Model::new(params.clone()).run(frame)
+}
+
+/// Validated parameters plus the filters built from them.
+#[derive(Debug, Clone)]
+pub(crate) struct Model {
+    pub(crate) params: SaliencyParams,
+    gabor: GaborBank,
+}
+
+impl Model {
+    /// `params` must be valid.
+    pub(crate) fn new(params: SaliencyParams) -> Self {
+        let gabor = match params.orientation {
+            OrientationFilter::Gabor {
+                period,
+                sigma,
+                size,
+            } => GaborBank::new(period, sigma, size, &params.orientations_deg),
+        };
+        Self { params, gabor }
+    }
+
+    pub(crate) fn run(&self, frame: &Frame) -> SaliencyResult {
+        let p = &self.params;
+        let (h, w) = frame.dim();
+        assert!(h > 0 && w > 0, "saliency of an empty frame");
+        let top = p
+            .centre_levels
+            .iter()
+            .flat_map(|&c| p.deltas.iter().map(move |&d| c + d))
+            .chain(std::iter::once(p.map_level))
+            .max()
+            .unwrap_or(p.map_level);
+
+        let (intensity, opponents) = match frame {
+            Frame::Grey(plane) => (CowArray::from(plane.view()), None),
+            Frame::Rgb(rgb) => {
+                let o = channels::opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
+                (
+                    CowArray::from(o.intensity),
+                    Some((o.red_green, o.blue_yellow)),
+                )
+            }
+        };
+        let (pyr_i, pyr_c) = rayon::join(
+            || Pyr::build(intensity, top),
+            || {
+                opponents.map(|(rg, by)| {
+                    rayon::join(
+                        || Pyr::build(CowArray::from(rg), top),
+                        || Pyr::build(CowArray::from(by), top),
+                    )
+                })
+            },
+        );
+        let level_dims: Vec<(usize, usize)> = (0..=top).map(|l| pyr_i.level(l).dim()).collect();
+        let map_dim = level_dims[p.map_level];
+
+        // Orientation energies at every centre and surround level.
+        let mut o_levels: BTreeMap<usize, Vec<Plane>> = BTreeMap::new();
+        for &c in &p.centre_levels {
+            for l in std::iter::once(c).chain(p.deltas.iter().map(|d| c + d)) {
+                o_levels.entry(l).or_default();
+            }
+        }
+        {
+            let levels: Vec<usize> = o_levels.keys().copied().collect();
+            let energies: Vec<Vec<Plane>> =
+                rayon_map(&levels, |&l| self.gabor.energies(pyr_i.level(l)));
+            for (l, e) in levels.into_iter().zip(energies) {
+                o_levels.insert(l, e);
+            }
+        }
+
+        let ctx = Ctx {
+            params: p,
+            level_dims: &level_dims,
+            map_dim,
+        };
+        let pairs: Vec<(usize, usize)> = p
+            .centre_levels
+            .iter()
+            .flat_map(|&c| p.deltas.iter().map(move |&d| (c, c + d)))
+            .collect();
+
+        // Intensity.
+        let intensity_group = || {
+            let mut g = Group::new(&ctx);
+            for &(c, s) in &pairs {
+                let map = centre_surround(pyr_i.level(c), pyr_i.level(s), 1.0, p.across_scale);
+                g.push(FeatureKind::Intensity, c, s, None, map);
+            }
+            g.finish()
+        };
+        // Colour.
+        let colour_group = || {
+            pyr_c.as_ref().map(|(rg, by)| {
+                let sign = match p.opponency {
+                    Opponency::DoubleOpponent => 1.0,
+                    Opponency::Literal => -1.0,
+                };
+                let mut g = Group::new(&ctx);
+                for &(c, s) in &pairs {
+                    let m_rg = centre_surround(rg.level(c), rg.level(s), sign, p.across_scale);
+                    let m_by = centre_surround(by.level(c), by.level(s), sign, p.across_scale);
+                    g.push(FeatureKind::RedGreen, c, s, None, m_rg);
+                    g.push(FeatureKind::BlueYellow, c, s, None, m_by);
+                }
+                g.finish()
+            })
+        };
+        // Orientation: one group per θ, each normalised again after its across-scale sum.
+        let orientation_group = |t_idx: usize| {
+            let theta = p.orientations_deg[t_idx];
+            let mut g = Group::new(&ctx);
+            for &(c, s) in &pairs {
+                let map = centre_surround(
+                    o_levels[&c][t_idx].view(),
+                    o_levels[&s][t_idx].view(),
+                    1.0,
+                    p.across_scale,
+                );
+                g.push(FeatureKind::Orientation, c, s, Some(theta), map);
+            }
+            let mut out = g.finish();
+            let stats = normalize_in_place(&mut out.sum, &p.normalization);
+            out.log.push(NormRecord {
+                target: NormTarget::OrientationSum { theta_deg: theta },
+                stats,
+            });
+            out
+        };
+
+        let theta_idx: Vec<usize> = (0..self.gabor.len()).collect();
+        let ((gi, gc), go) = rayon::join(
+            || rayon::join(intensity_group, colour_group),
+            || rayon_map(&theta_idx, |&t| orientation_group(t)),
+        );
+
+        let mut log = Vec::new();
+        let mut feature_maps = p.keep_feature_maps.then(Vec::new);
+        let mut absorb = |g: &mut GroupOut| {
+            log.append(&mut g.log);
+            if let Some(f) = feature_maps.as_mut() {
+                f.append(&mut g.maps);
+            }
+        };
+        let mut gi = gi;
+        absorb(&mut gi);
+        let mut gc = gc;
+        if let Some(g) = gc.as_mut() {
+            absorb(g);
+        }
+        let mut go = go;
+        let mut o_bar = Plane::zeros(map_dim);
+        for g in go.iter_mut() {
+            absorb(g);
+            o_bar += &g.sum;
+        }
+
+        let i_bar = gi.sum;
+        let c_bar = gc.map(|g| g.sum);
+        let mut s_map = Plane::zeros(map_dim);
+        let mut n_channels = 0.0f32;
+        let mut add_conspicuity = |m: &Plane, target: NormTarget, log: &mut Vec<NormRecord>| {
+            let mut n = m.clone();
+            let stats = normalize_in_place(&mut n, &p.normalization);
+            log.push(NormRecord { target, stats });
+            s_map += &n;
+            n_channels += 1.0;
+        };
+        add_conspicuity(&i_bar, NormTarget::IntensityConspicuity, &mut log);
+        if let Some(c) = &c_bar {
+            add_conspicuity(c, NormTarget::ColourConspicuity, &mut log);
+        }
+        add_conspicuity(&o_bar, NormTarget::OrientationConspicuity, &mut log);
+        s_map.mapv_inplace(|v| v / n_channels);
+
+        SaliencyResult {
+            saliency: s_map,
+            intensity: i_bar,
+            colour: c_bar,
+            orientation: o_bar,
+            feature_maps,
+            normalization_log: log,
+            map_level: p.map_level,
+            level_dims,
+        }
+    }
+}
+
+/// A Gaussian pyramid whose level 0 may be borrowed.
+struct Pyr<'a> {
+    base: CowArray<'a, f32, Ix2>,
+    levels: Vec<Plane>,
+}
+
+impl<'a> Pyr<'a> {
+    /// Levels `0 ..= top` by repeated REDUCE (spec §1.2).
+    fn build(base: CowArray<'a, f32, Ix2>, top: usize) -> Self {
+        let mut levels: Vec<Plane> = Vec::with_capacity(top);
+        for l in 1..=top {
+            let next = match levels.last() {
+                Some(prev) => ops::pyr_down(prev.view()),
+                None => ops::pyr_down(base.view()),
+            };
+            debug_assert_eq!(levels.len() + 1, l);
+            levels.push(next);
+        }
+        Self { base, levels }
+    }
+
+    fn level(&self, l: usize) -> ArrayView2<'_, f32> {
+        if l == 0 {
+            self.base.view()
+        } else {
+            self.levels[l - 1].view()
+        }
+    }
+}
+
+struct Ctx<'a> {
+    params: &'a SaliencyParams,
+    level_dims: &'a [(usize, usize)],
+    map_dim: (usize, usize),
+}
+
+/// Accumulates the normalised feature maps of one conspicuity group.
+struct Group<'a> {
+    ctx: &'a Ctx<'a>,
+    /// Per centre level, the sum of N(maps) at that level (N-then-reduce order).
+    by_level: BTreeMap<usize, Plane>,
+    /// Sum at the map level (reduce-then-N order).
+    at_map: Plane,
+    log: Vec<NormRecord>,
+    maps: Vec<FeatureMap>,
+}
+
+struct GroupOut {
+    sum: Plane,
+    log: Vec<NormRecord>,
+    maps: Vec<FeatureMap>,
+}
+
+impl<'a> Group<'a> {
+    fn new(ctx: &'a Ctx<'a>) -> Self {
+        Self {
+            ctx,
+            by_level: BTreeMap::new(),
+            at_map: Plane::zeros(ctx.map_dim),
+            log: Vec::new(),
+            maps: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, kind: FeatureKind, c: usize, s: usize, theta_deg: Option<f32>, map: Plane) {
+        let p = self.ctx.params;
+        if p.keep_feature_maps {
+            self.maps.push(FeatureMap {
+                kind,
+                c,
+                s,
+                theta_deg,
+                map: map.clone(),
+            });
+        }
+        let target = NormTarget::Feature {
+            kind,
+            c,
+            s,
+            theta_deg,
+        };
+        match p.order {
+            NormalizationOrder::NThenReduce => {
+                let mut map = map;
+                let stats = normalize_in_place(&mut map, &p.normalization);
+                self.log.push(NormRecord { target, stats });
+                match self.by_level.get_mut(&c) {
+                    Some(acc) => *acc += &map,
+                    None => {
+                        self.by_level.insert(c, map);
+                    }
+                }
+            }
+            NormalizationOrder::ReduceThenN => {
+                let mut m = rescale(map, c, p.map_level, self.ctx.level_dims, p.rescale);
+                let stats = normalize_in_place(&mut m, &p.normalization);
+                self.log.push(NormRecord { target, stats });
+                self.at_map += &m;
+            }
+        }
+    }
+
+    /// Brings the per-level sums to the map level and adds them. REDUCE is linear, so the
+    /// sums of finer levels are carried down level by level (`acc₃ = REDUCE(acc₂) + …`)
+    /// instead of reducing every map separately.
+    fn finish(self) -> GroupOut {
+        let p = self.ctx.params;
+        let mut sum = self.at_map;
+        let mut carry: Option<(usize, Plane)> = None;
+        for (level, plane) in self.by_level {
+            if level < p.map_level && p.rescale == Rescale::Reduce {
+                let merged = match carry.take() {
+                    Some((cl, cp)) => {
+                        let mut down = rescale(cp, cl, level, self.ctx.level_dims, p.rescale);
+                        down += &plane;
+                        down
+                    }
+                    None => plane,
+                };
+                carry = Some((level, merged));
+            } else {
+                sum += &rescale(plane, level, p.map_level, self.ctx.level_dims, p.rescale);
+            }
+        }
+        if let Some((cl, cp)) = carry {
+            sum += &rescale(cp, cl, p.map_level, self.ctx.level_dims, p.rescale);
+        }
+        GroupOut {
+            sum,
+            log: self.log,
+            maps: self.maps,
+        }
+    }
+}
+
+/// `|A(c) − B(s)↑|` (`sign = 1`) or `|A(c) + B(s)↑|` (`sign = −1`, the literal opponency of
+/// Itti 1998 eq. 2–3, where the surround term is `−B`), the surround interpolated onto the
+/// centre grid (spec §1.4).
+fn centre_surround(
+    centre: ArrayView2<'_, f32>,
+    surround: ArrayView2<'_, f32>,
+    sign: f32,
+    interp: AcrossScaleInterpolation,
+) -> Plane {
+    let mut out = centre.to_owned();
+    if sign > 0.0 {
+        ops::resize_apply(surround, &mut out, interp, |c, s| (c - s).abs());
+    } else {
+        ops::resize_apply(surround, &mut out, interp, |c, s| (c + s).abs());
+    }
+    out
+}
+
+/// Moves a map from level `from` to level `to` (spec §1.6): REDUCE steps when going coarser
+/// with [`Rescale::Reduce`], one bilinear resize otherwise.
+fn rescale(
+    map: Plane,
+    from: usize,
+    to: usize,
+    level_dims: &[(usize, usize)],
+    method: Rescale,
+) -> Plane {
+    if from == to {
+        return map;
+    }
+    if from < to && method == Rescale::Reduce {
+        let mut m = map;
+        for _ in from..to {
+            m = ops::pyr_down(m.view());
+        }
+        m
+    } else {
+        ops::resize(
+            map.view(),
+            level_dims[to],
+            AcrossScaleInterpolation::Bilinear,
+        )
+    }
+}
+
+/// Order-preserving parallel map (results in input order, so outputs never depend on the
+/// thread count).
+fn rayon_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&T) -> U + Sync + Send) -> Vec<U> {
+    use rayon::prelude::*;
+    items.par_iter().map(f).collect()
+}

@@ -1,0 +1,384 @@
+//! Private image primitives tuned for the saliency hot path: REDUCE, half-pixel resize, the
+//! fused across-scale difference and a separable quadrature-Gabor bank.
+//!
+//! Each reproduces an OpenCV operation to float32 rounding (spec §1.2–§1.4); the parity
+//! tests against `rocktrack-pyramid` and the OpenCV references live in the test suite.
+
+use ndarray::{Array2, ArrayView2};
+use rocktrack_core::Plane;
+
+use crate::params::AcrossScaleInterpolation;
+
+/// Reflect-101 index (`… 2 1 | 0 1 2 … n−1 | n−2 …`), repeated as often as needed; a
+/// 1-pixel axis reflects onto itself.
+pub(crate) fn reflect101(i: isize, n: usize) -> usize {
+    if n == 1 {
+        return 0;
+    }
+    let period = 2 * (n as isize - 1);
+    let m = i.rem_euclid(period);
+    if m >= n as isize {
+        (period - m) as usize
+    } else {
+        m as usize
+    }
+}
+
+/// One REDUCE step (OpenCV `pyrDown`): `[1 4 6 4 1]/16` in y then x, reflect-101, even
+/// samples kept, output `⌈h/2⌉ × ⌈w/2⌉`.
+pub(crate) fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
+    let (h, w) = src.dim();
+    let (oh, ow) = (h.div_ceil(2), w.div_ceil(2));
+    let mut out = Array2::<f32>::zeros((oh, ow));
+    // Column indices of the 5 taps of every output column, reflected once.
+    let col_idx: Vec<[usize; 5]> = (0..ow)
+        .map(|j| {
+            let c = 2 * j as isize;
+            [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, w))
+        })
+        .collect();
+    let mut row = vec![0.0f32; w];
+    for i in 0..oh {
+        let c = 2 * i as isize;
+        let r = [-2, -1, 0, 1, 2].map(|d| src.row(reflect101(c + d, h)));
+        // Vertical pass over the full width; slices let the loop vectorise when contiguous.
+        match (
+            r[0].as_slice(),
+            r[1].as_slice(),
+            r[2].as_slice(),
+            r[3].as_slice(),
+            r[4].as_slice(),
+        ) {
+            (Some(a), Some(b), Some(m), Some(d), Some(e)) => {
+                for x in 0..w {
+                    row[x] = ((a[x] + e[x]) + 4.0 * (b[x] + d[x]) + 6.0 * m[x]) * (1.0 / 16.0);
+                }
+            }
+            _ => {
+                for (x, v) in row.iter_mut().enumerate() {
+                    *v = ((r[0][x] + r[4][x]) + 4.0 * (r[1][x] + r[3][x]) + 6.0 * r[2][x])
+                        * (1.0 / 16.0);
+                }
+            }
+        }
+        let mut out_row = out.row_mut(i);
+        for (j, idx) in col_idx.iter().enumerate() {
+            out_row[j] = ((row[idx[0]] + row[idx[4]])
+                + 4.0 * (row[idx[1]] + row[idx[3]])
+                + 6.0 * row[idx[2]])
+                * (1.0 / 16.0);
+        }
+    }
+    out
+}
+
+/// Sampling table of one axis: for each output index, two source indices and the weight of
+/// the second (bilinear), or one index with weight 0 (nearest).
+pub(crate) struct AxisMap {
+    idx0: Vec<usize>,
+    idx1: Vec<usize>,
+    frac: Vec<f32>,
+}
+
+impl AxisMap {
+    /// OpenCV `INTER_LINEAR` (`src = (dst + 0.5)·in/out − 0.5`, clamped) or `INTER_NEAREST`
+    /// (`src = floor(dst·in/out)`).
+    pub(crate) fn new(n_in: usize, n_out: usize, interp: AcrossScaleInterpolation) -> Self {
+        let scale = n_in as f64 / n_out as f64;
+        let mut idx0 = Vec::with_capacity(n_out);
+        let mut idx1 = Vec::with_capacity(n_out);
+        let mut frac = Vec::with_capacity(n_out);
+        for d in 0..n_out {
+            match interp {
+                AcrossScaleInterpolation::Bilinear => {
+                    let s = (d as f64 + 0.5) * scale - 0.5;
+                    let (i0, f) = if s <= 0.0 {
+                        (0, 0.0)
+                    } else {
+                        let i0 = s.floor() as usize;
+                        if i0 >= n_in - 1 {
+                            (n_in - 1, 0.0)
+                        } else {
+                            (i0, s - i0 as f64)
+                        }
+                    };
+                    idx0.push(i0);
+                    idx1.push((i0 + 1).min(n_in - 1));
+                    frac.push(f as f32);
+                }
+                AcrossScaleInterpolation::Nearest => {
+                    let i0 = ((d as f64 * scale).floor() as usize).min(n_in - 1);
+                    idx0.push(i0);
+                    idx1.push(i0);
+                    frac.push(0.0);
+                }
+            }
+        }
+        Self { idx0, idx1, frac }
+    }
+}
+
+/// Resizes `src` to `(h, w)` with OpenCV's `INTER_LINEAR` or `INTER_NEAREST` rule.
+pub(crate) fn resize(
+    src: ArrayView2<'_, f32>,
+    (h, w): (usize, usize),
+    interp: AcrossScaleInterpolation,
+) -> Plane {
+    let mut out = Array2::<f32>::zeros((h, w));
+    resize_apply(src, &mut out, interp, |_, v| v);
+    out
+}
+
+/// `out[y, x] = f(out[y, x], resized_src[y, x])`: resizing fused with a pointwise operation so
+/// that the across-scale difference needs no intermediate plane.
+pub(crate) fn resize_apply(
+    src: ArrayView2<'_, f32>,
+    out: &mut Plane,
+    interp: AcrossScaleInterpolation,
+    f: impl Fn(f32, f32) -> f32,
+) {
+    let (h, w) = out.dim();
+    let (sh, sw) = src.dim();
+    let xm = AxisMap::new(sw, w, interp);
+    let ym = AxisMap::new(sh, h, interp);
+    let mut tmp0 = vec![0.0f32; w];
+    let mut tmp1 = vec![0.0f32; w];
+    for y in 0..h {
+        let r0 = src.row(ym.idx0[y]);
+        let r1 = src.row(ym.idx1[y]);
+        let fy = ym.frac[y];
+        for x in 0..w {
+            let (a, b, fx) = (xm.idx0[x], xm.idx1[x], xm.frac[x]);
+            tmp0[x] = r0[a] + (r0[b] - r0[a]) * fx;
+            tmp1[x] = r1[a] + (r1[b] - r1[a]) * fx;
+        }
+        let mut orow = out.row_mut(y);
+        for x in 0..w {
+            let v = tmp0[x] + (tmp1[x] - tmp0[x]) * fy;
+            orow[x] = f(orow[x], v);
+        }
+    }
+}
+
+/// A bank of quadrature Gabor pairs (spec §1.3 realisation 2), one per orientation, applied
+/// separably.
+///
+/// The 2-D kernel `E(x, y)·cos(2πu/T + φ)`, `u = y cosθ − x sinθ`, is the real (φ = 0) or
+/// negated imaginary (φ = 90°) part of `g(y)e^{iαy cosθ} · g(x)e^{−iαx sinθ}` with `α = 2π/T`:
+/// a separable complex kernel. Zero-meaning the even kernel subtracts `μ·box(src)`; the odd
+/// kernel has zero mean exactly. Both are then divided by their L2 norms, so the responses
+/// equal a direct 2-D correlation with the normalised kernels up to float rounding, at a
+/// quarter to a third of the cost.
+#[derive(Debug, Clone)]
+pub(crate) struct GaborBank {
+    half: usize,
+    /// Real envelope `g(d)`, `d = −half ..= half` (the box filter shares its support).
+    orients: Vec<GaborOrient>,
+}
+
+#[derive(Debug, Clone)]
+struct GaborOrient {
+    /// Horizontal complex kernel `b(dx)`; `im` is `None` when it is real.
+    hx_re: Vec<f32>,
+    hx_im: Option<Vec<f32>>,
+    /// Vertical complex kernel `a(dy)`.
+    vy_re: Vec<f32>,
+    vy_im: Option<Vec<f32>>,
+    /// Mean of the un-normalised even kernel.
+    even_mean: f32,
+    /// 1 / L2 norm of the zero-mean even and odd kernels.
+    even_inv_norm: f32,
+    odd_inv_norm: f32,
+}
+
+impl GaborBank {
+    /// Builds the bank; `size` is odd, `period` and `sigma` positive (checked by
+    /// [`crate::SaliencyParams::validate`]).
+    pub(crate) fn new(period: f32, sigma: f32, size: usize, thetas_deg: &[f32]) -> Self {
+        let half = size / 2;
+        let n = size;
+        let sigma = f64::from(sigma);
+        let alpha = 2.0 * std::f64::consts::PI / f64::from(period);
+        let g: Vec<f64> = (0..n)
+            .map(|k| {
+                let d = k as f64 - half as f64;
+                (-(d * d) / (2.0 * sigma * sigma)).exp()
+            })
+            .collect();
+        let orients = thetas_deg
+            .iter()
+            .map(|&theta| {
+                let t = f64::from(theta).to_radians();
+                let (s, c) = t.sin_cos();
+                // Exact 2-D kernel statistics in f64, as the reference builds them.
+                let mut sum_e = 0.0;
+                let mut sum_o = 0.0;
+                let mut sq_e = 0.0;
+                let mut sq_o = 0.0;
+                for i in 0..n {
+                    for j in 0..n {
+                        let (y, x) = (i as f64 - half as f64, j as f64 - half as f64);
+                        let u = y * c - x * s;
+                        let env = g[i] * g[j];
+                        let e = env * (alpha * u).cos();
+                        let o = -env * (alpha * u).sin();
+                        sum_e += e;
+                        sum_o += o;
+                        sq_e += e * e;
+                        sq_o += o * o;
+                    }
+                }
+                let nn = (n * n) as f64;
+                let mean_e = sum_e / nn;
+                let mean_o = sum_o / nn;
+                let norm_e = (sq_e - nn * mean_e * mean_e).max(0.0).sqrt();
+                let norm_o = (sq_o - nn * mean_o * mean_o).max(0.0).sqrt();
+                let is_zero = |v: &[f64]| v.iter().all(|x| x.abs() < 1e-12);
+                let hx_re: Vec<f64> = (0..n)
+                    .map(|j| g[j] * (-alpha * (j as f64 - half as f64) * s).cos())
+                    .collect();
+                let hx_im: Vec<f64> = (0..n)
+                    .map(|j| g[j] * (-alpha * (j as f64 - half as f64) * s).sin())
+                    .collect();
+                let vy_re: Vec<f64> = (0..n)
+                    .map(|i| g[i] * (alpha * (i as f64 - half as f64) * c).cos())
+                    .collect();
+                let vy_im: Vec<f64> = (0..n)
+                    .map(|i| g[i] * (alpha * (i as f64 - half as f64) * c).sin())
+                    .collect();
+                let to32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+                GaborOrient {
+                    hx_im: (!is_zero(&hx_im)).then(|| to32(&hx_im)),
+                    hx_re: to32(&hx_re),
+                    vy_im: (!is_zero(&vy_im)).then(|| to32(&vy_im)),
+                    vy_re: to32(&vy_re),
+                    even_mean: mean_e as f32,
+                    even_inv_norm: if norm_e > 0.0 {
+                        (1.0 / norm_e) as f32
+                    } else {
+                        0.0
+                    },
+                    odd_inv_norm: if norm_o > 0.0 {
+                        (1.0 / norm_o) as f32
+                    } else {
+                        0.0
+                    },
+                }
+            })
+            .collect();
+        Self { half, orients }
+    }
+
+    /// Number of orientations.
+    pub(crate) fn len(&self) -> usize {
+        self.orients.len()
+    }
+
+    /// Orientation energy `|even| + |odd|` of `src` for every orientation of the bank,
+    /// reflect-101 borders.
+    pub(crate) fn energies(&self, src: ArrayView2<'_, f32>) -> Vec<Plane> {
+        let (h, w) = src.dim();
+        let r = self.half;
+        let n = 2 * r + 1;
+        let (ph, pw) = (h + 2 * r, w + 2 * r);
+        // Reflect-101 padded copy, row-major.
+        let mut pad = vec![0.0f32; ph * pw];
+        for py in 0..ph {
+            let sy = reflect101(py as isize - r as isize, h);
+            let srow = src.row(sy);
+            for px in 0..pw {
+                pad[py * pw + px] = srow[reflect101(px as isize - r as isize, w)];
+            }
+        }
+        // 9×9 (n×n) box sums for the even kernel's mean term: horizontal then vertical.
+        let mut box_h = vec![0.0f32; ph * w];
+        for py in 0..ph {
+            let prow = &pad[py * pw..(py + 1) * pw];
+            let brow = &mut box_h[py * w..(py + 1) * w];
+            for k in 0..n {
+                let seg = &prow[k..k + w];
+                for (b, &v) in brow.iter_mut().zip(seg) {
+                    *b += v;
+                }
+            }
+        }
+        let mut boxs = vec![0.0f32; h * w];
+        for y in 0..h {
+            let orow = &mut boxs[y * w..(y + 1) * w];
+            for k in 0..n {
+                let seg = &box_h[(y + k) * w..(y + k + 1) * w];
+                for (o, &v) in orow.iter_mut().zip(seg) {
+                    *o += v;
+                }
+            }
+        }
+        let mut hre = vec![0.0f32; ph * w];
+        let mut him = vec![0.0f32; ph * w];
+        let mut zre = vec![0.0f32; w];
+        let mut zim = vec![0.0f32; w];
+        let mut out = Vec::with_capacity(self.orients.len());
+        for o in &self.orients {
+            // Horizontal complex pass over every padded row.
+            hre.iter_mut().for_each(|v| *v = 0.0);
+            him.iter_mut().for_each(|v| *v = 0.0);
+            for py in 0..ph {
+                let prow = &pad[py * pw..(py + 1) * pw];
+                let rrow = &mut hre[py * w..(py + 1) * w];
+                for (k, &kr) in o.hx_re.iter().enumerate() {
+                    let seg = &prow[k..k + w];
+                    for (a, &v) in rrow.iter_mut().zip(seg) {
+                        *a += kr * v;
+                    }
+                }
+                if let Some(hx_im) = &o.hx_im {
+                    let irow = &mut him[py * w..(py + 1) * w];
+                    for (k, &ki) in hx_im.iter().enumerate() {
+                        let seg = &prow[k..k + w];
+                        for (a, &v) in irow.iter_mut().zip(seg) {
+                            *a += ki * v;
+                        }
+                    }
+                }
+            }
+            let mut plane = Array2::<f32>::zeros((h, w));
+            for y in 0..h {
+                zre.iter_mut().for_each(|v| *v = 0.0);
+                zim.iter_mut().for_each(|v| *v = 0.0);
+                for k in 0..n {
+                    let hr = &hre[(y + k) * w..(y + k + 1) * w];
+                    let ar = o.vy_re[k];
+                    for x in 0..w {
+                        zre[x] += ar * hr[x];
+                    }
+                    if o.hx_im.is_some() {
+                        let hi = &him[(y + k) * w..(y + k + 1) * w];
+                        for x in 0..w {
+                            zim[x] += ar * hi[x];
+                        }
+                        if let Some(vy_im) = &o.vy_im {
+                            let ai = vy_im[k];
+                            for x in 0..w {
+                                zre[x] -= ai * hi[x];
+                                zim[x] += ai * hr[x];
+                            }
+                        }
+                    } else if let Some(vy_im) = &o.vy_im {
+                        let ai = vy_im[k];
+                        for x in 0..w {
+                            zim[x] += ai * hr[x];
+                        }
+                    }
+                }
+                let brow = &boxs[y * w..(y + 1) * w];
+                let mut orow = plane.row_mut(y);
+                for x in 0..w {
+                    let even = (zre[x] - o.even_mean * brow[x]) * o.even_inv_norm;
+                    let odd = zim[x] * o.odd_inv_norm;
+                    orow[x] = even.abs() + odd.abs();
+                }
+            }
+            out.push(plane);
+        }
+        out
+    }
+}

@@ -1,0 +1,235 @@
+//! From the saliency map to regions of interest (spec §1.7): upsample S to the frame, quantise
+//! to 8 bits, Otsu's level (Otsu 1979, OpenCV semantics of spec §1.8), foreground `> t*`,
+//! connected blobs → [`Detection`]s. Also the grey closing of the authors' port (spec §4).
+
+use ndarray::{Array2, ArrayView2};
+use rocktrack_core::{Detection, Mask, Plane, Point};
+use rocktrack_segment::{Connectivity, Histogram, label_runs, otsu_level, u8_from_plane_minmax};
+
+use crate::ops;
+use crate::params::{CentroidRule, Quantization, RoiConnectivity, RoiParams};
+
+/// ROIs of one frame and the decision values that produced them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rois {
+    /// The quantised, frame-size saliency map that was thresholded.
+    pub u8_map: Array2<u8>,
+    /// Otsu's level `t*`; foreground is `u8_map > level`. 0 for a flat map.
+    pub level: u8,
+    /// Foreground mask (`u8_map > level`, empty for a flat map), frame size.
+    pub mask: Mask,
+    /// One detection per connected blob of `mask`, in raster order of the blobs' first
+    /// pixels: box, centroid ([`RoiParams::centroid`]) and pixel area.
+    pub detections: Vec<Detection>,
+}
+
+/// Extracts the ROIs of a saliency map `saliency` (any level) for a frame of
+/// `frame_dim = (height, width)`.
+///
+/// A flat map (or one whose quantisation is constant) yields no ROI, never NaN: the Otsu
+/// guard of spec §1.8 (max = min → empty mask).
+///
+/// # Panics
+/// If `saliency` or `frame_dim` is empty, or `params.closing_size` is even (validated by
+/// [`crate::SaliencyParams::validate`]).
+pub fn extract_rois(
+    saliency: ArrayView2<'_, f32>,
+    frame_dim: (usize, usize),
+    params: &RoiParams,
+) -> Rois {
+    assert!(
+        !saliency.is_empty() && frame_dim.0 > 0 && frame_dim.1 > 0,
+        "extract_rois needs a non-empty map and frame"
+    );
+    let mut up = if saliency.dim() == frame_dim {
+        saliency.to_owned()
+    } else {
+        ops::resize(saliency, frame_dim, params.upsample)
+    };
+    if let Some(size) = params.closing_size {
+        up = grey_closing(up.view(), size);
+    }
+    let u8_map = match params.quantization {
+        Quantization::MinMax => u8_from_plane_minmax(up.view()),
+        Quantization::Scale255 => up.map(|&v| round_half_even_u8(255.0 * f64::from(v))),
+    };
+    let hist = Histogram::from_u8(u8_map.view());
+    let flat = hist.min_level() == hist.max_level();
+    let level = if flat { 0 } else { otsu_level(&hist) };
+    let mask = if flat {
+        Mask::from_elem(frame_dim, false)
+    } else {
+        u8_map.map(|&v| v > level)
+    };
+    let conn = match params.connectivity {
+        RoiConnectivity::Four => Connectivity::Four,
+        RoiConnectivity::Eight => Connectivity::Eight,
+    };
+    let detections = label_runs(mask.view(), conn)
+        .blobs
+        .iter()
+        .map(|b| {
+            let mut d = b.to_detection();
+            if params.centroid == CentroidRule::BBoxCentre {
+                d.centroid = Point::new(
+                    b.bbox.x + (b.bbox.width - 1.0) / 2.0,
+                    b.bbox.y + (b.bbox.height - 1.0) / 2.0,
+                );
+            }
+            d
+        })
+        .collect();
+    Rois {
+        u8_map,
+        level,
+        mask,
+        detections,
+    }
+}
+
+/// The elliptical structuring element of OpenCV `getStructuringElement(MORPH_ELLIPSE,
+/// size × size)`: for each row offset `dy`, the half-width `dx = round(r·√(1 − dy²/r²))`
+/// (`r = size/2`), as a list of `(dy, dx)`.
+pub fn ellipse_half_widths(size: usize) -> Vec<(isize, usize)> {
+    let r = (size / 2) as isize;
+    let c = (size / 2) as f64;
+    let inv_r2 = if r > 0 { 1.0 / (r * r) as f64 } else { 0.0 };
+    (-r..=r)
+        .map(|dy| {
+            let dx = (c * (((r * r - dy * dy) as f64) * inv_r2).sqrt()).round_ties_even();
+            (dy, dx as usize)
+        })
+        .collect()
+}
+
+/// Grey dilation (`max`) of `src` over the elliptical element of side `size`; pixels outside
+/// the image are ignored (OpenCV's default border for dilation).
+///
+/// # Panics
+/// If `size` is even.
+pub fn grey_dilate(src: ArrayView2<'_, f32>, size: usize) -> Plane {
+    morph(src, size, f32::max, f32::NEG_INFINITY)
+}
+
+/// Grey erosion (`min`) of `src` over the elliptical element of side `size`; pixels outside
+/// the image are ignored (OpenCV's default border for erosion).
+///
+/// # Panics
+/// If `size` is even.
+pub fn grey_erode(src: ArrayView2<'_, f32>, size: usize) -> Plane {
+    morph(src, size, f32::min, f32::INFINITY)
+}
+
+/// Grey closing: dilation then erosion with the same elliptical element (spec §1.7 step 4).
+///
+/// # Panics
+/// If `size` is even.
+pub fn grey_closing(src: ArrayView2<'_, f32>, size: usize) -> Plane {
+    grey_erode(grey_dilate(src, size).view(), size)
+}
+
+/// `round(v)` half to even, saturated to `0 ..= 255` (OpenCV `saturate_cast<uchar>`); NaN → 0.
+fn round_half_even_u8(v: f64) -> u8 {
+    if v.is_nan() {
+        0
+    } else {
+        v.round_ties_even().clamp(0.0, 255.0) as u8
+    }
+}
+
+/// Flat morphology over an element given by row half-widths: one horizontal running
+/// extremum per distinct half-width, then the extremum over the element's rows.
+fn morph(src: ArrayView2<'_, f32>, size: usize, op: fn(f32, f32) -> f32, id: f32) -> Plane {
+    assert!(
+        size % 2 == 1,
+        "structuring element side must be odd, got {size}"
+    );
+    let (h, w) = src.dim();
+    let rows = ellipse_half_widths(size);
+    let mut widths: Vec<usize> = rows.iter().map(|&(_, dx)| dx).collect();
+    widths.sort_unstable();
+    widths.dedup();
+    // horiz[k][y, x] = op over src[y, x − d ..= x + d] (clipped), d = widths[k].
+    let horiz: Vec<Plane> = widths
+        .iter()
+        .map(|&d| {
+            let mut out = Array2::from_elem((h, w), id);
+            for y in 0..h {
+                let row = src.row(y);
+                let mut orow = out.row_mut(y);
+                for x in 0..w {
+                    let lo = x.saturating_sub(d);
+                    let hi = (x + d).min(w - 1);
+                    let mut acc = id;
+                    for xx in lo..=hi {
+                        acc = op(acc, row[xx]);
+                    }
+                    orow[x] = acc;
+                }
+            }
+            out
+        })
+        .collect();
+    let mut out = Array2::from_elem((h, w), id);
+    for &(dy, dx) in &rows {
+        // Invariant: every half-width of `rows` is in `widths`.
+        let k = widths.binary_search(&dx).expect("half-width present");
+        let hp = &horiz[k];
+        for y in 0..h {
+            let sy = y as isize + dy;
+            if sy < 0 || sy >= h as isize {
+                continue;
+            }
+            let srow = hp.row(sy as usize);
+            let mut orow = out.row_mut(y);
+            for x in 0..w {
+                orow[x] = op(orow[x], srow[x]);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ellipse_matches_opencv_19() {
+        // Row widths 2·round(√(81 − dy²)) + 1 of OpenCV's 19×19 MORPH_ELLIPSE, top to bottom.
+        let widths: Vec<usize> = ellipse_half_widths(19)
+            .iter()
+            .map(|&(_, dx)| 2 * dx + 1)
+            .collect();
+        assert_eq!(
+            widths,
+            [
+                1, 9, 13, 15, 15, 17, 17, 19, 19, 19, 19, 19, 17, 17, 15, 15, 13, 9, 1
+            ]
+        );
+    }
+
+    #[test]
+    fn closing_fills_a_one_pixel_pit() {
+        let mut p = Plane::from_elem((7, 7), 5.0);
+        p[[3, 3]] = 0.0;
+        let c = grey_closing(p.view(), 3);
+        assert!(c.iter().all(|v| *v == 5.0));
+        let d = grey_dilate(p.view(), 3);
+        assert_eq!(d[[3, 3]], 5.0);
+        let e = grey_erode(p.view(), 3);
+        assert_eq!(
+            (e[[3, 3]], e[[2, 3]], e[[2, 2]], e[[0, 0]]),
+            (0.0, 0.0, 5.0, 5.0)
+        );
+    }
+
+    #[test]
+    fn flat_map_gives_no_roi() {
+        let s = Plane::from_elem((4, 5), 2.5);
+        let r = extract_rois(s.view(), (16, 20), &RoiParams::default());
+        assert!(r.detections.is_empty());
+        assert!(r.mask.iter().all(|m| !m));
+        assert_eq!(r.level, 0);
+    }
+}
