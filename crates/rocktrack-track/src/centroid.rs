@@ -9,7 +9,7 @@
 use rocktrack_core::{Detection, Point, TrackId};
 use serde::{Deserialize, Serialize};
 
-use crate::engine::{Engine, Entry, Rule};
+use crate::engine::{Engine, Entry, Rule, euclidean};
 use crate::{Gate, TrackError, Tracker};
 
 /// How the detections of frame t are associated with the tracks of frame t−1.
@@ -192,7 +192,7 @@ impl Tracker for CentroidTracker {
         let gate = self.gate_px;
         let params = self.params;
         let cost = |det: &Detection, e: &Entry| {
-            let dist = point_of(&params, det).distance(&e.point);
+            let dist = euclidean(point_of(&params, det), e.point);
             if dist.is_nan() || dist > gate {
                 return None;
             }

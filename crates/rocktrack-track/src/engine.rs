@@ -408,3 +408,14 @@ fn optimal(s: &mut Scratch, n_cur: usize, n_cands: usize, out: &mut [Option<usiz
         out[s.rows[r]] = Some(s.cols[k]);
     }
 }
+
+/// Euclidean distance `√(dx² + dy²)`.
+///
+/// Used instead of [`Point::distance`] (`f64::hypot`, which guards against overflow at a few
+/// times the cost): the pairwise distance is the inner loop of every rule. Coordinates are
+/// pixels, far from overflow; the two differ by at most an ulp or so.
+#[inline]
+pub(crate) fn euclidean(a: Point, b: Point) -> f64 {
+    let (dx, dy) = (a.x - b.x, a.y - b.y);
+    (dx * dx + dy * dy).sqrt()
+}

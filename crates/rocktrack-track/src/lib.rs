@@ -31,12 +31,14 @@
 //! ```
 
 mod centroid;
+mod config;
 mod engine;
 mod error;
 mod gate;
 mod shape;
 
 pub use centroid::{AreaMeasure, CentroidAssignment, CentroidParams, CentroidTracker, TrackPoint};
+pub use config::TrackerParams;
 pub use error::TrackError;
 pub use gate::Gate;
 pub use shape::{ShapeAssignment, ShapeParams, ShapeTracker};

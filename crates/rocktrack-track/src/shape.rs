@@ -130,7 +130,7 @@ impl Tracker for ShapeTracker {
                 return None;
             };
             if gate.is_finite() {
-                let dist = det.centroid.distance(&e.point);
+                let dist = crate::engine::euclidean(det.centroid, e.point);
                 if dist.is_nan() || dist > gate {
                     return None;
                 }

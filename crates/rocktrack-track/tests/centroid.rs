@@ -515,3 +515,32 @@ fn params_from_toml() {
         CentroidParams::authors_port()
     );
 }
+
+#[test]
+fn state_stays_bounded_over_long_sequences() {
+    // 20,000 frames of 0–5 detections at pseudo-random positions: tracks are born and die
+    // constantly, yet the remembered state never exceeds the last frames' detections.
+    let mut seed = 7u64;
+    let mut rand = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+        (seed >> 33) as f64 / (1u64 << 31) as f64
+    };
+    for max_missed in [0usize, 3] {
+        let mut tr = tracker(CentroidParams {
+            max_missed,
+            fallback_t2: true,
+            ..CentroidParams::default()
+        });
+        for _ in 0..20_000 {
+            let n = (rand() * 6.0) as usize;
+            let frame: Vec<Detection> =
+                (0..n).map(|_| pt(rand() * 640.0, rand() * 480.0)).collect();
+            let out = tr.update(frame);
+            assert!(tr.n_live() <= 5 * (max_missed + 1));
+            if max_missed == 0 {
+                assert_eq!(tr.n_live(), out.len());
+            }
+        }
+        assert!(tr.n_issued() > 10_000, "most detections start new tracks");
+    }
+}

@@ -327,7 +327,11 @@ proptest! {
             .map(|c| {
                 prev_d
                     .iter()
-                    .map(|p| Some(c.centroid.distance(&p.centroid)).filter(|&d| d <= gate))
+                    .map(|p| {
+                        // The tracker's formula (√(dx² + dy²)), so gate decisions agree to the bit.
+                        let (dx, dy) = (c.centroid.x - p.centroid.x, c.centroid.y - p.centroid.y);
+                        Some((dx * dx + dy * dy).sqrt()).filter(|&d| d <= gate)
+                    })
                     .collect()
             })
             .collect();
