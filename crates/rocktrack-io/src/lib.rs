@@ -29,12 +29,18 @@
 //! ```
 
 mod atomic;
+mod coco;
 mod codec;
 mod error;
 mod mot;
 mod sequence;
+mod yolo;
 
 pub use atomic::write_atomic;
+pub use coco::{
+    CategoryFilter, CocoBox, CocoCategory, CocoDataset, CocoImage, coco_to_string, parse_coco,
+    read_coco, write_coco,
+};
 pub use codec::{
     BitDepth, DEFAULT_MAX_PIXELS, FrameRef, ReadOptions, decode_frame, encode_frame,
     encode_png_rgb, read_binary_mask, read_frame, read_image_dim, read_label_mask, write_frame,
@@ -46,4 +52,8 @@ pub use sequence::{
     IMAGE_EXTENSIONS, MotSequenceWriter, SeqInfo, Sequence, list_frames, natural_cmp,
     parse_seqinfo, read_seqinfo, read_sequence, seqinfo_to_string, write_mot_sequence,
     write_seqinfo,
+};
+pub use yolo::{
+    YoloBox, YoloImage, YoloShape, parse_yolo, read_yolo, read_yolo_dataset, write_yolo,
+    yolo_to_string,
 };
