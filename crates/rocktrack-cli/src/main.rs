@@ -1,5 +1,324 @@
-//! The `rocktrack` command line (work in progress).
+//! The `rocktrack` command line: detect, track, evaluate, draw saliency maps, render overlays,
+//! synthesise sequences and run experiments. See `rocktrack --help`.
+//!
+//! Exit codes: 0 success, 2 bad input or usage, 1 internal error. Every output file is written
+//! atomically (temporary file, then rename), so a failed run leaves no partial output.
 
-fn main() {
-    println!("rocktrack: not yet implemented");
+mod commands;
+mod evaluate;
+mod output;
+
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use std::path::PathBuf;
+
+/// Examples shown by `rocktrack --help`.
+const EXAMPLES: &str = "\
+Examples:
+  rocktrack synth --preset lab --frames 30 -o lab30
+  rocktrack track --pipeline saliency lab30 -o lab30/pred.txt
+  rocktrack eval --gt lab30/gt/gt.txt --pred lab30/pred.txt
+  rocktrack saliency lab30/img1/000001.png -o figs
+  rocktrack render --pred lab30/pred.txt lab30 -o overlay
+  rocktrack experiment configs/paper --report target/reproduce";
+
+#[derive(Debug, Parser)]
+#[command(name = "rocktrack", version, about = "Detect and track rocks in planetary-rover camera sequences", after_help = EXAMPLES)]
+struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    /// Print per-stage median timings to stderr.
+    #[arg(long, global = true)]
+    timings: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Detect rocks in an image, a directory of frames or a MOT sequence (no track ids).
+    #[command(after_help = "Example:\n  rocktrack detect --pipeline shape frames/ -o dets.txt")]
+    Detect(RunArgs),
+    /// Detect and track rocks through a sequence (one frame size).
+    #[command(
+        after_help = "Example:\n  rocktrack track --pipeline saliency --gate-px 40 seq/ -o pred.txt"
+    )]
+    Track(RunArgs),
+    /// Evaluate predictions against ground truth (MOTChallenge files or sequence folders).
+    #[command(
+        after_help = "Example:\n  rocktrack eval --gt seq/gt/gt.txt --pred pred.txt --iou 0.2 --metrics paper,clear"
+    )]
+    Eval(EvalArgs),
+    /// Write the saliency heat map, conspicuity maps and Otsu ROI mask of an image as PNGs.
+    #[command(after_help = "Example:\n  rocktrack saliency frame.png -o figs/")]
+    Saliency(SaliencyArgs),
+    /// Draw predicted boxes and track ids over the frames.
+    #[command(after_help = "Example:\n  rocktrack render --pred pred.txt seq/ -o overlay/")]
+    Render(RenderArgs),
+    /// Render a synthetic sequence with ground truth in the MOTChallenge layout.
+    #[command(
+        after_help = "Example:\n  rocktrack synth --preset pangu --seed 7 --frames 20 -o pangu7"
+    )]
+    Synth(SynthArgs),
+    /// Run TOML experiments (files or directories of them) and print the paper's tables.
+    #[command(
+        after_help = "Example:\n  rocktrack experiment configs/paper/shape-lab.toml --report out/"
+    )]
+    Experiment(ExperimentArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PipelineArg {
+    Saliency,
+    Shape,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OutFormat {
+    /// MOTChallenge text `frame,id,x,y,w,h,conf,-1,-1,-1`.
+    Mot,
+    /// One JSON object per line.
+    Jsonl,
+    /// Comma-separated values with a header.
+    Csv,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// Detector (overrides `detector` of the config).
+    #[arg(long, value_enum)]
+    pipeline: Option<PipelineArg>,
+    /// Pipeline config TOML (see configs/README.md).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Override a config value, e.g. `--set shape.max_blobs=8` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Tail fraction H of the shape pipeline's percentile thresholds, in (0, 0.5).
+    #[arg(long, value_name = "H")]
+    tail_fraction: Option<f64>,
+    /// Distance gate of the centroid tracker in pixels.
+    #[arg(long, value_name = "PX")]
+    gate_px: Option<f64>,
+    /// Acceptance threshold of the shape tracker (I1 distance).
+    #[arg(long, value_name = "COST")]
+    max_cost: Option<f64>,
+    /// Output format (default: by extension, `.jsonl`/`.json` → jsonl, `.csv` → csv, else MOT).
+    #[arg(long, value_enum)]
+    format: Option<OutFormat>,
+    /// Maximum pixels per decoded image (decompression-bomb guard).
+    #[arg(long, value_name = "N")]
+    max_pixels: Option<u64>,
+    /// An image, a directory of frames, or a MOTChallenge sequence folder.
+    input: PathBuf,
+    /// Output file.
+    #[arg(short, long, value_name = "OUT")]
+    output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct EvalArgs {
+    /// Ground truth: a MOT file, a sequence folder (gt/gt.txt), or a folder of sequence folders.
+    #[arg(long)]
+    gt: PathBuf,
+    /// Predictions: a MOT file, or a folder of `<sequence>.txt` files.
+    #[arg(long)]
+    pred: PathBuf,
+    /// IoU threshold for a true positive.
+    #[arg(long, default_value_t = 0.2)]
+    iou: f64,
+    /// Metric families, comma separated: paper, clear, identity, hota.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "paper,clear,identity,hota"
+    )]
+    metrics: Vec<MetricFamily>,
+    /// Conventions: the paper's, or those of py-motmetrics or TrackEval where they differ.
+    #[arg(long, value_enum, default_value_t = ConventionArg::Paper)]
+    convention: ConventionArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
+    format: ReportFormat,
+    /// Also write the report to this file.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MetricFamily {
+    Paper,
+    Clear,
+    Identity,
+    Hota,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ConventionArg {
+    Paper,
+    Motmetrics,
+    Trackeval,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ReportFormat {
+    Table,
+    Json,
+}
+
+#[derive(Debug, Args)]
+struct SaliencyArgs {
+    /// Saliency config TOML (a pipeline config; its `[saliency]` table is used).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Override a config value (repeatable), e.g. `--set saliency.map_level=3`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// The image.
+    image: PathBuf,
+    /// Output directory.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct RenderArgs {
+    /// Predictions (MOT text) to draw.
+    #[arg(long)]
+    pred: PathBuf,
+    /// Also draw ground truth boxes (MOT text) in white.
+    #[arg(long)]
+    gt: Option<PathBuf>,
+    /// Frames: a directory or a MOT sequence folder.
+    input: PathBuf,
+    /// Output directory.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct SynthArgs {
+    /// Dataset analogue.
+    #[arg(long, value_enum)]
+    preset: PresetArg,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Number of frames (default: the preset's).
+    #[arg(long)]
+    frames: Option<usize>,
+    /// Scene parameter overrides TOML (merged over the preset).
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Output sequence folder.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PresetArg {
+    Lab,
+    Pangu,
+    Seeker,
+}
+
+#[derive(Debug, Args)]
+struct ExperimentArgs {
+    /// Experiment files, or directories whose `*.toml` files are run in name order.
+    #[arg(required = true)]
+    paths: Vec<PathBuf>,
+    /// Write REPORT.md and the figures into this directory.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Synthetic dataset cache (default: `<report>/cache` or `target/rocktrack-cache`).
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    /// Truncate every dataset to this many frames (quick runs).
+    #[arg(long)]
+    max_frames: Option<usize>,
+}
+
+/// An error with its exit code: 2 for bad input or usage, 1 for internal errors.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl Failure {
+    pub(crate) fn input(message: impl std::fmt::Display) -> Self {
+        Self {
+            code: 2,
+            message: message.to_string(),
+        }
+    }
+
+    pub(crate) fn internal(message: impl std::fmt::Display) -> Self {
+        Self {
+            code: 1,
+            message: message.to_string(),
+        }
+    }
+}
+
+impl From<rocktrack_pipeline::PipelineError> for Failure {
+    fn from(e: rocktrack_pipeline::PipelineError) -> Self {
+        // Every pipeline error is about what the user supplied: files, configs, parameters.
+        Failure::input(e)
+    }
+}
+
+impl From<rocktrack_io::IoError> for Failure {
+    fn from(e: rocktrack_io::IoError) -> Self {
+        Failure::input(e)
+    }
+}
+
+/// Shared options of every subcommand.
+pub(crate) struct Globals {
+    pub quiet: bool,
+    pub timings: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            eprintln!("rocktrack: --threads must be at least 1");
+            return ExitCode::from(2);
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("rocktrack: cannot start {n} threads: {e}");
+            return ExitCode::from(1);
+        }
+    }
+    let globals = Globals {
+        quiet: cli.quiet,
+        timings: cli.timings,
+    };
+    let result = match cli.command {
+        Command::Detect(a) => commands::detect(&a, &globals, false),
+        Command::Track(a) => commands::detect(&a, &globals, true),
+        Command::Eval(a) => commands::eval(&a),
+        Command::Saliency(a) => commands::saliency(&a),
+        Command::Render(a) => commands::render(&a, &globals),
+        Command::Synth(a) => commands::synth(&a, &globals),
+        Command::Experiment(a) => commands::experiment(&a, &globals),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("rocktrack: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
 }

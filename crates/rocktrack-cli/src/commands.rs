@@ -1,0 +1,382 @@
+//! The subcommands.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+use rocktrack_core::{Frame, FrameNumber, RgbFrame};
+use rocktrack_pipeline::{
+    FileFrames, FrameSource, Pipeline, PipelineConfig, PipelineError, set_dotted,
+};
+use rocktrack_viz::{Canvas, Rgb, id_colour};
+
+use crate::output::{format_for, render as render_rows};
+use crate::{
+    EvalArgs, ExperimentArgs, Failure, Globals, PipelineArg, PresetArg, RenderArgs, RunArgs,
+    SaliencyArgs, SynthArgs,
+};
+
+/// `detect` and `track`.
+pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Failure> {
+    let mut named = Vec::new();
+    if let Some(h) = args.tail_fraction {
+        named.push(("shape.tail".to_string(), toml::Value::Float(h)));
+    }
+    if let Some(px) = args.gate_px {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), toml::Value::String("pixels".into()));
+        t.insert("value".into(), toml::Value::Float(px));
+        named.push(("centroid_tracker.gate".to_string(), toml::Value::Table(t)));
+    }
+    if let Some(c) = args.max_cost {
+        named.push(("shape_tracker.max_cost".to_string(), toml::Value::Float(c)));
+    }
+    let (config, source) =
+        pipeline_config(args.config.as_deref(), args.pipeline, &args.set, named)?;
+    let pipeline = Pipeline::new(config, &source)?;
+    let mut options = rocktrack_io::ReadOptions::default();
+    if let Some(n) = args.max_pixels {
+        options.max_pixels = n;
+    }
+    let frames = FileFrames {
+        paths: input_frames(&args.input)?,
+        options,
+    };
+    let bar = progress_bar(frames.len() as u64, g.quiet);
+    let progress = |n: usize| bar.set_position(n as u64);
+    let (results, timings) = if track {
+        let run = pipeline.run(&frames, &progress)?;
+        (run.frames, run.timings)
+    } else {
+        pipeline.detect_all(&frames, &progress)?
+    };
+    bar.finish_and_clear();
+    let rows: Vec<(FrameNumber, &[rocktrack_core::Detection])> = results
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (FrameNumber::from_index(i), r.detections.as_slice()))
+        .collect();
+    let text = render_rows(&rows, format_for(&args.output, args.format));
+    rocktrack_io::write_atomic(&args.output, text.as_bytes())?;
+    if g.timings {
+        eprint!("{}", timings.render());
+    }
+    Ok(())
+}
+
+/// The frames of an input: an image, a directory of frames, or a MOT sequence folder.
+fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Failure> {
+    if !input.exists() {
+        return Err(Failure::input(format!(
+            "{}: no such file or directory",
+            input.display()
+        )));
+    }
+    if input.is_file() {
+        return Ok(vec![input.to_path_buf()]);
+    }
+    let img1 = input.join("img1");
+    let dir = if img1.is_dir() {
+        img1
+    } else {
+        input.to_path_buf()
+    };
+    Ok(rocktrack_io::list_frames(&dir)?)
+}
+
+/// Builds the pipeline config: the file (if any), then `--pipeline`, named flags and `--set`.
+fn pipeline_config(
+    file: Option<&Path>,
+    pipeline: Option<PipelineArg>,
+    set: &[String],
+    named: Vec<(String, toml::Value)>,
+) -> Result<(PipelineConfig, PathBuf), Failure> {
+    let cli = PathBuf::from("<command line>");
+    let (mut table, source) = match file {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                Failure::input(format!("{}: cannot read config: {e}", path.display()))
+            })?;
+            // Parse once as a config so schema errors carry the file's line numbers.
+            PipelineConfig::from_toml_str(&text, path)?;
+            let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+                Failure::input(format!("{}: {}", path.display(), e.message()))
+            })?;
+            (table, path.to_path_buf())
+        }
+        None => (toml::Table::new(), cli.clone()),
+    };
+    if let Some(p) = pipeline {
+        let name = match p {
+            PipelineArg::Saliency => "saliency",
+            PipelineArg::Shape => "shape",
+        };
+        table.insert("detector".into(), toml::Value::String(name.into()));
+    }
+    let mut overrides = named;
+    for item in set {
+        let (key, value) = item
+            .split_once('=')
+            .ok_or_else(|| Failure::input(format!("--set {item}: expected KEY=VALUE")))?;
+        overrides.push((key.trim().to_string(), parse_value(value.trim())));
+    }
+    let had_overrides = !overrides.is_empty();
+    for (key, value) in overrides {
+        set_dotted(&mut table, &key, value, &cli)?;
+    }
+    let text = toml::to_string(&table).map_err(Failure::internal)?;
+    let origin = if had_overrides { cli } else { source.clone() };
+    let config = PipelineConfig::from_toml_str(&text, &origin)?;
+    Ok((config, source))
+}
+
+/// A `--set` value: TOML if it parses as a value, else a bare string.
+fn parse_value(text: &str) -> toml::Value {
+    format!("v = {text}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} frames ({eta})")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// `eval`.
+pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
+    let report = crate::evaluate::run(args)?;
+    print!("{report}");
+    if let Some(path) = &args.output {
+        rocktrack_io::write_atomic(path, report.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// `saliency`: the paper's Fig. 2 and 3 for one image.
+pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
+    let named = vec![(
+        "detector".to_string(),
+        toml::Value::String("saliency".into()),
+    )];
+    let (config, source) = pipeline_config(args.config.as_deref(), None, &args.set, named)?;
+    let mut params = config.saliency.clone();
+    params.keep_feature_maps = false;
+    let detector =
+        rocktrack_saliency::SaliencyDetector::new(params).map_err(|e| PipelineError::Invalid {
+            path: source,
+            message: format!("saliency: {e}"),
+        })?;
+    let frame = rocktrack_io::read_frame(&args.image, &rocktrack_io::ReadOptions::default())?;
+    let det = detector.detect(&frame);
+    let base = Canvas::from_rgb_frame(&rgb_of(&frame));
+    let mut files: Vec<(&str, Canvas)> = Vec::new();
+    let mut heat = base.clone();
+    heat.overlay_heat(det.result.saliency.view(), 0.55);
+    files.push(("saliency_overlay.png", heat));
+    files.push((
+        "saliency_map.png",
+        Canvas::from_plane_heat(det.result.saliency.view()),
+    ));
+    files.push((
+        "conspicuity_intensity.png",
+        Canvas::from_plane_grey(det.result.intensity.view()),
+    ));
+    if let Some(c) = &det.result.colour {
+        files.push(("conspicuity_colour.png", Canvas::from_plane_grey(c.view())));
+    }
+    files.push((
+        "conspicuity_orientation.png",
+        Canvas::from_plane_grey(det.result.orientation.view()),
+    ));
+    files.push(("roi_mask.png", Canvas::from_mask(det.rois.mask.view())));
+    let mut rois = base;
+    for (i, d) in det.rois.detections.iter().enumerate() {
+        rois.draw_labelled_box(&d.bbox, &format!("{}", i + 1), Rgb(255, 60, 60));
+    }
+    files.push(("rois.png", rois));
+    std::fs::create_dir_all(&args.output).map_err(|e| {
+        Failure::input(format!(
+            "{}: cannot create directory: {e}",
+            args.output.display()
+        ))
+    })?;
+    for (name, canvas) in files {
+        rocktrack_io::write_png_rgb(&args.output.join(name), &canvas.to_rgb_frame())?;
+    }
+    println!(
+        "otsu level {}, {} ROIs, map {}x{}",
+        det.rois.level,
+        det.rois.detections.len(),
+        det.result.saliency.ncols(),
+        det.result.saliency.nrows()
+    );
+    Ok(())
+}
+
+/// The frame as RGB (grey repeated).
+pub(crate) fn rgb_of(frame: &Frame) -> RgbFrame {
+    match frame {
+        Frame::Rgb(f) => f.clone(),
+        Frame::Grey(p) => RgbFrame::from_grey(p),
+    }
+}
+
+/// `render`: boxes and track ids over every frame (the paper's Fig. 6).
+pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
+    let pred = rocktrack_io::read_mot(&args.pred)?;
+    let gt = match &args.gt {
+        Some(p) => rocktrack_io::read_mot(p)?,
+        None => Vec::new(),
+    };
+    let paths = input_frames(&args.input)?;
+    std::fs::create_dir_all(&args.output).map_err(|e| {
+        Failure::input(format!(
+            "{}: cannot create directory: {e}",
+            args.output.display()
+        ))
+    })?;
+    let bar = progress_bar(paths.len() as u64, g.quiet);
+    let boxes_of = |labels: &[rocktrack_core::FrameLabels], n: FrameNumber| {
+        labels
+            .iter()
+            .find(|f| f.frame == n)
+            .map(|f| f.boxes.clone())
+            .unwrap_or_default()
+    };
+    paths
+        .par_iter()
+        .enumerate()
+        .try_for_each(|(i, path)| -> Result<(), Failure> {
+            let n = FrameNumber::from_index(i);
+            let frame = rocktrack_io::read_frame(path, &rocktrack_io::ReadOptions::default())?;
+            let mut canvas = Canvas::from_rgb_frame(&rgb_of(&frame));
+            for b in boxes_of(&gt, n) {
+                canvas.draw_labelled_box(&b.bbox, "", Rgb(255, 255, 255));
+            }
+            for b in boxes_of(&pred, n) {
+                canvas.draw_labelled_box(&b.bbox, &b.id.0.to_string(), id_colour(b.id));
+            }
+            let out = args.output.join(format!("{:06}.png", n.get()));
+            rocktrack_io::write_png_rgb(&out, &canvas.to_rgb_frame())?;
+            bar.inc(1);
+            Ok(())
+        })?;
+    bar.finish_and_clear();
+    Ok(())
+}
+
+/// `synth`: a synthetic sequence in the MOTChallenge layout.
+pub(crate) fn synth(args: &SynthArgs, g: &Globals) -> Result<(), Failure> {
+    let preset = match args.preset {
+        PresetArg::Lab => rocktrack_synth::Preset::Lab,
+        PresetArg::Pangu => rocktrack_synth::Preset::Pangu,
+        PresetArg::Seeker => rocktrack_synth::Preset::Seeker,
+    };
+    let mut params = preset.params();
+    if let Some(path) = &args.params {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Failure::input(format!("{}: cannot read: {e}", path.display())))?;
+        params = params
+            .with_overrides(&text)
+            .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    }
+    let n = args.frames.unwrap_or(params.image.n_frames);
+    let bar = progress_bar(n as u64, g.quiet);
+    let seq = rocktrack_pipeline::render_synthetic(&params, args.seed, n, &|k| {
+        bar.set_position(k as u64)
+    })
+    .map_err(Failure::input)?;
+    bar.finish_and_clear();
+    rocktrack_pipeline::write_synthetic(&args.output, preset.name(), &params, &seq)?;
+    println!(
+        "{} frames, {} annotated boxes -> {}",
+        seq.frames.len(),
+        seq.gt.iter().map(|f| f.boxes.len()).sum::<usize>(),
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// `experiment`: run experiments, print the tables, optionally write the report.
+pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failure> {
+    let mut files = Vec::new();
+    for p in &args.paths {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| Failure::input(format!("{}: {e}", p.display())))?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|f| f.extension().is_some_and(|e| e == "toml"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else if p.exists() {
+            files.push(p.clone());
+        } else {
+            return Err(Failure::input(format!(
+                "{}: no such file or directory",
+                p.display()
+            )));
+        }
+    }
+    let cache = args.cache.clone().unwrap_or_else(|| match &args.report {
+        Some(r) => r.join("cache"),
+        None => PathBuf::from("target/rocktrack-cache"),
+    });
+    let ctx = rocktrack_pipeline::RunContext {
+        cache_dir: cache,
+        max_frames: args.max_frames,
+    };
+    let mut results = Vec::new();
+    for file in &files {
+        let exp = rocktrack_pipeline::Experiment::from_file(file)?;
+        if !g.quiet {
+            eprintln!("rocktrack: running {}", exp.name);
+        }
+        let t = std::time::Instant::now();
+        let result = rocktrack_pipeline::run_experiment(&exp, &ctx)?;
+        if !g.quiet {
+            eprintln!(
+                "rocktrack: {} done in {:.1} s ({} frames)",
+                exp.name,
+                t.elapsed().as_secs_f64(),
+                result.n_frames
+            );
+        }
+        if g.timings {
+            eprint!("{}", result.timings.render());
+        }
+        results.push((exp, result));
+    }
+    print!("{}", rocktrack_pipeline::render_tables(&results));
+    if let Some(dir) = &args.report {
+        let path = rocktrack_pipeline::write_report(&results, dir, &ctx)?;
+        println!("report: {}", path.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_values_parse_as_toml_or_string() {
+        assert_eq!(parse_value("3"), toml::Value::Integer(3));
+        assert_eq!(parse_value("0.5"), toml::Value::Float(0.5));
+        assert_eq!(parse_value("\"x\""), toml::Value::String("x".into()));
+        assert_eq!(parse_value("greedy"), toml::Value::String("greedy".into()));
+    }
+}

@@ -1,0 +1,91 @@
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Errors of configuration loading, validation and running.
+#[derive(Debug, Error)]
+pub enum PipelineError {
+    /// A TOML file did not parse or did not match the schema (unknown key, wrong type).
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the offending text (0 when unknown).
+        line: usize,
+        /// 1-based column (0 when unknown).
+        column: usize,
+        /// What was wrong, including the key where known.
+        message: String,
+    },
+    /// A parameter is out of range.
+    #[error("{}: invalid parameter: {message}", path.display())]
+    Invalid {
+        /// The file the parameter came from (or `<command line>`).
+        path: PathBuf,
+        /// What was wrong.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error(transparent)]
+    Io(#[from] rocktrack_io::IoError),
+    /// The input cannot be used for the requested operation.
+    #[error("{}: {message}", path.display())]
+    Input {
+        /// The input.
+        path: PathBuf,
+        /// What was wrong.
+        message: String,
+    },
+}
+
+impl PipelineError {
+    /// Builds a [`PipelineError::Config`] from a TOML error on `text` read from `path`.
+    pub(crate) fn from_toml(path: &std::path::Path, text: &str, err: &toml::de::Error) -> Self {
+        let (line, column) = err
+            .span()
+            .map(|span| line_column(text, span.start))
+            .unwrap_or((0, 0));
+        // toml's message is multi-line with a source excerpt; keep its first sentence only.
+        let message = err
+            .message()
+            .lines()
+            .next()
+            .unwrap_or("invalid TOML")
+            .to_string();
+        PipelineError::Config {
+            path: path.to_path_buf(),
+            line,
+            column,
+            message,
+        }
+    }
+
+    /// An [`PipelineError::Invalid`] for `path`.
+    pub(crate) fn invalid(path: &std::path::Path, message: impl std::fmt::Display) -> Self {
+        PipelineError::Invalid {
+            path: path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rfind('\n')
+        .map_or(before.len(), |i| before.len() - i - 1)
+        + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_become_lines_and_columns() {
+        assert_eq!(line_column("ab\ncd", 0), (1, 1));
+        assert_eq!(line_column("ab\ncd", 4), (2, 2));
+    }
+}
