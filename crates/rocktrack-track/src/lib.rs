@@ -9,6 +9,27 @@
 //! come from a per-tracker counter starting at 0 and are never reused. The association rules
 //! are deterministic: same input, same ids, bit for bit.
 //!
+//! # Association rules
+//!
+//! A pair (previous track, current detection) is *admissible* when it passes every gate
+//! (distance, area ratio, shape threshold, degenerate-shape rule). Then:
+//!
+//! * **greedy** (default) takes admissible pairs in increasing cost, one-to-one, ties broken by
+//!   (lower current index, lower previous index);
+//! * **Hungarian** maximises the **number** of admissible matches first and, among matchings of
+//!   that size, minimises the **total** cost (minimising the total alone would be won by matching
+//!   nothing). Inadmissible cells are forbidden (`+∞`) for `rocktrack_assign::
+//!   linear_sum_assignment`, which replaces them by a prohibitive constant larger than any sum
+//!   of admissible costs and drops the pairs that land on one. To keep that constant from
+//!   swamping small costs in floating point (the "large constant" pitfall), admissible costs are
+//!   first scaled to `[0, 1]`, and only rows and columns with an admissible pair enter the matrix;
+//! * **paper-literal** (centroid only) gives each detection its nearest admissible previous id,
+//!   with no exclusivity; **authors' port** (centroid only) lets the closest of several claimants
+//!   keep an id and leaves the others unmatched.
+//!
+//! Unmatched detections start new tracks; unmatched tracks end, unless `max_missed > 0` keeps
+//! them, at their last position, for that many frames.
+//!
 //! This crate does not detect anything, predict motion (no Kalman filter: a surviving track
 //! waits at its last position), read files, or score tracks (that is `rocktrack-eval`).
 //!
