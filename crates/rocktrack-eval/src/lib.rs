@@ -1,1 +1,50 @@
-//! rocktrack-eval: Detection and tracking metrics: the paper's N-MODA and MOTA, CLEAR MOT, IDF1 and HOTA with py-motmetrics and TrackEval parity. (Work in progress.)
+//! Evaluation of rock detection and tracking for rocktrack: the paper's N-MODA and MOTA
+//! (Shaukat et al. 2013, eqs. 11–13, after Kasturi et al. 2009) with the columns of its
+//! Tables 1–2, plus CLEAR MOT (Bernardin & Stiefelhagen 2008), IDF1 (Ristani et al. 2016) and
+//! HOTA (Luiten et al. 2021) reproducing py-motmetrics 1.4 and TrackEval 1.3 — where those
+//! tools disagree, [`Convention`] picks one. Spec §3 and §5.3.
+//!
+//! Inputs are [`rocktrack_core::FrameLabels`] for ground truth and predictions; the frames
+//! evaluated are the sorted union of the frame numbers present in either. This crate reads no
+//! files (use `rocktrack-io`), runs no tracker, and does not implement F4DE's sequence-level
+//! tracking mapping or the VACE SFDA/ATA measures (spec §3.4).
+//!
+//! # Example
+//!
+//! ```
+//! use rocktrack_core::{BBox, FrameLabels, FrameNumber, LabelledBox, TrackId};
+//! use rocktrack_eval::{EvalConfig, evaluate};
+//!
+//! let boxed = |id, x| LabelledBox { id: TrackId(id), bbox: BBox::new(x, 0.0, 10.0, 10.0).unwrap(), confidence: 1.0 };
+//! let frame = |n, boxes| FrameLabels { frame: FrameNumber::new(n).unwrap(), boxes };
+//! let gt = vec![frame(1, vec![boxed(1, 0.0), boxed(2, 50.0)]), frame(2, vec![boxed(1, 0.0)])];
+//! // Frame 1: GT 2 missed; frame 2: a false positive far away.
+//! let pred = vec![frame(1, vec![boxed(7, 1.0)]), frame(2, vec![boxed(7, 0.0), boxed(8, 90.0)])];
+//! let report = evaluate(&gt, &pred, &EvalConfig::default()).unwrap();
+//! assert_eq!((report.paper.tp, report.paper.fp, report.paper.misses), (2, 1, 1));
+//! assert!((report.paper.n_moda - (1.0 - 2.0 / 4.0)).abs() < 1e-12);
+//! println!("{}", report.table());
+//! ```
+
+mod clear;
+mod config;
+mod error;
+mod hota;
+mod identity;
+mod iou;
+mod paper;
+mod report;
+mod sequence;
+
+pub use clear::{ClearFrame, ClearReport};
+pub use config::{
+    Convention, EvalConfig, IouArithmetic, MatchOrder, Normaliser, SwitchCost, SwitchMemory,
+};
+pub use error::EvalError;
+pub use hota::{HotaReport, N_ALPHAS, hota_alphas};
+pub use identity::IdentityReport;
+pub use iou::iou_with;
+pub use paper::{FramePair, IdPair, PaperFrame, PaperReport, match_frame};
+pub use report::{
+    EvalReport, SequenceInput, SequenceReport, TABLE_COLUMNS, evaluate, evaluate_sequences,
+};

@@ -1,0 +1,381 @@
+//! HOTA, DetA, AssA, LocA and their recall/precision parts (Luiten, Osep, Dendorfer, Torr,
+//! Geiger, Leal-Taixé & Leibe 2021, IJCV 129), as TrackEval 1.3 `trackeval/metrics/hota.py`
+//! computes them; spec §3.5.
+//!
+//! Efficiency: each frame is assigned once (the score matrix does not depend on α); the
+//! similarity of every matched pair is then tested against all 19 thresholds, and the
+//! per-pair match counts are kept as one small array per (GT id, tracker id) pair.
+
+// Per-α loops index several parallel arrays at once; an index reads clearer than zips.
+#![allow(clippy::needless_range_loop)]
+
+use std::collections::HashMap;
+
+use ndarray::Array2;
+use rocktrack_assign::linear_sum_assignment;
+use serde::{Deserialize, Serialize};
+
+use crate::IouArithmetic;
+use crate::iou::EPS;
+use crate::sequence::Prepared;
+
+/// Number of localisation thresholds α = 0.05, 0.10, …, 0.95.
+pub const N_ALPHAS: usize = 19;
+
+/// The thresholds α, computed as NumPy's `arange(0.05, 0.99, 0.05)` does (`0.05 + i·0.05`).
+pub fn hota_alphas() -> [f64; N_ALPHAS] {
+    std::array::from_fn(|i| 0.05 + i as f64 * 0.05)
+}
+
+/// HOTA family of one sequence or of combined sequences. Summary values are means over α.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HotaReport {
+    /// The α thresholds.
+    pub alphas: Vec<f64>,
+    /// Mean HOTA.
+    pub hota: f64,
+    /// Mean DetA.
+    pub det_a: f64,
+    /// Mean AssA.
+    pub ass_a: f64,
+    /// Mean DetRe.
+    pub det_re: f64,
+    /// Mean DetPr.
+    pub det_pr: f64,
+    /// Mean AssRe.
+    pub ass_re: f64,
+    /// Mean AssPr.
+    pub ass_pr: f64,
+    /// Mean LocA.
+    pub loc_a: f64,
+    /// Mean OWTA = sqrt(DetRe·AssA).
+    pub owta: f64,
+    /// HOTA at the first α (TrackEval `HOTA(0)`).
+    pub hota_0: f64,
+    /// LocA at the first α.
+    pub loc_a_0: f64,
+    /// `HOTA(0)·LocA(0)`.
+    pub hota_loc_a_0: f64,
+    /// HOTA per α.
+    pub hota_per_alpha: Vec<f64>,
+    /// DetA per α.
+    pub det_a_per_alpha: Vec<f64>,
+    /// AssA per α.
+    pub ass_a_per_alpha: Vec<f64>,
+    /// DetRe per α.
+    pub det_re_per_alpha: Vec<f64>,
+    /// DetPr per α.
+    pub det_pr_per_alpha: Vec<f64>,
+    /// AssRe per α.
+    pub ass_re_per_alpha: Vec<f64>,
+    /// AssPr per α.
+    pub ass_pr_per_alpha: Vec<f64>,
+    /// LocA per α.
+    pub loc_a_per_alpha: Vec<f64>,
+    /// OWTA per α.
+    pub owta_per_alpha: Vec<f64>,
+    /// True positives per α.
+    pub tp_per_alpha: Vec<usize>,
+    /// False negatives per α.
+    pub fn_per_alpha: Vec<usize>,
+    /// False positives per α.
+    pub fp_per_alpha: Vec<usize>,
+}
+
+/// Accumulated per-α sums before the final fields.
+struct Sums {
+    tp: [usize; N_ALPHAS],
+    fn_: [usize; N_ALPHAS],
+    fp: [usize; N_ALPHAS],
+    ass_a: [f64; N_ALPHAS],
+    ass_re: [f64; N_ALPHAS],
+    ass_pr: [f64; N_ALPHAS],
+    /// Σ similarity of TPs before normalisation, or already-normalised LocA (see `finish`).
+    loc_a: [f64; N_ALPHAS],
+}
+
+/// HOTA of one prepared sequence.
+pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
+    let mut s = Sums {
+        tp: [0; N_ALPHAS],
+        fn_: [0; N_ALPHAS],
+        fp: [0; N_ALPHAS],
+        ass_a: [0.0; N_ALPHAS],
+        ass_re: [0.0; N_ALPHAS],
+        ass_pr: [0.0; N_ALPHAS],
+        loc_a: [0.0; N_ALPHAS],
+    };
+    let (n_gt, n_pred) = (seq.n_gt_boxes(), seq.n_pred_boxes());
+    if n_gt == 0 || n_pred == 0 {
+        s.fn_ = [n_gt; N_ALPHAS];
+        s.fp = [n_pred; N_ALPHAS];
+        s.loc_a = [1.0; N_ALPHAS];
+        return finish(&s);
+    }
+    let (ng, nt) = (seq.gt_ids.len(), seq.pred_ids.len());
+    let sims: Vec<Array2<f64>> = seq
+        .frames
+        .iter()
+        .map(|f| f.iou_matrix(IouArithmetic::Corners))
+        .collect();
+
+    // Pass 1: global alignment between ids from per-frame normalised similarities.
+    let mut potential = PairMap::<f64>::new(ng, nt);
+    let mut gt_count = vec![0usize; ng];
+    let mut tr_count = vec![0usize; nt];
+    for (f, sim) in seq.frames.iter().zip(&sims) {
+        let col_sums: Vec<f64> = sim.columns().into_iter().map(|c| c.sum()).collect();
+        let row_sums: Vec<f64> = sim.rows().into_iter().map(|r| r.sum()).collect();
+        for ((i, j), &v) in sim.indexed_iter() {
+            let denom = col_sums[j] + row_sums[i] - v;
+            let sim_iou = if denom > EPS { v / denom } else { 0.0 };
+            *potential.get_mut(f.gt_idx[i], f.pred_idx[j]) += sim_iou;
+        }
+        for &g in &f.gt_idx {
+            gt_count[g] += 1;
+        }
+        for &t in &f.pred_idx {
+            tr_count[t] += 1;
+        }
+    }
+    let alignment = |g: usize, t: usize| {
+        let p = potential.get(g, t);
+        p / (gt_count[g] as f64 + tr_count[t] as f64 - p)
+    };
+
+    // Pass 2: one assignment per frame, then every α.
+    let alphas = hota_alphas();
+    let thresholds: [f64; N_ALPHAS] = std::array::from_fn(|a| alphas[a] - EPS);
+    let mut matches = PairMap::<[u32; N_ALPHAS]>::new(ng, nt);
+    for (f, sim) in seq.frames.iter().zip(&sims) {
+        let (n_g, n_t) = (f.gt.len(), f.pred.len());
+        if n_g == 0 || n_t == 0 {
+            for a in 0..N_ALPHAS {
+                s.fp[a] += n_t;
+                s.fn_[a] += n_g;
+            }
+            continue;
+        }
+        let neg_score = Array2::from_shape_fn((n_g, n_t), |(i, j)| {
+            -(alignment(f.gt_idx[i], f.pred_idx[j]) * sim[[i, j]])
+        });
+        let pairs = linear_sum_assignment(neg_score.view());
+        let mut frame_tp = [0usize; N_ALPHAS];
+        for a in 0..N_ALPHAS {
+            let mut loc = 0.0;
+            for &(i, j) in &pairs {
+                let v = sim[[i, j]];
+                if v >= thresholds[a] {
+                    frame_tp[a] += 1;
+                    loc += v;
+                }
+            }
+            // TrackEval adds the frame's sum only when it has matches; the value is the same.
+            s.loc_a[a] += loc;
+        }
+        for &(i, j) in &pairs {
+            let v = sim[[i, j]];
+            let k = thresholds.iter().take_while(|&&th| v >= th).count();
+            if k > 0 {
+                let cell = matches.get_mut(f.gt_idx[i], f.pred_idx[j]);
+                for c in cell.iter_mut().take(k) {
+                    *c += 1;
+                }
+            }
+        }
+        for a in 0..N_ALPHAS {
+            s.tp[a] += frame_tp[a];
+            s.fn_[a] += n_g - frame_tp[a];
+            s.fp[a] += n_t - frame_tp[a];
+        }
+    }
+
+    // Association scores per α, then LocA normalisation.
+    for ((g, t), cell) in matches.sorted_entries() {
+        let (gc, tc) = (gt_count[g] as f64, tr_count[t] as f64);
+        for a in 0..N_ALPHAS {
+            let mc = f64::from(cell[a]);
+            if mc == 0.0 {
+                continue;
+            }
+            s.ass_a[a] += mc * (mc / (gc + tc - mc).max(1.0));
+            s.ass_re[a] += mc * (mc / gc.max(1.0));
+            s.ass_pr[a] += mc * (mc / tc.max(1.0));
+        }
+    }
+    for a in 0..N_ALPHAS {
+        let tp = (s.tp[a] as f64).max(1.0);
+        s.ass_a[a] /= tp;
+        s.ass_re[a] /= tp;
+        s.ass_pr[a] /= tp;
+        s.loc_a[a] = s.loc_a[a].max(1e-10) / (s.tp[a] as f64).max(1e-10);
+    }
+    finish(&s)
+}
+
+impl HotaReport {
+    /// Combines sequences as TrackEval's `HOTA.combine_sequences`: TP/FN/FP summed per α,
+    /// AssA/AssRe/AssPr and LocA averaged with weights HOTA_TP.
+    pub fn combine(reports: &[&HotaReport]) -> HotaReport {
+        let mut s = Sums {
+            tp: [0; N_ALPHAS],
+            fn_: [0; N_ALPHAS],
+            fp: [0; N_ALPHAS],
+            ass_a: [0.0; N_ALPHAS],
+            ass_re: [0.0; N_ALPHAS],
+            ass_pr: [0.0; N_ALPHAS],
+            loc_a: [0.0; N_ALPHAS],
+        };
+        for a in 0..N_ALPHAS {
+            s.tp[a] = reports.iter().map(|r| r.tp_per_alpha[a]).sum();
+            s.fn_[a] = reports.iter().map(|r| r.fn_per_alpha[a]).sum();
+            s.fp[a] = reports.iter().map(|r| r.fp_per_alpha[a]).sum();
+            let weighted = |g: fn(&HotaReport) -> &Vec<f64>| {
+                reports
+                    .iter()
+                    .map(|r| g(r)[a] * r.tp_per_alpha[a] as f64)
+                    .sum::<f64>()
+            };
+            let tp = s.tp[a] as f64;
+            s.ass_a[a] = weighted(|r| &r.ass_a_per_alpha) / tp.max(1.0);
+            s.ass_re[a] = weighted(|r| &r.ass_re_per_alpha) / tp.max(1.0);
+            s.ass_pr[a] = weighted(|r| &r.ass_pr_per_alpha) / tp.max(1.0);
+            s.loc_a[a] = weighted(|r| &r.loc_a_per_alpha).max(1e-10) / tp.max(1e-10);
+        }
+        finish(&s)
+    }
+}
+
+fn finish(s: &Sums) -> HotaReport {
+    let per = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { (0..N_ALPHAS).map(f).collect() };
+    let det_re = per(&|a| s.tp[a] as f64 / ((s.tp[a] + s.fn_[a]) as f64).max(1.0));
+    let det_pr = per(&|a| s.tp[a] as f64 / ((s.tp[a] + s.fp[a]) as f64).max(1.0));
+    let det_a = per(&|a| s.tp[a] as f64 / ((s.tp[a] + s.fn_[a] + s.fp[a]) as f64).max(1.0));
+    let hota = per(&|a| (det_a[a] * s.ass_a[a]).sqrt());
+    let owta = per(&|a| (det_re[a] * s.ass_a[a]).sqrt());
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / N_ALPHAS as f64;
+    HotaReport {
+        alphas: hota_alphas().to_vec(),
+        hota: mean(&hota),
+        det_a: mean(&det_a),
+        ass_a: mean(&s.ass_a),
+        det_re: mean(&det_re),
+        det_pr: mean(&det_pr),
+        ass_re: mean(&s.ass_re),
+        ass_pr: mean(&s.ass_pr),
+        loc_a: mean(&s.loc_a),
+        owta: mean(&owta),
+        hota_0: hota[0],
+        loc_a_0: s.loc_a[0],
+        hota_loc_a_0: hota[0] * s.loc_a[0],
+        hota_per_alpha: hota,
+        det_a_per_alpha: det_a,
+        ass_a_per_alpha: s.ass_a.to_vec(),
+        det_re_per_alpha: det_re,
+        det_pr_per_alpha: det_pr,
+        ass_re_per_alpha: s.ass_re.to_vec(),
+        ass_pr_per_alpha: s.ass_pr.to_vec(),
+        loc_a_per_alpha: s.loc_a.to_vec(),
+        owta_per_alpha: owta,
+        tp_per_alpha: s.tp.to_vec(),
+        fn_per_alpha: s.fn_.to_vec(),
+        fp_per_alpha: s.fp.to_vec(),
+    }
+}
+
+/// Values per (GT id, tracker id): a dense table when small, a hash map otherwise. Lookups
+/// only; iteration goes through [`PairMap::sorted_entries`], so output never depends on hash
+/// order.
+enum PairMap<V> {
+    Dense { nt: usize, data: Vec<V> },
+    Sparse(HashMap<(usize, usize), V>),
+}
+
+/// Largest dense table, in cells.
+const DENSE_LIMIT: usize = 1 << 22;
+
+impl<V: Default + Clone> PairMap<V> {
+    fn new(ng: usize, nt: usize) -> Self {
+        Self::with_limit(ng, nt, DENSE_LIMIT)
+    }
+
+    fn with_limit(ng: usize, nt: usize, limit: usize) -> Self {
+        match ng.checked_mul(nt) {
+            Some(cells) if cells <= limit => Self::Dense {
+                nt,
+                data: vec![V::default(); cells],
+            },
+            _ => Self::Sparse(HashMap::new()),
+        }
+    }
+
+    fn get_mut(&mut self, g: usize, t: usize) -> &mut V {
+        match self {
+            Self::Dense { nt, data } => &mut data[g * *nt + t],
+            Self::Sparse(map) => map.entry((g, t)).or_default(),
+        }
+    }
+
+    fn sorted_entries(&self) -> Vec<((usize, usize), &V)> {
+        match self {
+            Self::Dense { nt, data } => data
+                .iter()
+                .enumerate()
+                .map(|(k, v)| ((k / nt, k % nt), v))
+                .collect(),
+            Self::Sparse(map) => {
+                let mut e: Vec<((usize, usize), &V)> = map.iter().map(|(k, v)| (*k, v)).collect();
+                e.sort_unstable_by_key(|(k, _)| *k);
+                e
+            }
+        }
+    }
+}
+
+impl PairMap<f64> {
+    fn get(&self, g: usize, t: usize) -> f64 {
+        match self {
+            Self::Dense { nt, data } => data[g * *nt + t],
+            Self::Sparse(map) => map.get(&(g, t)).copied().unwrap_or(0.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn alphas_match_numpy_arange() {
+        let a = hota_alphas();
+        assert_eq!(a[0], 0.05);
+        assert_eq!(a[2], 0.15000000000000002);
+        assert_eq!(a[11], 0.6000000000000001);
+        assert_eq!(a[18], 0.9500000000000001);
+    }
+
+    #[test]
+    fn sparse_and_dense_tables_agree() {
+        let mut d = PairMap::<f64>::with_limit(3, 4, 100);
+        let mut s = PairMap::<f64>::with_limit(3, 4, 0);
+        for (g, t, v) in [(2, 3, 1.5), (0, 1, 0.25), (2, 3, 0.5)] {
+            *d.get_mut(g, t) += v;
+            *s.get_mut(g, t) += v;
+        }
+        assert_eq!(d.get(2, 3), 2.0);
+        assert_eq!(s.get(2, 3), 2.0);
+        assert_eq!(s.get(1, 1), 0.0);
+        let dense_nonzero: Vec<_> = d
+            .sorted_entries()
+            .into_iter()
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(k, v)| (k, *v))
+            .collect();
+        let sparse: Vec<_> = s
+            .sorted_entries()
+            .into_iter()
+            .map(|(k, v)| (k, *v))
+            .collect();
+        assert_eq!(dense_nonzero, sparse);
+    }
+}

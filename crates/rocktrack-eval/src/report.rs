@@ -1,0 +1,205 @@
+//! Evaluation entry points, report types and the plain-text table of the paper's Tables 1–2.
+
+use std::fmt::Write as _;
+
+use rocktrack_core::FrameLabels;
+use serde::{Deserialize, Serialize};
+
+use crate::clear::{ClearReport, clear_metrics};
+use crate::hota::{HotaReport, hota_metrics};
+use crate::identity::{IdentityReport, identity_metrics};
+use crate::paper::{PaperReport, paper_metrics};
+use crate::sequence::Prepared;
+use crate::{EvalConfig, EvalError};
+
+/// Every metric family of one sequence (or of combined sequences).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SequenceReport {
+    /// Sequence name (`"COMBINED"` for the combination).
+    pub name: String,
+    /// Distinct GT ids (summed over sequences when combined).
+    pub n_gt_ids: usize,
+    /// Distinct predicted ids (summed over sequences when combined).
+    pub n_pred_ids: usize,
+    /// The paper's N-MODA, MOTA and table columns (§3.1–§3.3).
+    pub paper: PaperReport,
+    /// CLEAR MOT under `config.convention` at `config.clear_threshold`.
+    pub clear: ClearReport,
+    /// IDF1 / IDP / IDR under `config.convention` at `config.clear_threshold`.
+    pub identity: IdentityReport,
+    /// HOTA family (TrackEval rules; threshold-free).
+    pub hota: HotaReport,
+}
+
+/// One named sequence to evaluate.
+#[derive(Debug, Clone, Copy)]
+pub struct SequenceInput<'a> {
+    /// Name used in the report.
+    pub name: &'a str,
+    /// Ground-truth boxes per frame.
+    pub gt: &'a [FrameLabels],
+    /// Predicted (tracker) boxes per frame.
+    pub pred: &'a [FrameLabels],
+}
+
+/// Reports of several sequences and their combination.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// The options used.
+    pub config: EvalConfig,
+    /// One report per input sequence, in input order.
+    pub sequences: Vec<SequenceReport>,
+    /// All sequences combined: paper metrics pool the frames; CLEAR and Identity sum counts
+    /// and recompute ratios (py-motmetrics `generate_overall`, TrackEval
+    /// `combine_sequences`); HOTA sums per-α counts and TP-weights AssA and LocA.
+    pub combined: SequenceReport,
+}
+
+/// Evaluates one sequence with every metric family.
+///
+/// The frames evaluated are the sorted union of the frame numbers present in `gt` or `pred`
+/// (entries with the same number are concatenated); boxes keep their input order, which is
+/// the row/column order of every assignment (and so decides ties, as in the reference tools).
+///
+/// # Errors
+/// [`EvalError::InvalidThreshold`] for a bad option, [`EvalError::DuplicateId`] when an id
+/// occurs twice in one frame of one side.
+pub fn evaluate(
+    gt: &[FrameLabels],
+    pred: &[FrameLabels],
+    config: &EvalConfig,
+) -> Result<SequenceReport, EvalError> {
+    config.validate()?;
+    let seq = Prepared::new(gt, pred)?;
+    Ok(evaluate_prepared("sequence", &seq, config))
+}
+
+/// Evaluates several sequences and combines them.
+///
+/// # Errors
+/// As [`evaluate`], for any sequence.
+pub fn evaluate_sequences(
+    inputs: &[SequenceInput<'_>],
+    config: &EvalConfig,
+) -> Result<EvalReport, EvalError> {
+    config.validate()?;
+    let sequences = inputs
+        .iter()
+        .map(|s| {
+            Ok(evaluate_prepared(
+                s.name,
+                &Prepared::new(s.gt, s.pred)?,
+                config,
+            ))
+        })
+        .collect::<Result<Vec<_>, EvalError>>()?;
+    let combined = combine(&sequences, config);
+    Ok(EvalReport {
+        config: *config,
+        sequences,
+        combined,
+    })
+}
+
+fn evaluate_prepared(name: &str, seq: &Prepared, config: &EvalConfig) -> SequenceReport {
+    SequenceReport {
+        name: name.to_owned(),
+        n_gt_ids: seq.gt_ids.len(),
+        n_pred_ids: seq.pred_ids.len(),
+        paper: paper_metrics(seq, config),
+        clear: clear_metrics(seq, config.clear_threshold, config.convention),
+        identity: identity_metrics(seq, config.clear_threshold, config.convention),
+        hota: hota_metrics(seq),
+    }
+}
+
+fn combine(sequences: &[SequenceReport], config: &EvalConfig) -> SequenceReport {
+    let paper: Vec<&PaperReport> = sequences.iter().map(|s| &s.paper).collect();
+    let clear: Vec<&ClearReport> = sequences.iter().map(|s| &s.clear).collect();
+    let identity: Vec<&IdentityReport> = sequences.iter().map(|s| &s.identity).collect();
+    let hota: Vec<&HotaReport> = sequences.iter().map(|s| &s.hota).collect();
+    SequenceReport {
+        name: "COMBINED".to_owned(),
+        n_gt_ids: sequences.iter().map(|s| s.n_gt_ids).sum(),
+        n_pred_ids: sequences.iter().map(|s| s.n_pred_ids).sum(),
+        paper: PaperReport::combine(&paper, config),
+        clear: ClearReport::combine(&clear, config.convention),
+        identity: IdentityReport::combine(&identity, config.convention),
+        hota: HotaReport::combine(&hota),
+    }
+}
+
+impl EvalReport {
+    /// The JSON form of the report.
+    pub fn to_json(&self) -> String {
+        // Invariant: the report holds only plain data; serde_json writes non-finite floats
+        // as null and cannot fail here.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// A plain-text table in the column layout of the paper's Tables 1–2, one row per
+    /// sequence plus the combination. Miss rate and TPR are the per-frame averages (spec
+    /// §3.2); values are rounded to 2 decimals as in the paper.
+    pub fn table(&self) -> String {
+        let rows: Vec<&SequenceReport> = self
+            .sequences
+            .iter()
+            .chain(std::iter::once(&self.combined))
+            .collect();
+        render_table(&rows)
+    }
+}
+
+impl SequenceReport {
+    /// The one-row table of this sequence (see [`EvalReport::table`]).
+    pub fn table(&self) -> String {
+        render_table(&[self])
+    }
+}
+
+/// Column headers of the paper's Tables 1–2.
+pub const TABLE_COLUMNS: [&str; 8] = [
+    "N-MODA",
+    "MOTA",
+    "Avg Tp/Img",
+    "Avg Fp/Img",
+    "Avg Fn/Img",
+    "Avg Objs/Img",
+    "Miss rate",
+    "TPR",
+];
+
+fn render_table(rows: &[&SequenceReport]) -> String {
+    let name_w = rows
+        .iter()
+        .map(|r| r.name.len())
+        .chain(std::iter::once("Sequence".len()))
+        .max()
+        .unwrap_or(8);
+    let mut out = String::new();
+    let _ = write!(out, "{:<name_w$}", "Sequence");
+    for c in TABLE_COLUMNS {
+        let _ = write!(out, " | {c:>12}");
+    }
+    out.push('\n');
+    out.push_str(&"-".repeat(name_w + TABLE_COLUMNS.len() * 15));
+    out.push('\n');
+    for r in rows {
+        let p = &r.paper;
+        let _ = write!(out, "{:<name_w$}", r.name);
+        for v in [
+            p.n_moda,
+            p.mota,
+            p.avg_tp_per_frame,
+            p.avg_fp_per_frame,
+            p.avg_fn_per_frame,
+            p.avg_objs_per_frame,
+            p.miss_rate_per_frame,
+            p.tpr_per_frame,
+        ] {
+            let _ = write!(out, " | {v:>12.2}");
+        }
+        out.push('\n');
+    }
+    out
+}
