@@ -68,6 +68,7 @@ mod tests {
             iou_with(&g, &d, IouArithmetic::MotmetricsShifted),
             0.49999999999999994
         );
+        assert_eq!(iou_with(&g, &g, IouArithmetic::Corners), 1.0);
         let core = iou_with(&g, &d, IouArithmetic::Core);
         assert!((core - 0.5).abs() < 1e-14);
         for arith in [
@@ -75,7 +76,9 @@ mod tests {
             IouArithmetic::Corners,
             IouArithmetic::MotmetricsShifted,
         ] {
-            assert_eq!(iou_with(&g, &g, arith), 1.0);
+            // Core computes the intersection from edges and the areas from sizes, so a
+            // fractional box overlaps itself by 1 − O(ulp) only.
+            assert!((iou_with(&g, &g, arith) - 1.0).abs() < 1e-12);
             assert_eq!(iou_with(&g, &b(0.0, 0.0, 1.0, 1.0), arith), 0.0);
         }
     }
