@@ -10,13 +10,34 @@
 //! conversion beyond dropping alpha, no connected components (turning masks into boxes is the
 //! shape/segment crates' job).
 //!
+//! # Map
+//!
+//! | area | functions |
+//! | --- | --- |
+//! | images | [`read_frame`], [`decode_frame`], [`read_image_dim`], [`write_frame`], [`encode_frame`], [`write_png_plane`], [`write_png_mask`], [`write_png_rgb`], [`write_jpeg_rgb`], [`encode_png_rgb`] |
+//! | masks | [`read_binary_mask`], [`read_label_mask`] |
+//! | sequences | [`list_frames`], [`read_sequence`], [`Sequence::open`], [`read_seqinfo`], [`write_seqinfo`], [`MotSequenceWriter`], [`write_mot_sequence`], [`natural_cmp`] |
+//! | labels | [`read_mot`], [`write_mot`], [`read_coco`], [`write_coco`], [`read_yolo`], [`write_yolo`], [`read_yolo_dataset`] |
+//! | files | [`write_atomic`] |
+//!
+//! # Value scaling
+//!
+//! Decoded samples land in `[0, 255]`: 8-bit samples as they are, 16-bit samples divided by
+//! 257 (`65535 → 255`), 32-bit float TIFF samples times 255. Grey+alpha decodes to
+//! [`Frame::Grey`](rocktrack_core::Frame::Grey), RGBA to
+//! [`Frame::Rgb`](rocktrack_core::Frame::Rgb) (alpha dropped). Encoding clamps to `[0, 255]`
+//! (NaN → 0) and writes `round(v)` (8-bit) or `round(257·v)` (16-bit), so every decoded 8- or
+//! 16-bit image re-encodes to the same samples. The decoder checks the header's pixel count
+//! against [`ReadOptions::max_pixels`] (default [`DEFAULT_MAX_PIXELS`]) before decoding.
+//!
 //! # Example
 //!
 //! ```
-//! use rocktrack_core::{BBox, FrameLabels, FrameNumber, LabelledBox, TrackId};
-//! use rocktrack_io::{mot_to_string, parse_mot};
+//! use rocktrack_core::{BBox, Frame, FrameLabels, FrameNumber, LabelledBox, Plane, TrackId};
+//! use rocktrack_io::{BitDepth, IoError, ReadOptions, mot_to_string, parse_mot, read_frame, write_frame};
 //! use std::path::Path;
 //!
+//! // MOTChallenge text: frame,id,x,y,w,h,conf,x3d,y3d,z3d.
 //! let text = "1,1,399,182,121,229,1,-1,-1,-1\n1,2,282,201,92,184,1,-1,-1,-1\n";
 //! let frames = parse_mot(text, Path::new("gt.txt")).unwrap();
 //! assert_eq!(frames[0].frame, FrameNumber::new(1).unwrap());
@@ -26,6 +47,17 @@
 //!
 //! let err = parse_mot("1,1,0,0,-5,3\n", Path::new("bad.txt")).unwrap_err();
 //! assert_eq!(err.to_string(), "bad.txt:1: column 5 (w): width and height must be non-negative, found \"-5\"");
+//!
+//! // Images: a 16-bit PNG round trip; values live in [0, 255].
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("ramp.png");
+//! let plane = Plane::from_shape_fn((2, 3), |(y, x)| (y * 3 + x) as f32 * 50.0);
+//! write_frame(&path, &plane, BitDepth::Sixteen).unwrap();
+//! assert_eq!(read_frame(&path, &ReadOptions::default()).unwrap(), Frame::Grey(plane));
+//!
+//! // A pixel limit is checked from the header, before decoding.
+//! let err = read_frame(&path, &ReadOptions { max_pixels: 5 }).unwrap_err();
+//! assert!(matches!(err, IoError::TooLarge { width: 3, height: 2, .. }));
 //! ```
 
 mod atomic;

@@ -452,3 +452,66 @@ fn failed_writes_leave_nothing_behind() {
         .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }
+
+mod properties {
+    use proptest::prelude::*;
+    use rocktrack_core::{Frame, Plane, RgbFrame};
+    use rocktrack_io::{BitDepth, ReadOptions, encode_frame, read_frame, write_frame};
+    use rocktrack_testkit::{arb_mask, arb_rgb_frame, arb_u8_image};
+
+    fn arb_plane_16() -> impl Strategy<Value = Plane> {
+        (1usize..=32, 1usize..=32).prop_flat_map(|(h, w)| {
+            prop::collection::vec(any::<u16>(), h * w).prop_map(move |v| {
+                Plane::from_shape_vec(
+                    (h, w),
+                    v.into_iter().map(|s| f32::from(s) / 257.0).collect(),
+                )
+                .unwrap()
+            })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        #[test]
+        fn eight_bit_frames_round_trip(f in arb_rgb_frame(32, 32), g in arb_u8_image(32, 32)) {
+            let dir = tempfile::tempdir().unwrap();
+            let grey = Frame::Grey(g.mapv(f32::from));
+            let rgb = Frame::Rgb(f);
+            for ext in ["png", "tif", "pnm"] {
+                for frame in [&grey, &rgb] {
+                    let p = dir.path().join(format!("x.{ext}"));
+                    write_frame(&p, frame, BitDepth::Eight).unwrap();
+                    prop_assert_eq!(&read_frame(&p, &ReadOptions::default()).unwrap(), frame);
+                }
+            }
+        }
+
+        #[test]
+        fn sixteen_bit_planes_round_trip(p in arb_plane_16(), m in arb_mask(8, 8)) {
+            let dir = tempfile::tempdir().unwrap();
+            let colour = Frame::Rgb(RgbFrame::new(p.clone(), p.clone(), p.mapv(|v| 255.0 - v)).unwrap());
+            let grey = Frame::Grey(p);
+            for ext in ["png", "tiff", "pgm"] {
+                let path = dir.path().join(format!("x.{ext}"));
+                write_frame(&path, &grey, BitDepth::Sixteen).unwrap();
+                prop_assert_eq!(&read_frame(&path, &ReadOptions::default()).unwrap(), &grey);
+            }
+            let path = dir.path().join("x.ppm");
+            write_frame(&path, &colour, BitDepth::Sixteen).unwrap();
+            let back = read_frame(&path, &ReadOptions::default()).unwrap();
+            // 255 - s/257 is the sample 65535 - s, but computed in f32 it may be an ulp away
+            // from the decoded (65535 - s)/257, so the blue plane is compared to 1e-4.
+            let (Frame::Rgb(a), Frame::Rgb(b)) = (&back, &colour) else { panic!("rgb") };
+            prop_assert_eq!(a.r(), b.r());
+            prop_assert!(a.b().iter().zip(b.b().iter()).all(|(x, y)| (x - y).abs() <= 1e-4));
+            // Masks as 8-bit grey: encode is deterministic.
+            let mf = Frame::Grey(m.mapv(|b| if b { 255.0 } else { 0.0 }));
+            prop_assert_eq!(
+                encode_frame(&mf, std::path::Path::new("m.png"), BitDepth::Eight).unwrap(),
+                encode_frame(&mf, std::path::Path::new("m.png"), BitDepth::Eight).unwrap()
+            );
+        }
+    }
+}
