@@ -110,19 +110,23 @@ pub fn binarize(
     if t.is_degenerate() {
         return Mask::from_elem(img.dim(), false);
     }
-    // A 256-entry lookup table turns every mode into one load per pixel.
-    let mut lut = [false; 256];
-    for (v, out) in lut.iter_mut().enumerate() {
-        let v = v as i16;
-        let (dark, bright) = (v <= t.t0, v >= t.t1);
-        *out = match mode {
-            ThresholdMode::BothTails | ThresholdMode::MeanStd { .. } => dark || bright,
-            ThresholdMode::MiddleBand => v >= t.t0 && v <= t.t1,
-            ThresholdMode::DarkTail => dark,
-            ThresholdMode::BrightTail => bright,
-        };
+    // Plain comparisons (rather than a lookup table) let the per-pixel loop vectorise.
+    let (t0, t1) = (t.t0, t.t1);
+    let mut out = Mask::from_elem(img.dim(), false);
+    let zip = Zip::from(&mut out).and(&img);
+    match mode {
+        ThresholdMode::BothTails | ThresholdMode::MeanStd { .. } => zip.for_each(|o, &v| {
+            let v = i16::from(v);
+            *o = (v <= t0) | (v >= t1);
+        }),
+        ThresholdMode::MiddleBand => zip.for_each(|o, &v| {
+            let v = i16::from(v);
+            *o = (v >= t0) & (v <= t1);
+        }),
+        ThresholdMode::DarkTail => zip.for_each(|o, &v| *o = i16::from(v) <= t0),
+        ThresholdMode::BrightTail => zip.for_each(|o, &v| *o = i16::from(v) >= t1),
     }
-    img.map(|&v| lut[v as usize])
+    out
 }
 
 /// Foreground `src > level` (OpenCV `THRESH_BINARY`, the Otsu rule of spec §1.7 step 3).

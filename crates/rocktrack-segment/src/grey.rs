@@ -64,19 +64,22 @@ pub fn u8_from_plane_minmax(p: ArrayView2<'_, f32>) -> Array2<u8> {
         if v.is_nan() {
             0
         } else {
-            let s = (255.0 * (f64::from(v) - lo) / range).round_ties_even();
-            s.clamp(0.0, 255.0) as u8
+            // As in `u8_from_f32`: 1.5 · 2^52 rounds half to even into the low mantissa bits.
+            const MAGIC: f64 = 6_755_399_441_055_744.0;
+            let s = (255.0 * (f64::from(v) - lo) / range).max(0.0).min(255.0);
+            ((s + MAGIC).to_bits() & 0xFF) as u8
         }
     })
 }
 
 fn u8_from_f32(v: f32) -> u8 {
-    if v.is_nan() {
-        0
-    } else {
-        // `as` saturates; the value is already an integer after rounding.
-        v.round_ties_even().clamp(0.0, 255.0) as u8
-    }
+    // Adding 1.5 · 2^23 to a float in [0, 255] rounds it to an integer with the default
+    // rounding mode, round half to even (the same as `round_ties_even`), and leaves that
+    // integer in the low mantissa bits; unlike a rounding call and a saturating cast this
+    // vectorises. `max` maps NaN to 0.
+    const MAGIC: f32 = 12_582_912.0;
+    let c = v.max(0.0).min(255.0);
+    ((c + MAGIC).to_bits() & 0xFF) as u8
 }
 
 #[cfg(test)]
