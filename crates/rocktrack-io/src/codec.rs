@@ -481,20 +481,6 @@ fn image_err(path: &Path, e: ImageError) -> IoError {
     }
 }
 
-fn plane_from_samples<T: Copy>(
-    w: usize,
-    h: usize,
-    samples: &[T],
-    channels: usize,
-    channel: usize,
-    f: impl Fn(T) -> f32,
-) -> Plane {
-    Array2::from_shape_fn(
-        (h, w),
-        |(y, x)| f(samples[(y * w + x) * channels + channel]),
-    )
-}
-
 fn frame_from_samples<T: Copy>(
     w: usize,
     h: usize,
@@ -503,14 +489,26 @@ fn frame_from_samples<T: Copy>(
     colour: bool,
     f: impl Fn(T) -> f32 + Copy,
 ) -> Frame {
+    let n = w * h;
+    let shape = (h, w);
+    // Invariant (all `expect`s below): the decoder returns exactly w·h pixels of `channels`
+    // samples, so each plane gets exactly w·h values.
     if colour {
-        let r = plane_from_samples(w, h, samples, channels, 0, f);
-        let g = plane_from_samples(w, h, samples, channels, 1, f);
-        let b = plane_from_samples(w, h, samples, channels, 2, f);
-        // Invariant: the three planes share the shape (h, w).
-        Frame::Rgb(RgbFrame::new(r, g, b).expect("planes share one shape"))
+        let (mut r, mut g, mut b) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        for px in samples.chunks_exact(channels) {
+            r.push(f(px[0]));
+            g.push(f(px[1]));
+            b.push(f(px[2]));
+        }
+        let plane = |v| Plane::from_shape_vec(shape, v).expect("w*h samples");
+        Frame::Rgb(RgbFrame::new(plane(r), plane(g), plane(b)).expect("planes share one shape"))
     } else {
-        Frame::Grey(plane_from_samples(w, h, samples, channels, 0, f))
+        let grey: Vec<f32> = samples.chunks_exact(channels).map(|px| f(px[0])).collect();
+        Frame::Grey(Plane::from_shape_vec(shape, grey).expect("w*h samples"))
     }
 }
 

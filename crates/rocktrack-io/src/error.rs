@@ -73,11 +73,12 @@ pub enum IoError {
         dir: PathBuf,
     },
     /// A text or JSON label file is malformed.
-    #[error("{}:{line}: {field}: {message}", path.display())]
+    #[error("{}: {field}: {message}", location(path, *line))]
     Parse {
         /// The file.
         path: PathBuf,
-        /// 1-based line number (0 when the problem concerns the whole file).
+        /// 1-based line number; 0 when the problem concerns the whole file (then the message
+        /// shows no line).
         line: usize,
         /// Which column or field, e.g. `column 3 (x)` or `key "bbox"`.
         field: String,
@@ -131,5 +132,14 @@ impl IoError {
             field: field.into(),
             message: message.into(),
         }
+    }
+}
+
+/// `path:line`, or just `path` for line 0.
+fn location(path: &std::path::Path, line: usize) -> String {
+    if line == 0 {
+        path.display().to_string()
+    } else {
+        format!("{}:{line}", path.display())
     }
 }

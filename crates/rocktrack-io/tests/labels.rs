@@ -94,9 +94,14 @@ fn coco_error(text: &str, line: usize, field: &str) {
         } => assert_eq!((*l, f.as_str()), (line, field), "{err}"),
         other => panic!("expected a parse error, got {other:?}"),
     }
+    let location = if line == 0 {
+        "bad_coco.json".to_owned()
+    } else {
+        format!("bad_coco.json:{line}")
+    };
     assert!(
         err.to_string()
-            .starts_with(&format!("bad_coco.json:{line}: {field}: ")),
+            .starts_with(&format!("{location}: {field}: ")),
         "{err}"
     );
 }
