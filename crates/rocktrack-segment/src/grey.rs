@@ -66,12 +66,14 @@ pub fn u8_from_plane_minmax(p: ArrayView2<'_, f32>) -> Array2<u8> {
         } else {
             // As in `u8_from_f32`: 1.5 · 2^52 rounds half to even into the low mantissa bits.
             const MAGIC: f64 = 6_755_399_441_055_744.0;
-            let s = (255.0 * (f64::from(v) - lo) / range).max(0.0).min(255.0);
+            let s = (255.0 * (f64::from(v) - lo) / range).clamp(0.0, 255.0);
             ((s + MAGIC).to_bits() & 0xFF) as u8
         }
     })
 }
 
+// `max` then `min` rather than `clamp`: `clamp` keeps NaN, `max` maps it to 0.
+#[allow(clippy::manual_clamp)]
 fn u8_from_f32(v: f32) -> u8 {
     // Adding 1.5 · 2^23 to a float in [0, 255] rounds it to an integer with the default
     // rounding mode, round half to even (the same as `round_ties_even`), and leaves that

@@ -7,22 +7,19 @@ use std::collections::VecDeque;
 use ndarray::Array2;
 use proptest::prelude::*;
 
+use rocktrack_testkit::arb_mask;
+
 use rocktrack_segment::{
     Connectivity, Histogram, TailFraction, connected_components, filter_blobs, label_runs,
     otsu_level, percentile_levels,
 };
 
+/// Images with values in a random narrow or wide range, so flat and near-flat histograms
+/// (few distinct levels) are common, unlike `rocktrack_testkit::arb_u8_image`.
 fn arb_u8_image() -> impl Strategy<Value = Array2<u8>> {
     (1usize..=32, 1usize..=32, 0u8..=255, 0u8..=255).prop_flat_map(|(h, w, a, b)| {
         let (lo, hi) = (a.min(b), a.max(b));
         proptest::collection::vec(lo..=hi, h * w)
-            .prop_map(move |v| Array2::from_shape_vec((h, w), v).unwrap())
-    })
-}
-
-fn arb_mask() -> impl Strategy<Value = Array2<bool>> {
-    (1usize..=32, 1usize..=32, 0.05f64..0.95).prop_flat_map(|(h, w, p)| {
-        proptest::collection::vec(proptest::bool::weighted(p), h * w)
             .prop_map(move |v| Array2::from_shape_vec((h, w), v).unwrap())
     })
 }
@@ -139,13 +136,13 @@ proptest! {
     }
 
     #[test]
-    fn components_partition_the_foreground(mask in arb_mask()) {
+    fn components_partition_the_foreground(mask in arb_mask(32, 32)) {
         check_partition(&mask, Connectivity::Four)?;
         check_partition(&mask, Connectivity::Eight)?;
     }
 
     #[test]
-    fn four_connectivity_splits_at_least_as_much(mask in arb_mask()) {
+    fn four_connectivity_splits_at_least_as_much(mask in arb_mask(32, 32)) {
         let n4 = connected_components(mask.view(), Connectivity::Four).blobs.len();
         let n8 = connected_components(mask.view(), Connectivity::Eight).blobs.len();
         prop_assert!(n4 >= n8);
@@ -163,7 +160,7 @@ proptest! {
     }
 
     #[test]
-    fn filter_keeps_the_largest(mask in arb_mask(), min_area in 0usize..6, n in 0usize..6) {
+    fn filter_keeps_the_largest(mask in arb_mask(32, 32), min_area in 0usize..6, n in 0usize..6) {
         let blobs = connected_components(mask.view(), Connectivity::Eight).blobs;
         let kept = filter_blobs(&blobs, min_area, Some(n));
         let eligible: Vec<_> = blobs.iter().filter(|b| b.area >= min_area).collect();

@@ -1,7 +1,6 @@
 //! The shape detector on small synthetic frames, and its per-blob border tracing against the
 //! full-image Suzuki–Abe follower.
 
-use ndarray::Array2;
 use proptest::prelude::*;
 
 use rocktrack_contour::{
@@ -11,18 +10,7 @@ use rocktrack_contour::{
 use rocktrack_core::{Frame, Plane, RgbFrame};
 use rocktrack_segment::{Connectivity, MinArea, TailFraction, ThresholdMode};
 use rocktrack_shape::{MomentsSource, ShapeDetector, ShapeError, ShapeParams};
-
-/// Parses an ASCII mask: `#` is foreground, `.` background, one row per line.
-// Inline until rocktrack-testkit's `mask_from_ascii` lands.
-fn mask_from_ascii(text: &str) -> Array2<bool> {
-    let rows: Vec<&str> = text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect();
-    let w = rows[0].len();
-    Array2::from_shape_fn((rows.len(), w), |(y, x)| rows[y].as_bytes()[x] == b'#')
-}
+use rocktrack_testkit::{arb_mask, mask_from_ascii};
 
 /// A textured soil frame (values 110..=130) with rectangles painted at `value`.
 fn soil_with(h: usize, w: usize, rocks: &[(usize, usize, usize, usize, f32)]) -> Plane {
@@ -249,20 +237,13 @@ fn invalid_parameters_are_errors() {
     assert!(serde_json::from_str::<ShapeParams>(r#"{"colour": 1}"#).is_err());
 }
 
-fn arb_mask() -> impl Strategy<Value = Array2<bool>> {
-    (1usize..=32, 1usize..=32, 0.1f64..0.9).prop_flat_map(|(h, w, p)| {
-        proptest::collection::vec(proptest::bool::weighted(p), h * w)
-            .prop_map(move |v| Array2::from_shape_vec((h, w), v).unwrap())
-    })
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(96))]
 
     /// Each blob's border traced in place is exactly the outer border the full-image
     /// Suzuki–Abe follower (RETR_TREE, CHAIN_APPROX_NONE) finds for that component.
     #[test]
-    fn per_blob_borders_equal_full_image_borders(mask in arb_mask()) {
+    fn per_blob_borders_equal_full_image_borders(mask in arb_mask(32, 32)) {
         let d = detector(ShapeParams { min_area: MinArea::Pixels(0), ..ShapeParams::default() });
         let s = d.shapes_of_mask(mask.view());
         let mut ours = s.contours.clone();
@@ -283,7 +264,7 @@ proptest! {
 
     /// With 4-connectivity every border point is a pixel of its own blob.
     #[test]
-    fn four_connected_borders_stay_on_their_blob(mask in arb_mask()) {
+    fn four_connected_borders_stay_on_their_blob(mask in arb_mask(32, 32)) {
         let d = detector(ShapeParams {
             connectivity: Connectivity::Four,
             min_area: MinArea::Pixels(0),
