@@ -168,7 +168,6 @@ pub fn trace_outer_border(
     approx: ChainApprox,
 ) -> Result<Vec<PixelPoint>, ContourError> {
     let (height, width) = mask.dim();
-    let view = MaskView { mask };
     let (x, y) = (start.x, start.y);
     if x < 0 || y < 0 || x as usize >= width || y as usize >= height {
         return Err(ContourError::StartOutOfBounds {
@@ -178,17 +177,27 @@ pub fn trace_outer_border(
             height,
         });
     }
-    if !view.is_fg((x, y)) {
+    let contiguous = mask.as_standard_layout();
+    // Invariant: a standard-layout array has a contiguous row-major slice.
+    let data = contiguous
+        .as_slice()
+        .expect("standard layout is contiguous");
+    let mut view = MaskView {
+        data,
+        width,
+        height,
+    };
+    if !view.is_fg(x, y) {
         return Err(ContourError::StartIsBackground { x, y });
     }
     for (nx, ny) in [(x - 1, y), (x - 1, y - 1), (x, y - 1), (x + 1, y - 1)] {
-        if view.is_fg((nx, ny)) {
+        if view.is_fg(nx, ny) {
             return Err(ContourError::StartNotFirstPixel { x, y, nx, ny });
         }
     }
-    let mut view = view;
     let mut points = Vec::new();
-    follow(&mut view, (x, y), start, false, approx, &mut points);
+    let i0 = y as usize * width + x as usize;
+    follow(&mut view, i0, start, false, approx, &mut points);
     Ok(points)
 }
 
@@ -361,10 +370,11 @@ const MARK_POS: u8 = 2;
 trait Raster {
     /// A pixel position.
     type Pos: Copy + Eq;
-    /// The neighbour of `p` in direction `dir` (0..8).
+    /// The neighbour of `p` in direction `dir` (0..8); only called towards foreground pixels.
     fn step(&self, p: Self::Pos, dir: usize) -> Self::Pos;
-    /// Whether `p` is foreground (any non-zero label); positions off the image are background.
-    fn is_fg(&self, p: Self::Pos) -> bool;
+    /// Whether the neighbour of `p` (at coordinates `pt`) in direction `dir` is foreground
+    /// (positions off the image are background).
+    fn probe(&self, p: Self::Pos, pt: PixelPoint, dir: usize) -> bool;
     /// Suzuki–Abe's marking step at the current pixel: −NBD when its right neighbour was
     /// examined and is 0, else NBD if it is still unvisited.
     fn mark(&mut self, p: Self::Pos, right_is_zero: bool);
@@ -373,6 +383,10 @@ trait Raster {
 /// The follower (Suzuki–Abe steps 3.1–3.5), in OpenCV's formulation: starting at `i0`, whose
 /// left (outer border) or right (hole border) neighbour is background, append the border's
 /// points to `out` starting with `pt` (the coordinates of `i0`).
+///
+/// The neighbour searches are plain probe loops: contours are mostly smooth, so the exit branch
+/// predicts well and the processor runs ahead (a branch-free search on an 8-bit neighbourhood
+/// mask measured 1.5× slower because it serialises every step on the loads).
 fn follow<R: Raster>(
     img: &mut R,
     i0: R::Pos,
@@ -383,52 +397,58 @@ fn follow<R: Raster>(
 ) {
     // 3.1: clockwise search (decreasing codes) from the background neighbour for the first
     // foreground pixel i1.
-    let s_end0 = if hole { 0 } else { 4 };
+    let start_pt = pt;
+    let s_end0: usize = if hole { 0 } else { 4 };
     let mut s = s_end0;
-    let mut i1;
     loop {
         s = (s + 7) & 7;
-        i1 = img.step(i0, s);
-        if img.is_fg(i1) || s == s_end0 {
+        if s == s_end0 || img.probe(i0, pt, s) {
             break;
         }
     }
     if s == s_end0 {
-        // Single-pixel component.
+        // Single-pixel component (the s_end0 neighbour is background by the start rule).
         img.mark(i0, true);
         out.push(pt);
         return;
     }
+    let i1 = img.step(i0, s);
     let simple = approx == ChainApprox::Simple;
     let mut prev_s = s ^ 4;
     let mut i3 = i0;
     loop {
-        // 3.3: counter-clockwise search from just after the previous pixel.
-        let s_end = s;
-        let mut i4;
+        // 3.3: counter-clockwise search from just after the previous pixel (direction s);
+        // it ends at the previous pixel itself at the latest (unwrapped direction s + 8).
         loop {
             s += 1;
-            i4 = img.step(i3, s & 7);
-            if img.is_fg(i4) {
+            if img.probe(i3, pt, s & 7) {
                 break;
             }
         }
+        // 3.4: the right neighbour (code 0 = 8) was examined and is 0 iff the search passed it.
+        img.mark(i3, s >= 9);
         s &= 7;
-        // 3.4: the right neighbour (code 0) was examined iff the search wrapped past it.
-        img.mark(i3, s.wrapping_sub(1) < s_end);
         if !simple || s != prev_s {
             out.push(pt);
             prev_s = s;
         }
-        pt.x += CODE_DELTAS[s].0;
-        pt.y += CODE_DELTAS[s].1;
+        let i4 = img.step(i3, s);
+        let i3_was_i1 = i3 == i1;
+        pt = offset(pt, s);
         // 3.5: back at the start, about to repeat the first step.
-        if i4 == i0 && i3 == i1 {
+        if i4 == i0 && i3_was_i1 {
             break;
         }
         i3 = i4;
         s = (s + 4) & 7;
     }
+    debug_assert_eq!(pt, start_pt);
+}
+
+/// `pt` moved one step in direction `dir`.
+#[inline]
+fn offset(pt: PixelPoint, dir: usize) -> PixelPoint {
+    PixelPoint::new(pt.x + CODE_DELTAS[dir].0, pt.y + CODE_DELTAS[dir].1)
 }
 
 /// A copy of the mask with a 1-pixel background frame, stored row-major in one `Vec`.
@@ -449,39 +469,42 @@ struct PaddedImage<T> {
 /// Label types of the padded image: 0 background, 1 unvisited foreground, then marks.
 trait Label: Copy + Eq {
     const ZERO: Self;
-    const ONE: Self;
+    /// 1 for foreground, 0 for background.
+    fn from_bool(v: bool) -> Self;
 }
 
 impl Label for u8 {
     const ZERO: Self = 0;
-    const ONE: Self = 1;
+    #[inline]
+    fn from_bool(v: bool) -> Self {
+        u8::from(v)
+    }
 }
 
 impl Label for i32 {
     const ZERO: Self = 0;
-    const ONE: Self = 1;
+    #[inline]
+    fn from_bool(v: bool) -> Self {
+        i32::from(v)
+    }
 }
 
 impl<T: Label> PaddedImage<T> {
     fn from_mask(mask: ArrayView2<'_, bool>) -> Self {
         let (height, width) = mask.dim();
         let stride = width + 2;
-        let mut data = vec![T::ZERO; stride * (height + 2)];
-        for (y, row) in mask.rows().into_iter().enumerate() {
-            let dst = &mut data[(y + 1) * stride + 1..(y + 1) * stride + 1 + width];
+        // Built by appending (no zero-fill of the interior): top frame row, then each mask row
+        // between two frame pixels, then the bottom frame row.
+        let mut data = Vec::with_capacity(stride * (height + 2));
+        data.resize(stride + 1, T::ZERO);
+        for row in mask.rows() {
             match row.as_slice() {
-                Some(src) => {
-                    for (d, &s) in dst.iter_mut().zip(src) {
-                        *d = if s { T::ONE } else { T::ZERO };
-                    }
-                }
-                None => {
-                    for (d, &s) in dst.iter_mut().zip(row.iter()) {
-                        *d = if s { T::ONE } else { T::ZERO };
-                    }
-                }
+                Some(src) => data.extend(src.iter().map(|&v| T::from_bool(v))),
+                None => data.extend(row.iter().map(|&v| T::from_bool(v))),
             }
+            data.extend([T::ZERO, T::ZERO]);
         }
+        data.resize(stride * (height + 2), T::ZERO);
         let s = stride as isize;
         Self {
             data,
@@ -503,8 +526,8 @@ impl Raster for PaddedImage<u8> {
     }
 
     #[inline]
-    fn is_fg(&self, p: usize) -> bool {
-        self.data[p] != 0
+    fn probe(&self, p: usize, _pt: PixelPoint, dir: usize) -> bool {
+        self.data[p.wrapping_add_signed(self.deltas[dir])] != 0
     }
 
     #[inline]
@@ -527,8 +550,8 @@ impl Raster for PaddedImage<i32> {
     }
 
     #[inline]
-    fn is_fg(&self, p: usize) -> bool {
-        self.data[p] != 0
+    fn probe(&self, p: usize, _pt: PixelPoint, dir: usize) -> bool {
+        self.data[p.wrapping_add_signed(self.deltas[dir])] != 0
     }
 
     #[inline]
@@ -542,49 +565,67 @@ impl Raster for PaddedImage<i32> {
     }
 }
 
-/// The unpadded mask itself, for tracing one border without marks.
+/// The unpadded mask itself (row-major, contiguous), for tracing one border without marks.
 struct MaskView<'a> {
-    mask: ArrayView2<'a, bool>,
+    data: &'a [bool],
+    width: usize,
+    height: usize,
+}
+
+impl MaskView<'_> {
+    /// Whether `(x, y)` is a foreground pixel of the mask (off the mask: background).
+    #[inline]
+    fn is_fg(&self, x: i32, y: i32) -> bool {
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && self.data[y as usize * self.width + x as usize]
+    }
 }
 
 impl Raster for MaskView<'_> {
-    type Pos = (i32, i32);
+    type Pos = usize;
 
     #[inline]
-    fn step(&self, p: (i32, i32), dir: usize) -> (i32, i32) {
-        (p.0 + CODE_DELTAS[dir].0, p.1 + CODE_DELTAS[dir].1)
+    fn step(&self, p: usize, dir: usize) -> usize {
+        let (dx, dy) = CODE_DELTAS[dir];
+        p.wrapping_add_signed(dx as isize + dy as isize * self.width as isize)
     }
 
     #[inline]
-    fn is_fg(&self, (x, y): (i32, i32)) -> bool {
-        x >= 0
-            && y >= 0
-            && self
-                .mask
-                .get((y as usize, x as usize))
-                .copied()
-                .unwrap_or(false)
+    fn probe(&self, p: usize, pt: PixelPoint, dir: usize) -> bool {
+        let (dx, dy) = CODE_DELTAS[dir];
+        let (x, y) = (pt.x + dx, pt.y + dy);
+        // Unsigned comparisons reject negative coordinates too.
+        (x as u32 as usize) < self.width
+            && (y as u32 as usize) < self.height
+            && self.data[p.wrapping_add_signed(dx as isize + dy as isize * self.width as isize)]
     }
 
     #[inline]
-    fn mark(&mut self, _p: (i32, i32), _right_is_zero: bool) {}
+    fn mark(&mut self, _p: usize, _right_is_zero: bool) {}
 }
 
-/// The first index in `from..end` whose value differs from `value` (or `end`), testing eight
-/// labels at a time where possible.
+/// The first index in `from..end` whose value differs from `value` (or `end`), testing
+/// [`SKIP_CHUNK`] labels at a time (a branch-free fold the compiler vectorises).
 #[inline]
 fn skip_run<T: Label>(data: &[T], from: usize, end: usize, value: T) -> usize {
     let mut i = from;
-    while i + 8 <= end {
-        let chunk = &data[i..i + 8];
-        if chunk.iter().all(|&v| v == value) {
-            i += 8;
-        } else {
+    while i + SKIP_CHUNK <= end {
+        let differs = data[i..i + SKIP_CHUNK]
+            .iter()
+            .fold(false, |acc, &v| acc | (v != value));
+        if differs {
             break;
         }
+        i += SKIP_CHUNK;
     }
     while i < end && data[i] == value {
         i += 1;
     }
     i
 }
+
+/// Labels tested per step by [`skip_run`].
+const SKIP_CHUNK: usize = 16;

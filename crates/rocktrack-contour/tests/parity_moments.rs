@@ -68,10 +68,8 @@ fn check_moments(
     let m00 = exp[0];
     let l = coord_max.max(1.0);
     for k in 0..24 {
-        if let Some(only) = only {
-            if !only.contains(&keys[k]) {
-                continue;
-            }
+        if only.is_some_and(|o| !o.contains(&keys[k])) {
+            continue;
         }
         let order = ORDERS[k];
         let floor = 1e-12 * m00.abs().max(1.0) * l.powi(order);
