@@ -171,12 +171,10 @@ pub(crate) fn paper_metrics(seq: &Prepared, config: &EvalConfig) -> PaperReport 
         for p in &pairs {
             let g = f.gt_idx[p.gt_idx];
             let label = f.pred[p.pred_idx].id;
-            if let Some(prev) = last_label[g] {
-                if prev != label {
-                    sw_last += 1;
-                    if pos > 0 && last_pos[g] == pos - 1 {
-                        sw_prev += 1;
-                    }
+            if last_label[g].is_some_and(|prev| prev != label) {
+                sw_last += 1;
+                if pos > 0 && last_pos[g] == pos - 1 {
+                    sw_prev += 1;
                 }
             }
             last_label[g] = Some(label);

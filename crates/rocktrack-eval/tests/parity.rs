@@ -280,11 +280,10 @@ fn check_trackeval(c: &mut Checker, ctx: &str, r: &SequenceReport, s: &Value, pe
 fn check_oracle(
     c: &mut Checker,
     ctx: &str,
-    thr: f64,
+    base: EvalConfig,
     eval: &dyn Fn(&EvalConfig) -> SequenceReport,
     s: &Value,
 ) {
-    let base = oracle_config(thr);
     let r = eval(&base);
     let p = &r.paper;
     c.ratio(&format!("{ctx} or.N_MODA"), p.n_moda, &s["N_MODA"]);
@@ -436,7 +435,7 @@ fn hand_made_cases_match_all_three_references() {
             check_oracle(
                 &mut c,
                 &ctx,
-                t,
+                oracle_config(t),
                 &eval,
                 &exp["oracle_kasturi"]["sequences"][name],
             );
@@ -494,7 +493,7 @@ fn tud_sequences_and_overall_match_all_three_references() {
             check_oracle(
                 &mut c,
                 &ctx,
-                t,
+                oracle_config(t),
                 &eval,
                 &exp["oracle_kasturi"]["sequences"][name],
             );
@@ -510,7 +509,67 @@ fn tud_sequences_and_overall_match_all_three_references() {
             false,
         );
         let eval = |cfg: &EvalConfig| evaluate_sequences(&inputs, cfg).unwrap().combined;
-        check_oracle(&mut c, &ctx, t, &eval, &exp["oracle_kasturi"]["overall"]);
+        check_oracle(
+            &mut c,
+            &ctx,
+            oracle_config(t),
+            &eval,
+            &exp["oracle_kasturi"]["overall"],
+        );
     }
     c.finish("TUD");
+}
+
+/// The oracle block also holds under the spec DEFAULT matching (assign on all overlapping
+/// pairs, then threshold) and core IoU arithmetic: on these inputs the order and the last-bit
+/// differences of the IoU formula change no count (pair IoUs agree within 1e-9).
+#[test]
+fn oracle_block_also_matches_under_spec_default_matching() {
+    let mut c = Checker::default();
+    let mut inputs: Vec<(String, PathBuf, PathBuf, PathBuf)> = case_names()
+        .into_iter()
+        .map(|n| {
+            let d = PathBuf::from(FIXTURES).join("cases").join(&n);
+            (
+                n.clone(),
+                d.join("gt.txt"),
+                d.join("pred.txt"),
+                d.join("expected_iou"),
+            )
+        })
+        .collect();
+    for n in ["TUD-Campus", "TUD-Stadtmitte"] {
+        let d = PathBuf::from(FIXTURES).join("tud");
+        inputs.push((
+            n.to_owned(),
+            d.join(n).join("gt.txt"),
+            d.join(n).join("test.txt"),
+            d.join("expected_iou"),
+        ));
+    }
+    for (name, gt_path, pred_path, exp_prefix) in &inputs {
+        let (gt, pred) = (read_labels(gt_path), read_labels(pred_path));
+        for thr in ["0.2", "0.5"] {
+            let t: f64 = thr.parse().unwrap();
+            let exp = read_json(&PathBuf::from(format!(
+                "{}{thr}.json",
+                exp_prefix.display()
+            )));
+            let base = EvalConfig {
+                matching: MatchOrder::AssignThenThreshold,
+                iou: IouArithmetic::Core,
+                ..oracle_config(t)
+            };
+            let eval = |cfg: &EvalConfig| evaluate(&gt, &pred, cfg).unwrap();
+            let ctx = format!("{name}@{thr} (spec default matching)");
+            check_oracle(
+                &mut c,
+                &ctx,
+                base,
+                &eval,
+                &exp["oracle_kasturi"]["sequences"][name],
+            );
+        }
+    }
+    c.finish("oracle under spec default matching");
 }
