@@ -4,6 +4,7 @@
 use ndarray::{Array2, ArrayView2, Zip};
 use rocktrack_core::{Mask, Plane};
 
+use crate::ops;
 use crate::params::ColourMask;
 
 /// The broadly tuned colour channels `R, G, B, Y` of one pixel, each clamped at 0, from
@@ -25,9 +26,9 @@ pub fn broadly_tuned(r: f32, g: f32, b: f32) -> [f32; 4] {
 /// The colour-normalisation mask: `true` where colour is divided by intensity.
 ///
 /// Decided on the channel sum `Σ = r + g + b`: relative keeps `10·Σ > max(Σ)` (max over the
-/// whole frame), absolute keeps `10·Σ > 765` (`I > 25.5`). The comparison is evaluated in
-/// `f64` on sums of `f32` samples, which is exact for 8-bit inputs (spec §1.1: a float32
-/// `I > max(I)/10` flips pixels lying exactly on the threshold).
+/// whole frame), absolute keeps `10·Σ > 765` (`I > 25.5`). Evaluated in `f32`, which is exact
+/// for integer-valued samples up to 255 (8-bit input): spec §1.1 warns that the float form
+/// `I > max(I)/10` flips pixels lying exactly on the threshold.
 ///
 /// # Panics
 /// If the three planes differ in shape.
@@ -43,53 +44,8 @@ pub fn colour_mask(
         .and(r)
         .and(g)
         .and(b)
-        .for_each(|m, &r, &g, &b| *m = 10.0 * channel_sum(r, g, b) > limit);
+        .for_each(|m, &r, &g, &b| *m = 10.0 * (r + g + b) > limit);
     mask
-}
-
-/// Level-0 opponent planes `R − G` and `B − Y` (the only colour quantities the model needs:
-/// pyramids are linear, so the pyramid of `R − G` is the difference of the pyramids of `R`
-/// and `G`) and intensity `I = (r + g + b)/3`.
-pub(crate) struct Opponents {
-    pub(crate) intensity: Plane,
-    pub(crate) red_green: Plane,
-    pub(crate) blue_yellow: Plane,
-}
-
-/// Computes intensity and the opponent planes in two passes (frame maximum, then pixels);
-/// masked pixels are never divided (spec §1.1 guard).
-pub(crate) fn opponents(
-    r: ArrayView2<'_, f32>,
-    g: ArrayView2<'_, f32>,
-    b: ArrayView2<'_, f32>,
-    mode: ColourMask,
-) -> Opponents {
-    let limit = mask_limit(r, g, b, mode);
-    let dim = r.dim();
-    let mut intensity = Array2::<f32>::zeros(dim);
-    let mut red_green = Array2::<f32>::zeros(dim);
-    let mut blue_yellow = Array2::<f32>::zeros(dim);
-    Zip::from(&mut intensity)
-        .and(&mut red_green)
-        .and(&mut blue_yellow)
-        .and(r)
-        .and(g)
-        .and(b)
-        .for_each(|i, rg, by, &r, &g, &b| {
-            let sum = r + g + b;
-            let lum = sum / 3.0;
-            *i = lum;
-            if 10.0 * channel_sum(r, g, b) > limit {
-                let [big_r, big_g, big_b, big_y] = broadly_tuned(r / lum, g / lum, b / lum);
-                *rg = big_r - big_g;
-                *by = big_b - big_y;
-            }
-        });
-    Opponents {
-        intensity,
-        red_green,
-        blue_yellow,
-    }
 }
 
 /// Intensity of an RGB frame, `(r + g + b) / 3`.
@@ -103,8 +59,102 @@ pub fn intensity(r: ArrayView2<'_, f32>, g: ArrayView2<'_, f32>, b: ArrayView2<'
     out
 }
 
-fn channel_sum(r: f32, g: f32, b: f32) -> f64 {
-    f64::from(r) + f64::from(g) + f64::from(b)
+/// Level-0 intensity `I = (r + g + b)/3` and the opponent planes `R − G` and `B − Y` (the
+/// only colour quantities the model needs: pyramids are linear, so the pyramid of `R − G` is
+/// the difference of the pyramids of `R` and `G`).
+pub(crate) struct Opponents {
+    pub(crate) intensity: Plane,
+    pub(crate) red_green: Plane,
+    pub(crate) blue_yellow: Plane,
+}
+
+/// Computes intensity and the opponent planes at level 0.
+pub(crate) fn opponents(
+    r: ArrayView2<'_, f32>,
+    g: ArrayView2<'_, f32>,
+    b: ArrayView2<'_, f32>,
+    mode: ColourMask,
+) -> Opponents {
+    let limit = mask_limit(r, g, b, mode);
+    let (h, w) = r.dim();
+    let mut planes: [Plane; 3] = std::array::from_fn(|_| Array2::<f32>::zeros((h, w)));
+    let (mut rr, mut gg, mut bb) = (vec![0.0; w], vec![0.0; w], vec![0.0; w]);
+    for y in 0..h {
+        copy_row(r, y, &mut rr);
+        copy_row(g, y, &mut gg);
+        copy_row(b, y, &mut bb);
+        let [pi, prg, pby] = &mut planes;
+        let mut ri = pi.row_mut(y);
+        let mut rrg = prg.row_mut(y);
+        let mut rby = pby.row_mut(y);
+        // Invariant: rows of freshly allocated planes are contiguous.
+        opponent_row(
+            &rr,
+            &gg,
+            &bb,
+            limit,
+            [
+                ri.as_slice_mut().expect("contiguous"),
+                rrg.as_slice_mut().expect("contiguous"),
+                rby.as_slice_mut().expect("contiguous"),
+            ],
+        );
+    }
+    let [intensity, red_green, blue_yellow] = planes;
+    Opponents {
+        intensity,
+        red_green,
+        blue_yellow,
+    }
+}
+
+/// Level 1 of the intensity, `R − G` and `B − Y` pyramids, computed row by row from the
+/// frame without storing the level-0 planes (identical to REDUCE of [`opponents`]).
+pub(crate) fn level1_opponents(
+    r: ArrayView2<'_, f32>,
+    g: ArrayView2<'_, f32>,
+    b: ArrayView2<'_, f32>,
+    mode: ColourMask,
+) -> [Plane; 3] {
+    let limit = mask_limit(r, g, b, mode);
+    let (h, w) = r.dim();
+    let (mut rr, mut gg, mut bb) = (vec![0.0; w], vec![0.0; w], vec![0.0; w]);
+    ops::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
+        copy_row(r, y, &mut rr);
+        copy_row(g, y, &mut gg);
+        copy_row(b, y, &mut bb);
+        opponent_row(&rr, &gg, &bb, limit, out);
+    })
+}
+
+/// One row of `I`, `R − G`, `B − Y`. Masked pixels (`10·Σ ≤ limit`) get zero chroma; the
+/// reciprocal computed there (possibly infinite for black pixels) is discarded by the select,
+/// so no NaN can reach the output (the spec §1.1 guard).
+fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&mut [f32]; 3]) {
+    let it = r
+        .iter()
+        .zip(g)
+        .zip(b)
+        .zip(oi.iter_mut())
+        .zip(org.iter_mut())
+        .zip(oby.iter_mut());
+    for (((((&rv, &gv), &bv), i), rg), by) in it {
+        let sum = rv + gv + bv;
+        *i = sum * (1.0 / 3.0);
+        let keep = 10.0 * sum > limit;
+        let inv = if keep { 3.0 / sum } else { 0.0 };
+        let [big_r, big_g, big_b, big_y] = broadly_tuned(rv * inv, gv * inv, bv * inv);
+        *rg = big_r - big_g;
+        *by = big_b - big_y;
+    }
+}
+
+fn copy_row(p: ArrayView2<'_, f32>, y: usize, dst: &mut [f32]) {
+    let row = p.row(y);
+    match row.as_slice() {
+        Some(s) => dst.copy_from_slice(s),
+        None => dst.iter_mut().zip(row.iter()).for_each(|(d, &v)| *d = v),
+    }
 }
 
 /// Right-hand side of `10·Σ > limit`.
@@ -113,15 +163,31 @@ fn mask_limit(
     g: ArrayView2<'_, f32>,
     b: ArrayView2<'_, f32>,
     mode: ColourMask,
-) -> f64 {
+) -> f32 {
     match mode {
         ColourMask::Absolute => 765.0,
         ColourMask::Relative => {
-            let mut max = f64::NEG_INFINITY;
-            Zip::from(r).and(g).and(b).for_each(|&r, &g, &b| {
-                max = max.max(channel_sum(r, g, b));
-            });
-            max
+            let mut max = [f32::NEG_INFINITY; 8];
+            let w = r.ncols();
+            let (mut rr, mut gg, mut bb) = (vec![0.0; w], vec![0.0; w], vec![0.0; w]);
+            for y in 0..r.nrows() {
+                copy_row(r, y, &mut rr);
+                copy_row(g, y, &mut gg);
+                copy_row(b, y, &mut bb);
+                // Eight lanes with a plain compare-select vectorise; NaN samples are skipped.
+                let n8 = w / 8 * 8;
+                for x0 in (0..n8).step_by(8) {
+                    for k in 0..8 {
+                        let s = rr[x0 + k] + gg[x0 + k] + bb[x0 + k];
+                        max[k] = if s > max[k] { s } else { max[k] };
+                    }
+                }
+                for x in n8..w {
+                    let s = rr[x] + gg[x] + bb[x];
+                    max[0] = if s > max[0] { s } else { max[0] };
+                }
+            }
+            max.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v))
         }
     }
 }
@@ -162,5 +228,25 @@ mod tests {
                 .chain(o.blue_yellow.iter())
                 .all(|v| *v == 0.0)
         );
+    }
+
+    #[test]
+    fn fused_level1_equals_reduce_of_level0() {
+        let (h, w) = (13, 22);
+        let r = Plane::from_shape_fn((h, w), |(y, x)| ((x * 37 + y * 11) % 256) as f32);
+        let g = Plane::from_shape_fn((h, w), |(y, x)| ((x * 5 + y * 71) % 256) as f32);
+        let b = Plane::from_shape_fn((h, w), |(y, x)| ((x * 13 + y * 3 + 40) % 256) as f32);
+        let o = opponents(r.view(), g.view(), b.view(), ColourMask::Relative);
+        let fused = level1_opponents(r.view(), g.view(), b.view(), ColourMask::Relative);
+        assert_eq!(fused[0], ops::pyr_down(o.intensity.view()));
+        assert_eq!(fused[1], ops::pyr_down(o.red_green.view()));
+        assert_eq!(fused[2], ops::pyr_down(o.blue_yellow.view()));
+        // The mask agrees with the public helper.
+        let m = colour_mask(r.view(), g.view(), b.view(), ColourMask::Relative);
+        let zero = m
+            .indexed_iter()
+            .filter(|(_, k)| !**k)
+            .all(|((y, x), _)| o.red_green[[y, x]] == 0.0 && o.blue_yellow[[y, x]] == 0.0);
+        assert!(zero);
     }
 }

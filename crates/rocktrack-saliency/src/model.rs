@@ -173,28 +173,37 @@ impl Model {
             .max()
             .unwrap_or(p.map_level);
 
-        let (intensity, opponents) = match frame {
-            Frame::Grey(plane) => (CowArray::from(plane.view()), None),
+        // Level 0 is only needed when a centre level or the map level is 0; otherwise the
+        // colour planes go straight to level 1 without being stored whole.
+        let needs_level0 = p.map_level == 0 || p.centre_levels.contains(&0);
+        let (pyr_i, pyr_c) = match frame {
+            Frame::Grey(plane) => (Pyr::build(CowArray::from(plane.view()), top), None),
+            Frame::Rgb(rgb) if !needs_level0 => {
+                let [i1, rg1, by1] =
+                    channels::level1_opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
+                let (pi, pc) = rayon::join(
+                    || Pyr::from_level1(i1, top),
+                    || rayon::join(|| Pyr::from_level1(rg1, top), || Pyr::from_level1(by1, top)),
+                );
+                (pi, Some(pc))
+            }
             Frame::Rgb(rgb) => {
                 let o = channels::opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
-                (
-                    CowArray::from(o.intensity),
-                    Some((o.red_green, o.blue_yellow)),
-                )
+                let (pi, pc) = rayon::join(
+                    || Pyr::build(CowArray::from(o.intensity), top),
+                    || {
+                        rayon::join(
+                            || Pyr::build(CowArray::from(o.red_green), top),
+                            || Pyr::build(CowArray::from(o.blue_yellow), top),
+                        )
+                    },
+                );
+                (pi, Some(pc))
             }
         };
-        let (pyr_i, pyr_c) = rayon::join(
-            || Pyr::build(intensity, top),
-            || {
-                opponents.map(|(rg, by)| {
-                    rayon::join(
-                        || Pyr::build(CowArray::from(rg), top),
-                        || Pyr::build(CowArray::from(by), top),
-                    )
-                })
-            },
-        );
-        let level_dims: Vec<(usize, usize)> = (0..=top).map(|l| pyr_i.level(l).dim()).collect();
+        let level_dims: Vec<(usize, usize)> = std::iter::once(frame.dim())
+            .chain((1..=top).map(|l| pyr_i.level(l).dim()))
+            .collect();
         let map_dim = level_dims[p.map_level];
 
         // Orientation energies at every centre and surround level.
@@ -330,30 +339,43 @@ impl Model {
     }
 }
 
-/// A Gaussian pyramid whose level 0 may be borrowed.
+/// A Gaussian pyramid whose level 0 may be borrowed or absent.
 struct Pyr<'a> {
-    base: CowArray<'a, f32, Ix2>,
+    base: Option<CowArray<'a, f32, Ix2>>,
+    /// Levels `1 ..= top`.
     levels: Vec<Plane>,
 }
 
 impl<'a> Pyr<'a> {
-    /// Levels `0 ..= top` by repeated REDUCE (spec §1.2).
+    /// Levels `0 ..= top` by repeated REDUCE (spec §1.2); `top ≥ 1`.
     fn build(base: CowArray<'a, f32, Ix2>, top: usize) -> Self {
-        let mut levels: Vec<Plane> = Vec::with_capacity(top);
-        for l in 1..=top {
-            let next = match levels.last() {
-                Some(prev) => ops::pyr_down(prev.view()),
-                None => ops::pyr_down(base.view()),
-            };
-            debug_assert_eq!(levels.len() + 1, l);
-            levels.push(next);
-        }
-        Self { base, levels }
+        let level1 = ops::pyr_down(base.view());
+        let mut p = Self::from_level1(level1, top);
+        p.base = Some(base);
+        p
     }
 
+    /// Levels `1 ..= top` from level 1; level 0 is absent.
+    fn from_level1(level1: Plane, top: usize) -> Self {
+        let mut levels: Vec<Plane> = Vec::with_capacity(top);
+        levels.push(level1);
+        while levels.len() < top {
+            // Invariant: `levels` starts non-empty.
+            let next = ops::pyr_down(levels.last().expect("non-empty").view());
+            levels.push(next);
+        }
+        Self { base: None, levels }
+    }
+
+    /// Level `l`.
+    ///
+    /// # Panics
+    /// For level 0 of a pyramid built from level 1 (the model only asks for it when a centre
+    /// or the map level is 0, and then builds from level 0).
     fn level(&self, l: usize) -> ArrayView2<'_, f32> {
         if l == 0 {
-            self.base.view()
+            // Invariant: see the doc comment.
+            self.base.as_ref().expect("level 0 was built").view()
         } else {
             self.levels[l - 1].view()
         }

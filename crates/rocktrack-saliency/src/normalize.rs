@@ -72,6 +72,10 @@ pub fn normalize_in_place(map: &mut Plane, method: &Normalization) -> NormStats 
 }
 
 /// Itti 1998 N(·), steps 1–5 of spec §1.5.
+///
+/// Local maxima are found on the rectified values (the stretch is monotone, so the
+/// neighbour comparisons are the same) and only the candidates are stretched to test the
+/// `M/10` threshold and form `m̄`; the stretch and the weight are then applied in one pass.
 fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32) -> NormStats {
     // Rectified extremes: max(0, ·) is monotone, so they follow from the raw ones.
     let (lo, hi) = (min_in.max(0.0), max_in.max(0.0));
@@ -86,36 +90,46 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         };
     }
     let range = hi - lo;
-    // Division (not multiplication by a reciprocal) so the global maximum becomes exactly M.
-    map.mapv_inplace(|v| (v.max(0.0) - lo) / range * NORM_RANGE);
-    let (h, w) = map.dim();
+    let stretch = |v: f32| (v.max(0.0) - lo) / range * NORM_RANGE;
     let threshold = NORM_RANGE / 10.0;
-    let mut n_maxima = 0usize;
-    let mut sum = 0.0f64;
-    // The first pixel in raster order attaining M, if it is a detected maximum.
-    let mut first_global: Option<f64> = None;
-    let mut seen_global = false;
     if !map.is_standard_layout() {
         *map = map.as_standard_layout().to_owned();
     }
-    // Invariant: the map was made standard-layout just above.
-    let data = map.as_slice().expect("standard layout");
-    let at = |y: usize, x: usize| -> f32 { data[y * w + x] };
-    for y in 0..h {
-        for x in 0..w {
-            let v = at(y, x);
-            let is_global = !seen_global && v == NORM_RANGE;
-            if is_global {
-                seen_global = true;
-            }
-            if y == 0 || x == 0 || y + 1 == h || x + 1 == w || v < threshold {
-                continue;
-            }
-            if v >= at(y - 1, x) && v >= at(y + 1, x) && v >= at(y, x - 1) && v >= at(y, x + 1) {
-                n_maxima += 1;
-                sum += f64::from(v);
-                if is_global {
-                    first_global = Some(f64::from(v));
+    let (h, w) = map.dim();
+    let mut n_maxima = 0usize;
+    let mut sum = 0.0f64;
+    // The stretched value of the first pixel in raster order attaining the maximum, if that
+    // pixel is a detected local maximum.
+    let mut first_global: Option<f64> = None;
+    {
+        // Invariant: the map was made standard-layout just above.
+        let d = map.as_slice().expect("standard layout");
+        let global_idx = d.iter().position(|&v| v.max(0.0) == hi);
+        for y in 1..h.saturating_sub(1) {
+            let (up, row, down) = (
+                &d[(y - 1) * w..y * w],
+                &d[y * w..(y + 1) * w],
+                &d[(y + 1) * w..(y + 2) * w],
+            );
+            // Branch-free candidate test (a lower bound on the threshold); the rare
+            // candidates then take the exact stretched test.
+            let t_raw = lo + range * (0.1 * (1.0 - 1e-5));
+            for x in 1..w - 1 {
+                let v = row[x].max(0.0);
+                let cand = (v >= up[x].max(0.0))
+                    & (v >= down[x].max(0.0))
+                    & (v >= row[x - 1].max(0.0))
+                    & (v >= row[x + 1].max(0.0))
+                    & (v >= t_raw);
+                if cand {
+                    let sv = stretch(row[x]);
+                    if sv >= threshold {
+                        n_maxima += 1;
+                        sum += f64::from(sv);
+                        if global_idx == Some(y * w + x) {
+                            first_global = Some(f64::from(sv));
+                        }
+                    }
                 }
             }
         }
@@ -132,10 +146,8 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
             (Some(mean), (m - mean) * (m - mean))
         }
     };
-    let f = factor as f32;
-    if factor != 1.0 {
-        map.mapv_inplace(|v| v * f);
-    }
+    let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
+    map.mapv_inplace(|v| (v.max(0.0) - lo) * scale);
     NormStats {
         n_maxima,
         mean_others,
@@ -229,14 +241,34 @@ fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
     out
 }
 
-/// Minimum and maximum of a map (`(0, 0)` for an empty one).
+/// Minimum and maximum of a map (`(0, 0)` for an empty one); NaN values are skipped.
 pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
-    let mut lo = f32::INFINITY;
-    let mut hi = f32::NEG_INFINITY;
-    for &v in map.iter() {
-        lo = lo.min(v);
-        hi = hi.max(v);
+    let mut lo = [f32::INFINITY; 8];
+    let mut hi = [f32::NEG_INFINITY; 8];
+    let mut scan = |s: &[f32]| {
+        // Eight lanes with plain compare-selects vectorise.
+        let mut chunks = s.chunks_exact(8);
+        for c in &mut chunks {
+            for k in 0..8 {
+                lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
+                hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
+            }
+        }
+        for &v in chunks.remainder() {
+            lo[0] = if v < lo[0] { v } else { lo[0] };
+            hi[0] = if v > hi[0] { v } else { hi[0] };
+        }
+    };
+    match map.as_slice() {
+        Some(s) => scan(s),
+        None => {
+            for row in map.rows() {
+                scan(&row.to_vec());
+            }
+        }
     }
+    let lo = lo.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+    let hi = hi.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
     if lo > hi { (0.0, 0.0) } else { (lo, hi) }
 }
 

@@ -28,48 +28,111 @@ pub(crate) fn reflect101(i: isize, n: usize) -> usize {
 /// samples kept, output `⌈h/2⌉ × ⌈w/2⌉`.
 pub(crate) fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
     let (h, w) = src.dim();
+    let [out] = pyr_down_fused(h, w, |y, [dst]: [&mut [f32]; 1]| {
+        let row = src.row(y);
+        match row.as_slice() {
+            Some(r) => dst.copy_from_slice(r),
+            None => dst.iter_mut().zip(row.iter()).for_each(|(d, &v)| *d = v),
+        }
+    });
+    out
+}
+
+/// REDUCE of `N` planes of shape `(h, w)` whose rows are produced on demand by
+/// `fill(y, rows)`: each source row is produced once (a 5-row cache), so level-0 planes that
+/// are only needed for their reduction are never stored whole.
+pub(crate) fn pyr_down_fused<const N: usize>(
+    h: usize,
+    w: usize,
+    mut fill: impl FnMut(usize, [&mut [f32]; N]),
+) -> [Plane; N] {
     let (oh, ow) = (h.div_ceil(2), w.div_ceil(2));
-    let mut out = Array2::<f32>::zeros((oh, ow));
-    // Column indices of the 5 taps of every output column, reflected once.
-    let col_idx: Vec<[usize; 5]> = (0..ow)
-        .map(|j| {
-            let c = 2 * j as isize;
-            [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, w))
-        })
-        .collect();
-    let mut row = vec![0.0f32; w];
+    let mut outs: [Plane; N] = std::array::from_fn(|_| Array2::<f32>::zeros((oh, ow)));
+    // cache[slot][channel]: the source row `cached[slot]`; rows of one 5-row window are
+    // distinct modulo 5.
+    let mut cache: Vec<Vec<Vec<f32>>> = (0..5).map(|_| vec![vec![0.0f32; w]; N]).collect();
+    let mut cached = [usize::MAX; 5];
+    let mut tmp = vec![0.0f32; w];
     for i in 0..oh {
         let c = 2 * i as isize;
-        let r = [-2, -1, 0, 1, 2].map(|d| src.row(reflect101(c + d, h)));
-        // Vertical pass over the full width; slices let the loop vectorise when contiguous.
-        match (
-            r[0].as_slice(),
-            r[1].as_slice(),
-            r[2].as_slice(),
-            r[3].as_slice(),
-            r[4].as_slice(),
-        ) {
-            (Some(a), Some(b), Some(m), Some(d), Some(e)) => {
-                for x in 0..w {
-                    row[x] = ((a[x] + e[x]) + 4.0 * (b[x] + d[x]) + 6.0 * m[x]) * (1.0 / 16.0);
-                }
-            }
-            _ => {
-                for (x, v) in row.iter_mut().enumerate() {
-                    *v = ((r[0][x] + r[4][x]) + 4.0 * (r[1][x] + r[3][x]) + 6.0 * r[2][x])
-                        * (1.0 / 16.0);
-                }
+        let rows = [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, h));
+        for &r in &rows {
+            let slot = r % 5;
+            if cached[slot] != r {
+                let bufs: [&mut [f32]; N] = {
+                    let mut it = cache[slot].iter_mut();
+                    // Invariant: the slot holds exactly N channel rows.
+                    std::array::from_fn(|_| it.next().expect("N rows").as_mut_slice())
+                };
+                fill(r, bufs);
+                cached[slot] = r;
             }
         }
-        let mut out_row = out.row_mut(i);
-        for (j, idx) in col_idx.iter().enumerate() {
-            out_row[j] = ((row[idx[0]] + row[idx[4]])
-                + 4.0 * (row[idx[1]] + row[idx[3]])
-                + 6.0 * row[idx[2]])
-                * (1.0 / 16.0);
+        let s = rows.map(|r| r % 5);
+        for (ch, out) in outs.iter_mut().enumerate() {
+            let (a, b, m, d, e) = (
+                &cache[s[0]][ch],
+                &cache[s[1]][ch],
+                &cache[s[2]][ch],
+                &cache[s[3]][ch],
+                &cache[s[4]][ch],
+            );
+            let it = tmp.iter_mut().zip(a).zip(b).zip(m).zip(d).zip(e);
+            for (((((t, &a), &b), &m), &d), &e) in it {
+                *t = ((a + e) + 4.0 * (b + d) + 6.0 * m) * (1.0 / 16.0);
+            }
+            let mut orow = out.row_mut(i);
+            // Invariant: rows of a freshly allocated plane are contiguous.
+            hpass_even(&tmp, orow.as_slice_mut().expect("contiguous row"));
         }
     }
-    out
+    outs
+}
+
+/// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
+fn hpass_even(row: &[f32], out: &mut [f32]) {
+    let w = row.len();
+    let tap = |c: isize| row[reflect101(c, w)];
+    let at = |j: usize| {
+        let c = 2 * j as isize;
+        ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c)) * (1.0 / 16.0)
+    };
+    let ow = out.len();
+    // Interior columns 2j − 2 ≥ 0 and 2j + 2 ≤ w − 1 read the row directly.
+    let j_lo = 1.min(ow);
+    let j_hi = if w >= 3 {
+        ((w - 3) / 2 + 1).clamp(j_lo, ow)
+    } else {
+        j_lo
+    };
+    for (j, o) in out.iter_mut().enumerate().take(j_lo) {
+        *o = at(j);
+    }
+    if j_hi > j_lo {
+        // out[j] = (E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j] with E, O the even and odd
+        // samples: contiguous slices, so the loop vectorises.
+        let n = j_hi - j_lo;
+        let mut even: Vec<f32> = Vec::with_capacity(row.len().div_ceil(2));
+        even.extend(row.iter().step_by(2));
+        let mut odd: Vec<f32> = Vec::with_capacity(row.len() / 2);
+        odd.extend(row.iter().skip(1).step_by(2));
+        let (em, e0, ep) = (&even[j_lo - 1..], &even[j_lo..], &even[j_lo + 1..]);
+        let (om, o0) = (&odd[j_lo - 1..], &odd[j_lo..]);
+        let it = out[j_lo..j_hi]
+            .iter_mut()
+            .zip(em)
+            .zip(e0)
+            .zip(ep)
+            .zip(om)
+            .zip(o0)
+            .take(n);
+        for (((((o, &em), &e0), &ep), &om), &o0) in it {
+            *o = ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 16.0);
+        }
+    }
+    for (j, o) in out.iter_mut().enumerate().skip(j_hi) {
+        *o = at(j);
+    }
 }
 
 /// Sampling table of one axis: for each output index, two source indices and the weight of
@@ -131,6 +194,9 @@ pub(crate) fn resize(
 
 /// `out[y, x] = f(out[y, x], resized_src[y, x])`: resizing fused with a pointwise operation so
 /// that the across-scale difference needs no intermediate plane.
+///
+/// Every source row is first resampled horizontally once (sources are the coarser maps, so
+/// this is cheap); each output row is then one vectorisable lerp between two of them.
 pub(crate) fn resize_apply(
     src: ArrayView2<'_, f32>,
     out: &mut Plane,
@@ -141,21 +207,31 @@ pub(crate) fn resize_apply(
     let (sh, sw) = src.dim();
     let xm = AxisMap::new(sw, w, interp);
     let ym = AxisMap::new(sh, h, interp);
-    let mut tmp0 = vec![0.0f32; w];
-    let mut tmp1 = vec![0.0f32; w];
-    for y in 0..h {
-        let r0 = src.row(ym.idx0[y]);
-        let r1 = src.row(ym.idx1[y]);
-        let fy = ym.frac[y];
-        for x in 0..w {
+    // Horizontally resampled source rows, row-major `sh × w`.
+    let mut rows = vec![0.0f32; sh * w];
+    for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
+        let r = src.row(sy);
+        for (x, d) in dst.iter_mut().enumerate() {
             let (a, b, fx) = (xm.idx0[x], xm.idx1[x], xm.frac[x]);
-            tmp0[x] = r0[a] + (r0[b] - r0[a]) * fx;
-            tmp1[x] = r1[a] + (r1[b] - r1[a]) * fx;
+            *d = r[a] + (r[b] - r[a]) * fx;
         }
+    }
+    for y in 0..h {
+        let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
+        let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
+        let fy = ym.frac[y];
         let mut orow = out.row_mut(y);
-        for x in 0..w {
-            let v = tmp0[x] + (tmp1[x] - tmp0[x]) * fy;
-            orow[x] = f(orow[x], v);
+        match orow.as_slice_mut() {
+            Some(o) => {
+                for ((o, &a), &b) in o.iter_mut().zip(r0).zip(r1) {
+                    *o = f(*o, a + (b - a) * fy);
+                }
+            }
+            None => {
+                for ((o, &a), &b) in orow.iter_mut().zip(r0).zip(r1) {
+                    *o = f(*o, a + (b - a) * fy);
+                }
+            }
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use ndarray::{Array2, ArrayView2};
 use rocktrack_core::{Detection, Mask, Plane, Point};
-use rocktrack_segment::{Connectivity, Histogram, label_runs, otsu_level, u8_from_plane_minmax};
+use rocktrack_segment::{Connectivity, Histogram, label_runs, otsu_level};
 
 use crate::ops;
 use crate::params::{CentroidRule, Quantization, RoiConnectivity, RoiParams};
@@ -50,7 +50,7 @@ pub fn extract_rois(
         up = grey_closing(up.view(), size);
     }
     let u8_map = match params.quantization {
-        Quantization::MinMax => u8_from_plane_minmax(up.view()),
+        Quantization::MinMax => quantize_minmax(up.view()),
         Quantization::Scale255 => up.map(|&v| round_half_even_u8(255.0 * f64::from(v))),
     };
     let hist = Histogram::from_u8(u8_map.view());
@@ -128,12 +128,30 @@ pub fn grey_closing(src: ArrayView2<'_, f32>, size: usize) -> Plane {
     grey_erode(grey_dilate(src, size).view(), size)
 }
 
+/// Spec §1.7 step 2: `rint(255·(v − min)/(max − min))`, round half to even, with the
+/// quotient formed as a product by the precomputed `255/(max − min)` in f64 (it can differ
+/// from the division only in the last bit); a flat map gives all zeros. Same contract as
+/// `rocktrack_segment::u8_from_plane_minmax`, which the tests compare it with.
+fn quantize_minmax(p: ArrayView2<'_, f32>) -> Array2<u8> {
+    let (lo, hi) = crate::normalize::min_max(p);
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) || !(hi - lo).is_finite() {
+        return Array2::zeros(p.dim());
+    }
+    let lo = f64::from(lo);
+    let k = 255.0 / (f64::from(hi) - lo);
+    p.map(|&v| round_half_even_u8((f64::from(v) - lo) * k))
+}
+
 /// `round(v)` half to even, saturated to `0 ..= 255` (OpenCV `saturate_cast<uchar>`); NaN → 0.
 fn round_half_even_u8(v: f64) -> u8 {
+    // Adding and subtracting 1.5·2^52 rounds half to even in the default rounding mode for
+    // |v| < 2^51, without the libm call `round_ties_even` compiles to on baseline x86-64.
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
     if v.is_nan() {
         0
     } else {
-        v.round_ties_even().clamp(0.0, 255.0) as u8
+        let c = v.clamp(0.0, 255.0);
+        ((c + MAGIC) - MAGIC) as u8
     }
 }
 
@@ -222,6 +240,27 @@ mod tests {
             (e[[3, 3]], e[[2, 3]], e[[2, 2]], e[[0, 0]]),
             (0.0, 0.0, 5.0, 5.0)
         );
+    }
+
+    #[test]
+    fn quantization_agrees_with_segment() {
+        let p = Plane::from_shape_fn((17, 23), |(y, x)| ((x * 31 + y * 17) % 97) as f32 * 0.37);
+        let ours = quantize_minmax(p.view());
+        let theirs = rocktrack_segment::u8_from_plane_minmax(p.view());
+        let max_diff = ours
+            .iter()
+            .zip(theirs.iter())
+            .map(|(a, b)| a.abs_diff(*b))
+            .max();
+        assert_eq!(max_diff, Some(0));
+        assert!(
+            quantize_minmax(Plane::from_elem((3, 3), 4.0).view())
+                .iter()
+                .all(|v| *v == 0)
+        );
+        let ties = [0.5, 1.5, 2.5, 254.5, 255.5, -3.0, 300.0, 7.49, f64::NAN];
+        let got = ties.map(round_half_even_u8);
+        assert_eq!(got, [0, 2, 2, 254, 255, 0, 255, 7, 0]);
     }
 
     #[test]

@@ -1,0 +1,39 @@
+//! One RGB frame → saliency → ROIs, at the three frame sizes of the paper's datasets
+//! (640×480 Lab, 512×512 PANGU, 512×384 SEEKER). Target: ≤ 1.0 ms for 640×480 on one core
+//! (`RAYON_NUM_THREADS=1`).
+//!
+//! Frames are the parity fixtures when their size matches, decoded once outside the timing.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rocktrack_io::{ReadOptions, read_frame};
+use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
+
+const DIR: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../fixtures/opencv/saliency/frames"
+);
+
+fn bench(c: &mut Criterion) {
+    let det = SaliencyDetector::new(SaliencyParams::default()).expect("defaults are valid");
+    let mut group = c.benchmark_group("saliency_rois");
+    for size in ["640x480", "512x512", "512x384"] {
+        let path = format!("{DIR}/terrain_{size}_000.png");
+        let frame = read_frame(Path::new(&path), &ReadOptions::default()).expect("fixture frame");
+        group.bench_function(size, |b| {
+            b.iter(|| black_box(det.detect(black_box(&frame))))
+        });
+    }
+    group.finish();
+    let port = SaliencyDetector::new(SaliencyParams::authors_port()).expect("preset is valid");
+    let path = format!("{DIR}/terrain_640x480_000.png");
+    let frame = read_frame(Path::new(&path), &ReadOptions::default()).expect("fixture frame");
+    c.bench_function("authors_port_640x480", |b| {
+        b.iter(|| black_box(port.detect(black_box(&frame))))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
