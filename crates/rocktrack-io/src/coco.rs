@@ -66,6 +66,13 @@ pub struct CocoDataset {
     pub categories: Vec<CocoCategory>,
 }
 
+impl CocoDataset {
+    /// The first image whose `file_name` is `file_name`.
+    pub fn image(&self, file_name: &str) -> Option<&CocoImage> {
+        self.images.iter().find(|i| i.file_name == file_name)
+    }
+}
+
 /// Reads a COCO JSON file, keeping the annotations that pass `filter`.
 ///
 /// # Errors

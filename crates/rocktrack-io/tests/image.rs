@@ -129,6 +129,37 @@ fn alpha_is_dropped_in_png_and_tiff() {
 }
 
 #[test]
+fn ascii_netpbm_and_16_bit_pgm_decode() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("ascii.pgm");
+    std::fs::write(&p, "P2\n# a comment\n3 1\n255\n0 200 255\n").unwrap();
+    let Frame::Grey(g) = read_frame(&p, &ReadOptions::default()).unwrap() else {
+        panic!("grey")
+    };
+    assert_eq!(g.as_slice().unwrap(), &[0.0, 200.0, 255.0]);
+
+    let p = dir.path().join("ascii.ppm");
+    std::fs::write(&p, "P3\n1 1\n255\n10 20 30\n").unwrap();
+    let Frame::Rgb(f) = read_frame(&p, &ReadOptions::default()).unwrap() else {
+        panic!("rgb")
+    };
+    assert_eq!(
+        (f.r()[[0, 0]], f.g()[[0, 0]], f.b()[[0, 0]]),
+        (10.0, 20.0, 30.0)
+    );
+
+    // Binary 16-bit PGM as Netpbm writes it: big-endian samples.
+    let p = dir.path().join("deep.pgm");
+    let mut bytes = b"P5\n2 1\n65535\n".to_vec();
+    bytes.extend_from_slice(&[0x01, 0x01, 0xff, 0xff]);
+    std::fs::write(&p, bytes).unwrap();
+    let Frame::Grey(g) = read_frame(&p, &ReadOptions::default()).unwrap() else {
+        panic!("grey")
+    };
+    assert_eq!(g.as_slice().unwrap(), &[1.0, 255.0]);
+}
+
+#[test]
 fn jpeg_round_trip_is_close() {
     let dir = tempfile::tempdir().unwrap();
     let smooth = |s: f32| {
@@ -286,6 +317,19 @@ fn truncated_files_are_decode_errors() {
     let err = read_frame(&jpeg_path, &ReadOptions::default()).unwrap_err();
     assert!(matches!(err, IoError::Decode { .. }), "{err:?}");
     assert_names(&err, &jpeg_path);
+
+    let mut tiff_path = dir.path().join("full.tif");
+    write_frame(
+        &tiff_path,
+        &Frame::Rgb(rgb(32, 32, BitDepth::Eight)),
+        BitDepth::Eight,
+    )
+    .unwrap();
+    let tiff = std::fs::read(&tiff_path).unwrap();
+    tiff_path = bad_file(dir.path(), "truncated.tif", &tiff[..tiff.len() / 3]);
+    let err = read_frame(&tiff_path, &ReadOptions::default()).unwrap_err();
+    assert!(matches!(err, IoError::Decode { .. }), "{err:?}");
+    assert_names(&err, &tiff_path);
 
     let p = bad_file(dir.path(), "truncated.pgm", b"P5\n4 4\n255\n\x01\x02");
     let err = read_frame(&p, &ReadOptions::default()).unwrap_err();

@@ -59,7 +59,10 @@ fn coco_round_trips_exactly() {
     let path = dir.path().join("instances.json");
     let data = sample_coco();
     write_coco(&path, &data).unwrap();
-    assert_eq!(read_coco(&path, &CategoryFilter::All).unwrap(), data);
+    let back = read_coco(&path, &CategoryFilter::All).unwrap();
+    assert_eq!(back, data);
+    assert_eq!(back.image("b.png").unwrap().boxes[0].score, Some(0.75));
+    assert!(back.image("missing.png").is_none());
 }
 
 #[test]
