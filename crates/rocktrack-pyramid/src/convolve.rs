@@ -11,6 +11,7 @@ use ndarray::{ArrayView2, CowArray, Ix2};
 use rayon::prelude::*;
 use rocktrack_core::Plane;
 
+use crate::lanes::Taps;
 use crate::{Border, Kernel1d, Kernel2d};
 
 /// Correlates `src` with `kx` along x, then with `ky` along y (OpenCV `sepFilter2D(src,
@@ -30,8 +31,9 @@ pub fn convolve_separable(
         return Plane::zeros((h, w));
     }
     let src = contiguous(src);
-    let tmp = h_pass(as_slice(&src), h, w, kx.taps(), border);
-    let out = v_pass(&tmp, h, w, ky.taps(), row_border(border, kx.taps()));
+    let (kx, ky) = (Taps::new(kx.taps()), Taps::new(ky.taps()));
+    let tmp = h_pass(as_slice(&src), h, w, &kx, border);
+    let out = v_pass(&tmp, h, w, &ky, row_border(border, &kx));
     plane_from_vec(h, w, out)
 }
 
@@ -115,6 +117,27 @@ where
     }
 }
 
+/// Like [`for_each_row`], with a scratch buffer of `scratch_len` samples per worker, reused
+/// across rows (its contents on entry are unspecified).
+pub(crate) fn for_each_row_scratch<F>(dst: &mut [f32], w: usize, scratch_len: usize, f: F)
+where
+    F: Fn(usize, &mut [f32], &mut [f32]) + Sync + Send,
+{
+    if w == 0 {
+        return;
+    }
+    if dst.len() >= PAR_MIN_SAMPLES {
+        dst.par_chunks_mut(w)
+            .enumerate()
+            .for_each_init(|| vec![0.0f32; scratch_len], |buf, (y, row)| f(y, row, buf));
+    } else {
+        let mut buf = vec![0.0f32; scratch_len];
+        dst.chunks_mut(w)
+            .enumerate()
+            .for_each(|(y, row)| f(y, row, &mut buf));
+    }
+}
+
 /// `dst += k · src` element-wise (equal lengths); the vectorised inner loop of every pass.
 #[inline]
 pub(crate) fn axpy(dst: &mut [f32], k: f32, src: &[f32]) {
@@ -132,16 +155,16 @@ pub(crate) fn constant_of(border: Border) -> f32 {
 }
 
 /// The border of the y pass of a separable filter: a constant border becomes the x-filtered
-/// constant row, `Σ_t kx_t · c` accumulated in tap order like every other sample.
-pub(crate) fn row_border(border: Border, kx: &[f32]) -> Border {
+/// constant row, formed by the same formula as every other x-filtered sample.
+pub(crate) fn row_border(border: Border, kx: &Taps) -> Border {
     match border {
-        Border::Constant(c) => Border::Constant(kx.iter().fold(0.0f32, |acc, &k| acc + k * c)),
+        Border::Constant(c) => Border::Constant(kx.eval(|_| c)),
         other => other,
     }
 }
 
 /// Correlates every row of the `h x w` plane `src` with `taps` along x.
-pub(crate) fn h_pass(src: &[f32], h: usize, w: usize, taps: &[f32], border: Border) -> Vec<f32> {
+pub(crate) fn h_pass(src: &[f32], h: usize, w: usize, taps: &Taps, border: Border) -> Vec<f32> {
     let mut out = vec![0.0f32; h * w];
     for_each_row(&mut out, w, |y, drow| {
         correlate_row(&src[y * w..(y + 1) * w], taps, border, drow);
@@ -149,42 +172,49 @@ pub(crate) fn h_pass(src: &[f32], h: usize, w: usize, taps: &[f32], border: Bord
     out
 }
 
-/// Correlates every column of the `h x w` plane `src` with `taps` along y, row-wise.
-pub(crate) fn v_pass(src: &[f32], h: usize, w: usize, taps: &[f32], border: Border) -> Vec<f32> {
-    let r = (taps.len() / 2) as isize;
-    let c = constant_of(border);
+/// Correlates every column of the `h x w` plane `src` with `taps` along y, row-wise. Rows
+/// outside the image are `border`'s constant for [`Border::Constant`].
+pub(crate) fn v_pass(src: &[f32], h: usize, w: usize, taps: &Taps, border: Border) -> Vec<f32> {
+    let const_row = vec![constant_of(border); w];
     let mut out = vec![0.0f32; h * w];
     for_each_row(&mut out, w, |y, drow| {
-        for (t, &k) in taps.iter().enumerate() {
-            match border.index(y as isize + t as isize - r, h) {
-                Some(sy) => axpy(drow, k, &src[sy * w..(sy + 1) * w]),
-                None => drow.iter_mut().for_each(|d| *d += k * c),
-            }
-        }
+        let rows = window_rows(src, h, w, y, taps.len(), border, &const_row);
+        taps.dot_rows(&rows, drow);
     });
     out
 }
 
+/// The `n` rows `y - n/2 ..= y + n/2` of the `h x w` plane `src` through `border`
+/// (`const_row` for rows outside a constant border).
+pub(crate) fn window_rows<'a>(
+    src: &'a [f32],
+    h: usize,
+    w: usize,
+    y: usize,
+    n: usize,
+    border: Border,
+    const_row: &'a [f32],
+) -> Vec<&'a [f32]> {
+    let r = (n / 2) as isize;
+    (0..n)
+        .map(|t| match border.index(y as isize + t as isize - r, h) {
+            Some(sy) => &src[sy * w..(sy + 1) * w],
+            None => const_row,
+        })
+        .collect()
+}
+
 /// Correlates one row with `taps` (anchor centred) into `dst` (same length as `src`).
-pub(crate) fn correlate_row(src: &[f32], taps: &[f32], border: Border, dst: &mut [f32]) {
+pub(crate) fn correlate_row(src: &[f32], taps: &Taps, border: Border, dst: &mut [f32]) {
     let n = src.len();
     let r = taps.len() / 2;
-    dst.fill(0.0);
     // Interior: every tap lands inside the row, no index mapping.
     let (a, b) = if n > 2 * r { (r, n - r) } else { (n, n) };
     if a < b {
-        let m = b - a;
-        let interior = &mut dst[a..b];
-        for (t, &k) in taps.iter().enumerate() {
-            axpy(interior, k, &src[t..t + m]);
-        }
+        taps.correlate_valid(src, &mut dst[a..b]);
     }
     for x in (0..a).chain(b..n) {
-        let mut acc = 0.0f32;
-        for (t, &k) in taps.iter().enumerate() {
-            acc += k * border.sample(src, x as isize + t as isize - r as isize);
-        }
-        dst[x] = acc;
+        dst[x] = taps.eval(|t| border.sample(src, x as isize + t as isize - r as isize));
     }
 }
 

@@ -10,16 +10,21 @@
 //!
 //! Speed: the raw kernel is a sum of two separable products,
 //! `cos(ωyc + φ − ωxs) = cos(ωyc + φ) cos(ωxs) + sin(ωyc + φ) sin(ωxs)` (ω = 2π/period,
-//! c = cos θ, s = sin θ), and the mean is a constant (separable) kernel, so
-//! [`gabor_energy`] runs 1-D passes (two x passes shared by both phases, up to four y passes,
-//! plus one box filter) instead of two 9×9 correlations; factors that vanish (for θ = 0° and
-//! 90°) are skipped. The result equals [`filter_2d`](crate::filter_2d) with the pair's kernels
-//! up to `f32` rounding (tested).
+//! c = cos θ, s = sin θ), and the mean is a constant (separable) box kernel, so the energy is
+//! computed from 1-D passes. [`gabor_energies`] shares every pass that several kernels have
+//! in common: the box, x factors that are equal (θ = 45° and 135° have the same ones) and
+//! products that are equal up to sign (the y factors of 45° and 135° are equal or opposite,
+//! since sines and cosines are evaluated on exactly mirrored angles). Factors that vanish
+//! exactly (θ = 0° and 90°) are skipped. The result equals [`filter_2d`](crate::filter_2d)
+//! with the pair's kernels up to `f32` rounding (tested against both).
 
-use ndarray::{Array2, ArrayView2, Zip};
+use ndarray::{Array2, ArrayView2};
 use rocktrack_core::Plane;
 
-use crate::convolve::{as_slice, contiguous, h_pass, plane_from_vec, row_border, v_pass};
+use crate::convolve::{
+    as_slice, contiguous, for_each_row_scratch, h_pass, plane_from_vec, row_border, window_rows,
+};
+use crate::lanes::{LANES, Taps};
 use crate::{Border, Kernel2d, PyramidError};
 
 /// Parameters of one Gabor pair.
@@ -66,6 +71,17 @@ pub struct GaborPair {
     sep: Separable,
 }
 
+/// The raw separable terms of both kernels and their normalisation, in `f32`.
+#[derive(Debug, Clone, PartialEq)]
+struct Separable {
+    /// Per phase (even, odd): the non-vanishing terms `(y factor, x factor)` of the raw kernel.
+    terms: [Vec<(Vec<f32>, Vec<f32>)>; 2],
+    /// Per phase: `1 / norm`, the weight of every raw term.
+    inv_norm: [f32; 2],
+    /// Per phase: `−mean / norm`, the weight of the box (all-ones) filter.
+    box_coeff: [f32; 2],
+}
+
 impl GaborPair {
     /// Builds the pair for `p`.
     ///
@@ -83,7 +99,7 @@ impl GaborPair {
                 reason: "must be finite",
             });
         }
-        if p.size % 2 == 0 {
+        if p.size.is_multiple_of(2) {
             return Err(PyramidError::InvalidParameter {
                 name: "size",
                 value: p.size as f64,
@@ -93,7 +109,7 @@ impl GaborPair {
         let factors = Factors::new(p);
         let even = factors.kernel(0, p)?;
         let odd = factors.kernel(1, p)?;
-        let sep = Separable::new(&factors, &even, &odd);
+        let sep = factors.separable(&even, &odd);
         Ok(Self {
             params: *p,
             even: even.kernel,
@@ -127,42 +143,160 @@ pub fn gabor_energy(src: ArrayView2<'_, f32>, pair: &GaborPair, border: Border) 
         .expect("one energy map per pair")
 }
 
-/// [`gabor_energy`] for several pairs on one plane, sharing the box (mean) filter between
-/// them; one output per pair, in order.
+/// [`gabor_energy`] for several pairs on one plane, sharing the 1-D passes they have in
+/// common; one output per pair, in order.
 pub fn gabor_energies(src: ArrayView2<'_, f32>, pairs: &[GaborPair], border: Border) -> Vec<Plane> {
-    let (h, w) = src.dim();
-    if h == 0 || w == 0 {
-        return pairs.iter().map(|_| Plane::zeros((h, w))).collect();
-    }
-    let src = contiguous(src);
-    let s = as_slice(&src);
-    // Box sums, one per distinct kernel size.
-    let mut boxes: Vec<(usize, Vec<f32>)> = Vec::new();
-    pairs
-        .iter()
-        .map(|pair| {
-            let size = pair.params.size;
-            let bx = match boxes.iter().position(|(n, _)| *n == size) {
-                Some(i) => i,
-                None => {
-                    let ones = vec![1.0f32; size];
-                    let t = h_pass(s, h, w, &ones, border);
-                    boxes.push((size, v_pass(&t, h, w, &ones, row_border(border, &ones))));
-                    boxes.len() - 1
+    GaborPlan::new(pairs).energies(src, border)
+}
+
+/// The shared 1-D passes of a set of Gabor pairs, built once (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GaborPlan {
+    /// Distinct x factors; each is one x pass.
+    x: Vec<Taps>,
+    /// Distinct products `(x factor index, y factor)`; each is one y pass.
+    products: Vec<(usize, Taps)>,
+    /// Per pair, per phase: `(product index, weight)`, summed in this order.
+    combos: Vec<[Vec<(usize, f32)>; 2]>,
+}
+
+impl GaborPlan {
+    pub(crate) fn new(pairs: &[GaborPair]) -> Self {
+        let mut x_taps: Vec<Vec<f32>> = Vec::new();
+        let mut products: Vec<(usize, Vec<f32>)> = Vec::new();
+        let mut intern_x = |v: &[f32]| match x_taps.iter().position(|t| t.as_slice() == v) {
+            Some(i) => i,
+            None => {
+                x_taps.push(v.to_vec());
+                x_taps.len() - 1
+            }
+        };
+        let mut combos = Vec::with_capacity(pairs.len());
+        for pair in pairs {
+            let sep = &pair.sep;
+            let n = pair.params.size;
+            let ones = vec![1.0f32; n];
+            let combo = [0, 1].map(|p| {
+                let mut list = Vec::new();
+                let mut add = |xi: usize, y: &[f32], weight: f32| {
+                    let neg: Vec<f32> = y.iter().map(|v| -v).collect();
+                    let found = products.iter().enumerate().find_map(|(j, (pxi, py))| {
+                        if *pxi != xi {
+                            None
+                        } else if py.as_slice() == y {
+                            Some((j, weight))
+                        } else if py == &neg {
+                            Some((j, -weight))
+                        } else {
+                            None
+                        }
+                    });
+                    list.push(found.unwrap_or_else(|| {
+                        products.push((xi, y.to_vec()));
+                        (products.len() - 1, weight)
+                    }));
+                };
+                // The mean of a kernel that is zero-mean in exact arithmetic (the odd kernels)
+                // comes out near 1e-18 of its peak: below f32 resolution, so no box pass.
+                if sep.box_coeff[p].abs() > 1e-9 * sep.inv_norm[p] {
+                    let box_x = intern_x(&ones);
+                    add(box_x, &ones, sep.box_coeff[p]);
                 }
-            };
-            pair.sep.energy(s, h, w, &boxes[bx].1, border)
-        })
-        .collect()
+                for (y, x) in &sep.terms[p] {
+                    let xi = intern_x(x);
+                    add(xi, y, sep.inv_norm[p]);
+                }
+                list
+            });
+            combos.push(combo);
+        }
+        Self {
+            x: x_taps.iter().map(|t| Taps::new(t)).collect(),
+            products: products.iter().map(|(xi, y)| (*xi, Taps::new(y))).collect(),
+            combos,
+        }
+    }
+
+    /// One energy map per pair, in order.
+    pub(crate) fn energies(&self, src: ArrayView2<'_, f32>, border: Border) -> Vec<Plane> {
+        let (h, w) = src.dim();
+        let n_pairs = self.combos.len();
+        if h == 0 || w == 0 {
+            return (0..n_pairs).map(|_| Plane::zeros((h, w))).collect();
+        }
+        let src = contiguous(src);
+        let s = as_slice(&src);
+        let x_planes: Vec<Vec<f32>> = self.x.iter().map(|t| h_pass(s, h, w, t, border)).collect();
+        let x_borders: Vec<Border> = self.x.iter().map(|t| row_border(border, t)).collect();
+        let const_rows: Vec<Vec<f32>> = x_borders
+            .iter()
+            .map(|b| vec![crate::convolve::constant_of(*b); w])
+            .collect();
+        let n_products = self.products.len();
+        let row_w = n_pairs * w;
+        let mut out = vec![0.0f32; h * row_w];
+        for_each_row_scratch(&mut out, row_w, n_products * w, |y, drow, prods| {
+            for ((xi, ytaps), prow) in self.products.iter().zip(prods.chunks_exact_mut(w)) {
+                let rows = window_rows(
+                    &x_planes[*xi],
+                    h,
+                    w,
+                    y,
+                    ytaps.len(),
+                    x_borders[*xi],
+                    &const_rows[*xi],
+                );
+                ytaps.dot_rows(&rows, prow);
+            }
+            let prods = &*prods;
+            for (combo, orow) in self.combos.iter().zip(drow.chunks_exact_mut(w)) {
+                combine(prods, w, combo, orow);
+            }
+        });
+        (0..n_pairs)
+            .map(|k| {
+                let mut plane = Vec::with_capacity(h * w);
+                for row in out.chunks_exact(row_w) {
+                    plane.extend_from_slice(&row[k * w..(k + 1) * w]);
+                }
+                plane_from_vec(h, w, plane)
+            })
+            .collect()
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
+
+/// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` over the product rows `prods`
+/// (`w` samples each), each sum accumulated from 0 in list order, in blocks of [`LANES`].
+fn combine(prods: &[f32], w: usize, combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
+    let row = |j: usize| &prods[j * w..(j + 1) * w];
+    let mut x = 0;
+    while x < w {
+        let m = LANES.min(w - x);
+        let mut sums = [[0.0f32; LANES]; 2];
+        for (acc, list) in sums.iter_mut().zip(combo) {
+            for &(j, c) in list {
+                let p = &row(j)[x..x + m];
+                for (a, &v) in acc.iter_mut().zip(p) {
+                    *a += c * v;
+                }
+            }
+        }
+        for (l, o) in out[x..x + m].iter_mut().enumerate() {
+            *o = sums[0][l].abs() + sums[1][l].abs();
+        }
+        x += m;
+    }
+}
 
 /// The 1-D factors of the raw (not yet normalised) kernels, in `f64`.
 struct Factors {
     /// `G(x) cos(ω x s)` and `G(x) sin(ω x s)`.
     x: [Vec<f64>; 2],
-    /// For phase index `p` (0 → 0°, 1 → 90°): `G(y) cos(ω y c + φ)` and `G(y) sin(ω y c + φ)`.
+    /// For phase index `p`: the y factors multiplying `x[0]` and `x[1]`. Phase 0°:
+    /// `G cos(ωyc)`, `G sin(ωyc)`; phase 90° (`cos(A + 90°) = −sin A`, `sin(A + 90°) = cos A`):
+    /// `−G sin(ωyc)`, `G cos(ωyc)`.
     y: [[Vec<f64>; 2]; 2],
 }
 
@@ -171,23 +305,20 @@ impl Factors {
         let r = (p.size / 2) as f64;
         let omega = 2.0 * std::f64::consts::PI / f64::from(p.period);
         let sigma = f64::from(p.sigma);
-        let theta = f64::from(p.theta_deg).to_radians();
-        let (s, c) = theta.sin_cos();
+        let (s, c) = sin_cos_deg(f64::from(p.theta_deg));
         let g = |t: f64| (-t * t / (2.0 * sigma * sigma)).exp();
         let coords: Vec<f64> = (0..p.size).map(|i| i as f64 - r).collect();
-        let xf = |f: fn(f64) -> f64| coords.iter().map(|&x| g(x) * f(omega * x * s)).collect();
-        let yf = |f: fn(f64) -> f64, phase: f64| {
+        let along = |k: f64, f: fn(f64) -> f64, sign: f64| -> Vec<f64> {
             coords
                 .iter()
-                .map(|&y| g(y) * f(omega * y * c + phase))
+                .map(|&t| sign * g(t) * f(omega * t * k))
                 .collect()
         };
-        let half_pi = std::f64::consts::FRAC_PI_2;
         Self {
-            x: [xf(f64::cos), xf(f64::sin)],
+            x: [along(s, f64::cos, 1.0), along(s, f64::sin, 1.0)],
             y: [
-                [yf(f64::cos, 0.0), yf(f64::sin, 0.0)],
-                [yf(f64::cos, half_pi), yf(f64::sin, half_pi)],
+                [along(c, f64::cos, 1.0), along(c, f64::sin, 1.0)],
+                [along(c, f64::sin, -1.0), along(c, f64::cos, 1.0)],
             ],
         }
     }
@@ -220,73 +351,61 @@ impl Factors {
             norm,
         })
     }
-}
 
-struct Normalised {
-    kernel: Kernel2d,
-    mean: f64,
-    norm: f64,
-}
-
-/// `kernel = Σ_t y_t ⊗ x_{src_t} + box_coeff · 1 ⊗ 1`, for the even and odd kernel.
-#[derive(Debug, Clone, PartialEq)]
-struct Separable {
-    /// The x factors (`f32`), `None` when identically negligible.
-    x: [Option<Vec<f32>>; 2],
-    /// Per phase: y factors (already divided by the norm) applied to x pass 0 and 1.
-    y: [[Option<Vec<f32>>; 2]; 2],
-    /// Per phase: `−mean / norm`, the weight of the box filter.
-    box_coeff: [f32; 2],
-}
-
-impl Separable {
-    fn new(f: &Factors, even: &Normalised, odd: &Normalised) -> Self {
-        // A factor is dropped when it is below 1e-12 of the envelope's peak (1): its
-        // contribution is far below f32 resolution (for θ = 90° the cos θ factor is 6e-17).
-        let keep = |v: &[f64]| v.iter().any(|t| t.abs() > 1e-12);
-        let to_f32 = |v: &[f64], scale: f64| v.iter().map(|t| (t / scale) as f32).collect();
-        let x = [0, 1].map(|k| keep(&f.x[k]).then(|| to_f32(&f.x[k], 1.0)));
-        let norms = [even.norm, odd.norm];
-        let y = [0, 1].map(|p| {
-            [0, 1]
-                .map(|k| (x[k].is_some() && keep(&f.y[p][k])).then(|| to_f32(&f.y[p][k], norms[p])))
+    /// The `f32` separable form; terms with an identically zero factor are dropped.
+    fn separable(&self, even: &Normalised, odd: &Normalised) -> Separable {
+        let to_f32 = |v: &[f64]| -> Vec<f32> { v.iter().map(|&t| t as f32).collect() };
+        let nonzero = |v: &[f32]| v.iter().any(|&t| t != 0.0);
+        let terms = [0, 1].map(|p| {
+            (0..2)
+                .map(|k| (to_f32(&self.y[p][k]), to_f32(&self.x[k])))
+                .filter(|(y, x)| nonzero(y) && nonzero(x))
+                .collect()
         });
-        Self {
-            x,
-            y,
+        Separable {
+            terms,
+            inv_norm: [(1.0 / even.norm) as f32, (1.0 / odd.norm) as f32],
             box_coeff: [
                 (-even.mean / even.norm) as f32,
                 (-odd.mean / odd.norm) as f32,
             ],
         }
     }
+}
 
-    fn energy(&self, s: &[f32], h: usize, w: usize, box_sum: &[f32], border: Border) -> Plane {
-        let xs: Vec<Option<(Vec<f32>, Border)>> = self
-            .x
-            .iter()
-            .map(|kx| {
-                kx.as_ref()
-                    .map(|kx| (h_pass(s, h, w, kx, border), row_border(border, kx)))
-            })
-            .collect();
-        let phase = |p: usize| {
-            let mut acc: Vec<f32> = box_sum.iter().map(|&b| self.box_coeff[p] * b).collect();
-            for (ky, x) in self.y[p].iter().zip(&xs) {
-                if let (Some(ky), Some((tmp, vb))) = (ky, x) {
-                    let part = v_pass(tmp, h, w, ky, *vb);
-                    acc.iter_mut().zip(&part).for_each(|(a, b)| *a += b);
-                }
-            }
-            plane_from_vec(h, w, acc)
-        };
-        let mut even = phase(0);
-        let odd = phase(1);
-        Zip::from(&mut even)
-            .and(&odd)
-            .for_each(|e, &o| *e = e.abs() + o.abs());
-        even
+/// `(sin θ, cos θ)` for θ in degrees, exact at multiples of 90° and exactly mirrored under
+/// θ → 180° − θ (sine kept, cosine negated) and θ → θ + 180° (both negated).
+fn sin_cos_deg(theta: f64) -> (f64, f64) {
+    let quarter = |r: f64| {
+        if r == 0.0 {
+            (0.0, 1.0)
+        } else if r == 90.0 {
+            (1.0, 0.0)
+        } else {
+            r.to_radians().sin_cos()
+        }
+    };
+    let half = |r: f64| {
+        if r > 90.0 {
+            let (s, c) = quarter(180.0 - r);
+            (s, -c)
+        } else {
+            quarter(r)
+        }
+    };
+    let r = theta.rem_euclid(360.0);
+    if r >= 180.0 {
+        let (s, c) = half(r - 180.0);
+        (-s, -c)
+    } else {
+        half(r)
     }
+}
+
+struct Normalised {
+    kernel: Kernel2d,
+    mean: f64,
+    norm: f64,
 }
 
 fn check_positive(name: &'static str, v: f32) -> Result<(), PyramidError> {

@@ -21,7 +21,7 @@ impl Kernel1d {
         if taps.is_empty() {
             return Err(PyramidError::EmptyKernel);
         }
-        if taps.len() % 2 == 0 {
+        if taps.len().is_multiple_of(2) {
             return Err(PyramidError::EvenKernelLength { len: taps.len() });
         }
         if let Some((index, &value)) = taps.iter().enumerate().find(|(_, t)| !t.is_finite()) {
@@ -106,7 +106,7 @@ impl Kernel2d {
         if taps.is_empty() {
             return Err(PyramidError::EmptyKernel);
         }
-        if height % 2 == 0 || width % 2 == 0 {
+        if height.is_multiple_of(2) || width.is_multiple_of(2) {
             return Err(PyramidError::EvenKernelShape { height, width });
         }
         if let Some((index, &value)) = taps.iter().enumerate().find(|(_, t)| !t.is_finite()) {

@@ -42,6 +42,7 @@ mod convolve;
 mod error;
 mod gabor;
 mod kernel;
+mod lanes;
 mod oriented;
 mod pyramid;
 mod resize;

@@ -9,7 +9,7 @@ use ndarray::{ArrayView2, Zip};
 use rayon::prelude::*;
 use rocktrack_core::Plane;
 
-use crate::gabor::gabor_energies;
+use crate::gabor::GaborPlan;
 use crate::{Border, GaborPair, GaborParams, Kernel1d, Pyramid, PyramidError, convolve_separable};
 
 /// Which oriented filter realises O(σ, θ).
@@ -106,8 +106,14 @@ pub struct OrientationBank {
 
 #[derive(Debug, Clone, PartialEq)]
 enum BankKind {
-    Gabor(Vec<GaborPair>),
-    Greenspan { k: f32 },
+    /// The pairs (kept for inspection) and their shared-pass plan.
+    Gabor {
+        pairs: Vec<GaborPair>,
+        plan: GaborPlan,
+    },
+    Greenspan {
+        k: f32,
+    },
 }
 
 impl OrientationBank {
@@ -130,8 +136,8 @@ impl OrientationBank {
                 period,
                 sigma,
                 size,
-            } => BankKind::Gabor(
-                thetas_deg
+            } => {
+                let pairs: Vec<GaborPair> = thetas_deg
                     .iter()
                     .map(|&theta_deg| {
                         GaborPair::new(&GaborParams {
@@ -141,8 +147,10 @@ impl OrientationBank {
                             size,
                         })
                     })
-                    .collect::<Result<_, _>>()?,
-            ),
+                    .collect::<Result<_, _>>()?;
+                let plan = GaborPlan::new(&pairs);
+                BankKind::Gabor { pairs, plan }
+            }
             OrientationFilter::Greenspan { k } => {
                 if !(k.is_finite() && k > 0.0) {
                     return Err(PyramidError::InvalidParameter {
@@ -158,6 +166,14 @@ impl OrientationBank {
             thetas_deg: thetas_deg.to_vec(),
             kind,
         })
+    }
+
+    /// The Gabor pairs, one per θ (empty for the Greenspan filter).
+    pub fn gabor_pairs(&self) -> &[GaborPair] {
+        match &self.kind {
+            BankKind::Gabor { pairs, .. } => pairs,
+            BankKind::Greenspan { .. } => &[],
+        }
     }
 
     /// The orientations, in output order.
@@ -189,9 +205,9 @@ impl OrientationBank {
         if first <= last {
             // [level][theta]; levels are independent, so they run in parallel.
             let by_level: Vec<Vec<Plane>> = match &self.kind {
-                BankKind::Gabor(pairs) => (first..=last)
+                BankKind::Gabor { plan, .. } => (first..=last)
                     .into_par_iter()
-                    .map(|lev| gabor_energies(gauss.level(lev), pairs, Border::Reflect101))
+                    .map(|lev| plan.energies(gauss.level(lev), Border::Reflect101))
                     .collect(),
                 BankKind::Greenspan { k } => {
                     let lap = laplacian_levels(gauss, last + 1);

@@ -11,7 +11,8 @@ use std::ops::Range;
 use ndarray::ArrayView2;
 use rocktrack_core::Plane;
 
-use crate::convolve::{as_slice, contiguous, for_each_row, plane_from_vec};
+use crate::convolve::{as_slice, contiguous, for_each_row_scratch, plane_from_vec};
+use crate::lanes::Taps;
 use crate::{Border, Kernel1d};
 
 /// How the size of a reduced axis follows from the size `n` of its source axis.
@@ -54,7 +55,9 @@ pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
     let mut out = vec![0.0f32; dh * dw];
     // The interior of the x pass: kept columns whose five taps all lie inside the row.
     let inner = interior(dw, w, 2);
-    for_each_row(&mut out, dw, |yo, drow| {
+    // The y-filtered row, padded to an even length so it splits into (even, odd) pairs.
+    let padded_w = w + w % 2;
+    for_each_row_scratch(&mut out, dw, padded_w, |yo, drow, buf| {
         let row = |t: isize| {
             // Invariant: reflect-101 always maps into 0..h.
             let sy = Border::Reflect101
@@ -63,21 +66,28 @@ pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
             &s[sy * w..(sy + 1) * w]
         };
         let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
-        let mut buf = vec![0.0f32; w];
-        for (x, b) in buf.iter_mut().enumerate() {
-            *b = (r0[x] + r4[x]) + 4.0 * (r1[x] + r3[x]) + 6.0 * r2[x];
+        let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
+        for (b, ((((a0, a1), a2), a3), a4)) in buf[..w].iter_mut().zip(rows) {
+            *b = (a0 + a4) + 4.0 * (a1 + a3) + 6.0 * a2;
         }
-        let tap = |p: isize| Border::Reflect101.sample(&buf, p);
+        let buf = &mut buf[..padded_w];
+        if padded_w > w {
+            buf[w] = 0.0; // never read: only the even half of the last pair is used
+        }
+        let b = &buf[..w];
+        let tap = |p: isize| Border::Reflect101.sample(b, p);
         for xo in (0..inner.start).chain(inner.end..dw) {
             let c = 2 * xo as isize;
             drow[xo] = ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
                 * (1.0 / 256.0);
         }
         if !inner.is_empty() {
-            let first = 2 * inner.start - 2;
-            let wins = buf[first..].windows(5).step_by(2);
-            for (d, v) in drow[inner.clone()].iter_mut().zip(wins) {
-                *d = ((v[0] + v[4]) + 4.0 * (v[1] + v[3]) + 6.0 * v[2]) * (1.0 / 256.0);
+            // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1.
+            let (pairs, _) = buf.as_chunks::<2>();
+            let p = &pairs[inner.start - 1..inner.end + 1];
+            let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
+            for (d, ((l, m), r)) in drow[inner.clone()].iter_mut().zip(triples) {
+                *d = ((l[0] + r[0]) + 4.0 * (l[1] + m[1]) + 6.0 * m[0]) * (1.0 / 256.0);
             }
         }
     });
@@ -97,34 +107,29 @@ pub fn reduce(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule) -> Pl
     }
     let src = contiguous(src);
     let s = as_slice(&src);
-    let taps = kernel.taps();
+    let taps = Taps::new(kernel.taps());
     let r = kernel.radius();
     let inner = interior(dw, w, r);
     let mut out = vec![0.0f32; dh * dw];
-    for_each_row(&mut out, dw, |yo, drow| {
-        let mut buf = vec![0.0f32; w];
-        for (t, &k) in taps.iter().enumerate() {
-            // Invariant: reflect-101 always maps into 0..h.
-            let sy = Border::Reflect101
-                .index((2 * yo + t) as isize - r as isize, h)
-                .expect("reflect-101 maps inside");
-            crate::convolve::axpy(&mut buf, k, &s[sy * w..(sy + 1) * w]);
-        }
-        for xo in (0..inner.start).chain(inner.end..dw) {
-            let mut acc = 0.0f32;
-            for (t, &k) in taps.iter().enumerate() {
-                acc += k * Border::Reflect101.sample(&buf, (2 * xo + t) as isize - r as isize);
-            }
-            drow[xo] = acc;
-        }
-        if !inner.is_empty() {
-            let first = 2 * inner.start - r;
-            let d = &mut drow[inner.clone()];
-            for (t, &k) in taps.iter().enumerate() {
-                for (o, &v) in d.iter_mut().zip(buf[first + t..].iter().step_by(2)) {
-                    *o += k * v;
-                }
-            }
+    for_each_row_scratch(&mut out, dw, w, |yo, drow, buf| {
+        let rows: Vec<&[f32]> = (0..taps.len())
+            .map(|t| {
+                // Invariant: reflect-101 always maps into 0..h.
+                let sy = Border::Reflect101
+                    .index((2 * yo + t) as isize - r as isize, h)
+                    .expect("reflect-101 maps inside");
+                &s[sy * w..(sy + 1) * w]
+            })
+            .collect();
+        taps.dot_rows(&rows, buf);
+        let buf = &*buf;
+        for (xo, d) in drow.iter_mut().enumerate() {
+            let first = (2 * xo) as isize - r as isize;
+            *d = if inner.contains(&xo) {
+                taps.eval(|t| buf[first as usize + t])
+            } else {
+                taps.eval(|t| Border::Reflect101.sample(buf, first + t as isize))
+            };
         }
     });
     plane_from_vec(dh, dw, out)
@@ -149,6 +154,20 @@ impl Pyramid {
     /// If `n_levels == 0` (a pyramid always has its input as level 0).
     pub fn gaussian(src: ArrayView2<'_, f32>, n_levels: usize) -> Self {
         Self::build(
+            src,
+            n_levels,
+            Kernel1d::binomial5(),
+            SizeRule::Ceil,
+            pyr_down,
+        )
+    }
+
+    /// [`Pyramid::gaussian`] taking ownership of level 0, which saves copying the input.
+    ///
+    /// # Panics
+    /// If `n_levels == 0`.
+    pub fn gaussian_from_plane(src: Plane, n_levels: usize) -> Self {
+        Self::build_owned(
             src,
             n_levels,
             Kernel1d::binomial5(),
@@ -214,8 +233,19 @@ impl Pyramid {
         step: impl Fn(ArrayView2<'_, f32>) -> Plane,
     ) -> Self {
         assert!(n_levels >= 1, "a pyramid needs at least one level");
+        Self::build_owned(src.to_owned(), n_levels, kernel, rule, step)
+    }
+
+    fn build_owned(
+        src: Plane,
+        n_levels: usize,
+        kernel: Kernel1d,
+        rule: SizeRule,
+        step: impl Fn(ArrayView2<'_, f32>) -> Plane,
+    ) -> Self {
+        assert!(n_levels >= 1, "a pyramid needs at least one level");
         let mut levels = Vec::with_capacity(n_levels);
-        levels.push(src.to_owned());
+        levels.push(src);
         for k in 1..n_levels {
             let next = step(levels[k - 1].view());
             levels.push(next);

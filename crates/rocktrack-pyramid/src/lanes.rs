@@ -1,0 +1,240 @@
+//! Branch-free inner loops written so the compiler vectorises them, and the tap structures
+//! they exploit.
+//!
+//! A [`Taps`] evaluates one output sample from the `n` input samples under the kernel with a
+//! fixed formula that depends only on the kernel (symmetric kernels add mirrored samples
+//! before multiplying, the all-ones box only adds). The same formula is used for interior
+//! blocks (`LANES` independent outputs, vectorised), tails and border samples, so every path
+//! gives the same bits for the same inputs.
+
+/// Outputs per block; 16 `f32` keep four SSE (or two AVX) registers of accumulators busy.
+pub(crate) const LANES: usize = 16;
+
+/// A validated 1-D kernel, classified by symmetry. `n = len()` is odd, `r = n / 2`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Taps {
+    /// `k[t] == k[n-1-t]`: `acc = k[r]·s[r]; acc += k[t]·(s[t] + s[n-1-t])` for `t = 0..r`.
+    Symmetric { centre: f32, half: Vec<f32> },
+    /// `k[t] == -k[n-1-t]`, `k[r] == 0`: `acc = Σ_t k[t]·(s[t] − s[n-1-t])` for `t = 0..r`.
+    Antisymmetric { half: Vec<f32> },
+    /// All taps 1: `acc = s[0] + s[1] + … + s[n-1]`.
+    Ones { n: usize },
+    /// Anything else: `acc = 0; acc += k[t]·s[t]` in tap order.
+    General { taps: Vec<f32> },
+}
+
+impl Taps {
+    /// Classifies odd-length `taps` (exact comparisons).
+    pub(crate) fn new(taps: &[f32]) -> Self {
+        let n = taps.len();
+        let r = n / 2;
+        if n > 1 && taps.iter().all(|&k| k == 1.0) {
+            return Taps::Ones { n };
+        }
+        if n > 1 && (0..r).all(|t| taps[t] == taps[n - 1 - t]) {
+            return Taps::Symmetric {
+                centre: taps[r],
+                half: taps[..r].to_vec(),
+            };
+        }
+        if n > 1 && taps[r] == 0.0 && (0..r).all(|t| taps[t] == -taps[n - 1 - t]) {
+            return Taps::Antisymmetric {
+                half: taps[..r].to_vec(),
+            };
+        }
+        Taps::General {
+            taps: taps.to_vec(),
+        }
+    }
+
+    /// Number of taps.
+    pub(crate) fn len(&self) -> usize {
+        match self {
+            Taps::Symmetric { half, .. } => 2 * half.len() + 1,
+            Taps::Antisymmetric { half } => 2 * half.len() + 1,
+            Taps::Ones { n } => *n,
+            Taps::General { taps } => taps.len(),
+        }
+    }
+
+    /// One output from the samples `s(0) .. s(n-1)`.
+    #[inline(always)]
+    pub(crate) fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+        match self {
+            Taps::Symmetric { centre, half } => {
+                let n = 2 * half.len();
+                let mut acc = centre * s(half.len());
+                for (t, &k) in half.iter().enumerate() {
+                    acc += k * (s(t) + s(n - t));
+                }
+                acc
+            }
+            Taps::Antisymmetric { half } => {
+                let n = 2 * half.len();
+                let mut acc = 0.0f32;
+                for (t, &k) in half.iter().enumerate() {
+                    acc += k * (s(t) - s(n - t));
+                }
+                acc
+            }
+            Taps::Ones { n } => {
+                let mut acc = s(0);
+                for t in 1..*n {
+                    acc += s(t);
+                }
+                acc
+            }
+            Taps::General { taps } => {
+                let mut acc = 0.0f32;
+                for (t, &k) in taps.iter().enumerate() {
+                    acc += k * s(t);
+                }
+                acc
+            }
+        }
+    }
+
+    /// `dst[i] = eval(|t| src[i + t])` for `i < dst.len()` (`src.len() ≥ dst.len() + n − 1`).
+    pub(crate) fn correlate_valid(&self, src: &[f32], dst: &mut [f32]) {
+        let n = self.len();
+        let src = &src[..dst.len() + n - 1];
+        let mut blocks = dst.chunks_exact_mut(LANES);
+        let mut x = 0;
+        for block in &mut blocks {
+            let s = &src[x..x + LANES + n - 1];
+            let mut acc = [0.0f32; LANES];
+            self.block(&mut acc, |t| {
+                // Invariant: t < n, so the window lies inside `s`.
+                <&[f32; LANES]>::try_from(&s[t..t + LANES]).expect("window of LANES")
+            });
+            block.copy_from_slice(&acc);
+            x += LANES;
+        }
+        for (i, d) in blocks.into_remainder().iter_mut().enumerate() {
+            *d = self.eval(|t| src[x + i + t]);
+        }
+    }
+
+    /// `dst[x] = eval(|t| rows[t][x])` (every row at least `dst.len()` long, `n` rows).
+    pub(crate) fn dot_rows(&self, rows: &[&[f32]], dst: &mut [f32]) {
+        let m = dst.len();
+        let mut blocks = dst.chunks_exact_mut(LANES);
+        let mut x = 0;
+        for block in &mut blocks {
+            let mut acc = [0.0f32; LANES];
+            self.block(&mut acc, |t| {
+                // Invariant: every row holds at least `m ≥ x + LANES` samples.
+                <&[f32; LANES]>::try_from(&rows[t][x..x + LANES]).expect("row of LANES")
+            });
+            block.copy_from_slice(&acc);
+            x += LANES;
+        }
+        let rows: Vec<&[f32]> = rows.iter().map(|r| &r[..m]).collect();
+        for (i, d) in blocks.into_remainder().iter_mut().enumerate() {
+            *d = self.eval(|t| rows[t][x + i]);
+        }
+    }
+
+    /// [`Self::eval`] on `LANES` outputs at once; `win(t)` is sample `t` of every lane.
+    #[inline(always)]
+    fn block<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]) {
+        match self {
+            Taps::Symmetric { centre, half } => {
+                let n = 2 * half.len();
+                let c = win(half.len());
+                for l in 0..LANES {
+                    acc[l] = centre * c[l];
+                }
+                for (t, &k) in half.iter().enumerate() {
+                    let (a, b) = (win(t), win(n - t));
+                    for l in 0..LANES {
+                        acc[l] += k * (a[l] + b[l]);
+                    }
+                }
+            }
+            Taps::Antisymmetric { half } => {
+                let n = 2 * half.len();
+                *acc = [0.0; LANES];
+                for (t, &k) in half.iter().enumerate() {
+                    let (a, b) = (win(t), win(n - t));
+                    for l in 0..LANES {
+                        acc[l] += k * (a[l] - b[l]);
+                    }
+                }
+            }
+            Taps::Ones { n } => {
+                *acc = *win(0);
+                for t in 1..*n {
+                    let a = win(t);
+                    for l in 0..LANES {
+                        acc[l] += a[l];
+                    }
+                }
+            }
+            Taps::General { taps } => {
+                *acc = [0.0; LANES];
+                for (t, &k) in taps.iter().enumerate() {
+                    let a = win(t);
+                    for l in 0..LANES {
+                        acc[l] += k * a[l];
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn classification() {
+        assert!(matches!(
+            Taps::new(&[1.0, 2.0, 1.0]),
+            Taps::Symmetric { .. }
+        ));
+        assert!(matches!(
+            Taps::new(&[1.0, 0.0, -1.0]),
+            Taps::Antisymmetric { .. }
+        ));
+        assert!(matches!(Taps::new(&[1.0, 1.0, 1.0]), Taps::Ones { n: 3 }));
+        assert!(matches!(Taps::new(&[1.0, 2.0, 3.0]), Taps::General { .. }));
+        assert!(matches!(Taps::new(&[1.0]), Taps::General { .. }));
+    }
+
+    #[test]
+    fn block_and_scalar_paths_agree_bit_for_bit() {
+        let src: Vec<f32> = (0..53)
+            .map(|i| ((i * 37) % 17) as f32 * 0.37 - 2.0)
+            .collect();
+        let kernels: Vec<Vec<f32>> = vec![
+            vec![0.5],
+            vec![0.25, 0.5, 0.25],
+            vec![1.0, 1.0, 1.0, 1.0, 1.0],
+            vec![0.3, -0.7, 0.0, 0.7, -0.3],
+            vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
+            (0..11).map(|t| 0.1 + t as f32 * 0.013).collect(),
+        ];
+        for k in kernels {
+            let taps = Taps::new(&k);
+            let n = k.len();
+            let m = src.len() - n + 1;
+            let mut fast = vec![0.0; m];
+            taps.correlate_valid(&src, &mut fast);
+            let slow: Vec<f32> = (0..m).map(|i| taps.eval(|t| src[i + t])).collect();
+            assert_eq!(fast, slow, "{k:?}");
+            let rows: Vec<&[f32]> = (0..n).map(|t| &src[t..t + m]).collect();
+            let mut via_rows = vec![0.0; m];
+            taps.dot_rows(&rows, &mut via_rows);
+            assert_eq!(via_rows, slow, "{k:?}");
+            // And the value is the correlation up to rounding.
+            for (i, v) in slow.iter().enumerate() {
+                let exact: f64 = (0..n)
+                    .map(|t| f64::from(k[t]) * f64::from(src[i + t]))
+                    .sum();
+                assert!((f64::from(*v) - exact).abs() < 1e-5, "{k:?}");
+            }
+        }
+    }
+}
