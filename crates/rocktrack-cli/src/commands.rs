@@ -338,6 +338,7 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
     let ctx = rocktrack_pipeline::RunContext {
         cache_dir: cache,
         max_frames: args.max_frames,
+        sweeps: true,
     };
     let mut results = Vec::new();
     for file in &files {

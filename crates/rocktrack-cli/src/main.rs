@@ -101,13 +101,13 @@ struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Tail fraction H of the shape pipeline's percentile thresholds, in (0, 0.5).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
     tail_fraction: Option<f64>,
     /// Distance gate of the centroid tracker in pixels.
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", allow_hyphen_values = true)]
     gate_px: Option<f64>,
     /// Acceptance threshold of the shape tracker (I1 distance).
-    #[arg(long, value_name = "COST")]
+    #[arg(long, value_name = "COST", allow_hyphen_values = true)]
     max_cost: Option<f64>,
     /// Output format (default: by extension, `.jsonl`/`.json` → jsonl, `.csv` → csv, else MOT).
     #[arg(long, value_enum)]

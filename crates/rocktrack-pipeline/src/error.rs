@@ -46,12 +46,17 @@ impl PipelineError {
             .map(|span| line_column(text, span.start))
             .unwrap_or((0, 0));
         // toml's message is multi-line with a source excerpt; keep its first sentence only.
-        let message = err
+        let mut message = err
             .message()
             .lines()
             .next()
             .unwrap_or("invalid TOML")
             .to_string();
+        if let Some(key) = err.span().and_then(|span| key_at(text, span.start)) {
+            if !message.contains(&key) {
+                message = format!("key `{key}`: {message}");
+            }
+        }
         PipelineError::Config {
             path: path.to_path_buf(),
             line,
@@ -67,6 +72,26 @@ impl PipelineError {
             message: message.to_string(),
         }
     }
+}
+
+/// The dotted key assigned on the line containing `offset` (`table.key` when the line sits
+/// under a `[table]` header), if the line is an assignment.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -87,5 +112,14 @@ mod tests {
     fn offsets_become_lines_and_columns() {
         assert_eq!(line_column("ab\ncd", 0), (1, 1));
         assert_eq!(line_column("ab\ncd", 4), (2, 2));
+    }
+
+    #[test]
+    fn keys_are_found_under_their_table() {
+        let text = "a = 1\n[shape]\nmax_blobs = \"x\"\n";
+        let off = text.find("\"x\"").unwrap();
+        assert_eq!(key_at(text, off).as_deref(), Some("shape.max_blobs"));
+        assert_eq!(key_at(text, 0).as_deref(), Some("a"));
+        assert_eq!(key_at("[t]\n", 1), None);
     }
 }

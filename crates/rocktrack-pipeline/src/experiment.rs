@@ -168,6 +168,8 @@ pub struct RunContext {
     pub cache_dir: PathBuf,
     /// Truncate every dataset to this many frames.
     pub max_frames: Option<usize>,
+    /// Run the `[sweep]` of each experiment (off for quick snapshot runs).
+    pub sweeps: bool,
 }
 
 /// One point of a sweep.
@@ -211,7 +213,7 @@ pub fn run_experiment(
     ctx: &RunContext,
 ) -> Result<ExperimentResult, PipelineError> {
     let mut result = run_once(exp, ctx)?;
-    if let Some(sweep) = &exp.spec.sweep {
+    if let Some(sweep) = exp.spec.sweep.as_ref().filter(|_| ctx.sweeps) {
         for value in &sweep.values {
             let variant = exp.with_value(&sweep.key, value.clone())?;
             let r = run_once(&variant, ctx)?;
