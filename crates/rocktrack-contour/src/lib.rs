@@ -7,20 +7,31 @@
 //! This crate does not threshold, label components or filter blobs (`rocktrack-segment`), and it
 //! does not decide which blobs match across frames (`rocktrack-shape`, `rocktrack-track`).
 //!
+//! Contour points are [`PixelPoint`]s (integer pixel centres, `x` = column, `y` = row); masks
+//! are `ArrayView2<'_, bool>` indexed `[y, x]`. The hierarchy is expressed with `Option`s and
+//! [`BorderKind`], shape-distance degeneracy with [`ShapeDistance::Incomparable`]: no −1 or
+//! `DBL_MAX` sentinels.
+//!
 //! # Example
 //!
 //! ```
+//! use ndarray::array;
 //! use rocktrack_contour::{
-//!     hu_moments, polygon_moments, shape_distance, DegenerateRule, PixelPoint, ShapeDistance,
-//!     ShapeMetric,
+//!     ChainApprox, DegenerateRule, PixelPoint, RetrievalMode, ShapeDistance, ShapeMetric,
+//!     find_contours, polygon_moments, shape_descriptor, shape_distance,
 //! };
-//! use rocktrack_core::ShapeDescriptor;
 //!
+//! // A 3×3 ring: one outer border (down the left side first) and one hole border.
+//! let mask = array![[true, true, true], [true, false, true], [true, true, true]];
+//! let contours = find_contours(mask.view(), RetrievalMode::Tree, ChainApprox::Simple);
+//! assert_eq!(contours.len(), 2);
 //! let p = |x, y| PixelPoint::new(x, y);
-//! let rect = polygon_moments(&[p(0, 0), p(0, 40), p(60, 40), p(60, 0)]);
-//! let tri = polygon_moments(&[p(0, 0), p(0, 30), p(40, 0)]);
-//! assert_eq!(rect.m00, 2400.0);
-//! let (a, b) = (ShapeDescriptor { hu: hu_moments(&rect) }, ShapeDescriptor { hu: hu_moments(&tri) });
+//! assert_eq!(contours[0].points, [p(0, 0), p(0, 2), p(2, 2), p(2, 0)]);
+//! assert_eq!(contours[1].parent, Some(0));
+//!
+//! // Spec §2.7: rectangle A vs triangle B.
+//! let a = shape_descriptor(&polygon_moments(&[p(0, 0), p(0, 40), p(60, 40), p(60, 0)]));
+//! let b = shape_descriptor(&polygon_moments(&[p(0, 0), p(0, 30), p(40, 0)]));
 //! let d = shape_distance(&a, &b, ShapeMetric::I1, DegenerateRule::OpenCv4);
 //! assert!(matches!(d, ShapeDistance::Value(v) if (v - 0.358161).abs() < 1e-6));
 //! ```
@@ -41,3 +52,8 @@ pub use error::ContourError;
 pub use hu::{hu_moments, shape_descriptor};
 pub use moments::{Moments, polygon_moments, polygon_moments_f64, raster_moments};
 pub use point::PixelPoint;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

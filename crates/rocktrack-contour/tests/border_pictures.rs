@@ -7,19 +7,7 @@ use std::fmt::Write;
 
 use ndarray::Array2;
 use rocktrack_contour::{ChainApprox, Contour, RetrievalMode, find_contours};
-
-/// Temporary local parser until `rocktrack-testkit::mask_from_ascii` lands: rows of `#`/`.`,
-/// surrounding blank lines and indentation ignored.
-fn mask_from_ascii(text: &str) -> Array2<bool> {
-    let rows: Vec<&str> = text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect();
-    let w = rows[0].len();
-    assert!(rows.iter().all(|r| r.len() == w), "ragged picture");
-    Array2::from_shape_fn((rows.len(), w), |(y, x)| rows[y].as_bytes()[x] == b'#')
-}
+use rocktrack_testkit::mask_from_ascii;
 
 fn link(l: Option<usize>) -> String {
     l.map_or("-".to_string(), |i| i.to_string())
@@ -374,4 +362,50 @@ fn empty_mask_has_no_contours() {
     }
     let empty = Array2::from_elem((0, 0), false);
     assert!(find_contours(empty.view(), Tree, All).is_empty());
+}
+
+#[test]
+fn trace_outer_border_validates_its_start() {
+    use rocktrack_contour::{ContourError, PixelPoint, trace_outer_border};
+    let mask = mask_from_ascii(
+        "
+        .##.
+        ###.
+        ....
+        ",
+    );
+    let p = PixelPoint::new;
+    let traced = trace_outer_border(mask.view(), p(1, 0), All).unwrap();
+    assert_eq!(traced, [p(1, 0), p(0, 1), p(1, 1), p(2, 1), p(2, 0)]);
+    assert_eq!(
+        trace_outer_border(mask.view(), p(4, 0), All),
+        Err(ContourError::StartOutOfBounds {
+            x: 4,
+            y: 0,
+            width: 4,
+            height: 3
+        })
+    );
+    assert_eq!(
+        trace_outer_border(mask.view(), p(-1, 0), All),
+        Err(ContourError::StartOutOfBounds {
+            x: -1,
+            y: 0,
+            width: 4,
+            height: 3
+        })
+    );
+    assert_eq!(
+        trace_outer_border(mask.view(), p(0, 0), All),
+        Err(ContourError::StartIsBackground { x: 0, y: 0 })
+    );
+    assert_eq!(
+        trace_outer_border(mask.view(), p(0, 1), All),
+        Err(ContourError::StartNotFirstPixel {
+            x: 0,
+            y: 1,
+            nx: 1,
+            ny: 0
+        })
+    );
 }
