@@ -105,7 +105,7 @@ proptest! {
             prop_assert!(lev.iter().all(|v| (v - c).abs() <= tol));
         }
         for interp in [Interpolation::Bilinear, Interpolation::Nearest] {
-            let r = resize(src.view(), (h * 2 + 1, (w + 1) / 2), interp);
+            let r = resize(src.view(), (h * 2 + 1, w.div_ceil(2)), interp);
             prop_assert!(r.iter().all(|v| (v - c).abs() <= tol));
         }
         // Zero-mean Gabor kernels give (almost) no energy on a flat plane.
