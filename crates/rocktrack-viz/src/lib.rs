@@ -163,19 +163,30 @@ impl Canvas {
         }
     }
 
-    /// Overlays `map` (any size; sampled nearest-neighbour to the canvas size) as a heat map
-    /// with opacity `alpha`.
+    /// Overlays `map` (any size; sampled bilinearly with half-pixel centres to the canvas
+    /// size, so a coarse saliency map looks smooth) as a heat map with opacity `alpha`.
     pub fn overlay_heat(&mut self, map: ArrayView2<'_, f32>, alpha: f32) {
         let norm = normalise(map);
         let (mh, mw) = norm.dim();
-        if mh == 0 || mw == 0 {
+        if mh == 0 || mw == 0 || self.width == 0 || self.height == 0 {
             return;
         }
+        let sample = |pos: f32, n: usize| {
+            let p = pos.clamp(0.0, (n - 1) as f32);
+            let i0 = p.floor() as usize;
+            let i1 = (i0 + 1).min(n - 1);
+            (i0, i1, p - i0 as f32)
+        };
         for y in 0..self.height {
-            let sy = (y * mh / self.height.max(1)).min(mh - 1);
+            let sy = (y as f32 + 0.5) * mh as f32 / self.height as f32 - 0.5;
+            let (y0, y1, fy) = sample(sy, mh);
             for x in 0..self.width {
-                let sx = (x * mw / self.width.max(1)).min(mw - 1);
-                self.blend(x as i64, y as i64, heat_colour(norm[[sy, sx]]), alpha);
+                let sx = (x as f32 + 0.5) * mw as f32 / self.width as f32 - 0.5;
+                let (x0, x1, fx) = sample(sx, mw);
+                let top = norm[[y0, x0]] * (1.0 - fx) + norm[[y0, x1]] * fx;
+                let bottom = norm[[y1, x0]] * (1.0 - fx) + norm[[y1, x1]] * fx;
+                let v = top * (1.0 - fy) + bottom * fy;
+                self.blend(x as i64, y as i64, heat_colour(v), alpha);
             }
         }
     }
@@ -478,6 +489,16 @@ mod tests {
         let f = g.to_rgb_frame();
         assert_eq!(f.r()[[0, 1]], 255.0);
         assert_eq!(Canvas::from_rgb_frame(&f), g);
+    }
+
+    #[test]
+    fn heat_overlay_is_smooth_and_ordered() {
+        let mut c = Canvas::new(8, 1, Rgb(0, 0, 0));
+        c.overlay_heat(array![[0.0f32, 1.0]].view(), 1.0);
+        let l: Vec<f32> = (0..8).map(|x| luminance(c.get(x, 0))).collect();
+        assert!(l.windows(2).all(|w| w[1] >= w[0]), "{l:?}");
+        assert!(l[0] < l[7]);
+        assert!(l[3] > l[0] && l[3] < l[7], "interpolated middle {l:?}");
     }
 
     #[test]
