@@ -235,49 +235,79 @@ pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponen
 }
 
 /// Pushes the foreground runs of one row; each run starts as its own set.
+///
+/// The row is packed 64 pixels at a time into a bit set, and runs are read off it with
+/// `trailing_zeros`, so background and long runs cost a few operations per 64 pixels.
 fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>) {
-    let w = row.len();
-    let mut x = 0;
-    while x < w {
-        x = find_from(row, x, true);
-        if x >= w {
-            break;
-        }
-        let end = find_from(row, x, false);
+    let mut open: Option<usize> = None;
+    let mut push = |x_start: usize, x_end: usize| {
         // Invariant: a frame holds fewer than 2^32 runs (it has fewer than 2^32 pixels).
         parent.push(u32::try_from(runs.len()).expect("fewer than 2^32 runs"));
         runs.push(Run {
             y,
-            x_start: x,
-            x_end: end,
+            x_start,
+            x_end,
             label: 0,
         });
-        x = end;
+    };
+    for (word_idx, chunk) in row.chunks(64).enumerate() {
+        let base = word_idx * 64;
+        let bits = pack_bits(chunk);
+        let mut k = 0u32;
+        while k < 64 {
+            let from_k = u64::MAX << k;
+            match open {
+                Some(start) => {
+                    // Bits past the end of a short chunk are 0, so a run reaching the end of
+                    // the row closes there.
+                    let zeros = !bits & from_k;
+                    if zeros == 0 {
+                        break;
+                    }
+                    k = zeros.trailing_zeros();
+                    push(start, base + k as usize);
+                    open = None;
+                }
+                None => {
+                    let ones = bits & from_k;
+                    if ones == 0 {
+                        break;
+                    }
+                    k = ones.trailing_zeros();
+                    open = Some(base + k as usize);
+                }
+            }
+        }
+    }
+    if let Some(start) = open {
+        push(start, row.len());
     }
 }
 
-/// First index `≥ from` holding `value`, or `row.len()`.
-fn find_from(row: &[bool], from: usize, value: bool) -> usize {
-    const CHUNK: usize = 32;
-    let mut x = from;
-    // Skip whole chunks that hold only `!value`; the fold has no early exit, so it compiles
-    // to wide compares.
-    while x + CHUNK <= row.len() {
-        let chunk = &row[x..x + CHUNK];
-        let hit = if value {
-            chunk.iter().fold(false, |a, &b| a | b)
-        } else {
-            !chunk.iter().fold(true, |a, &b| a & b)
-        };
-        if hit {
-            break;
-        }
-        x += CHUNK;
+/// Bit `i` of the result is `pixels[i]` (at most 64 pixels).
+fn pack_bits(pixels: &[bool]) -> u64 {
+    // Most words of a rock mask are background: a branch-free OR over the bytes (which
+    // compiles to wide loads) skips them without packing.
+    if !pixels.iter().fold(false, |a, &p| a | p) {
+        return 0;
     }
-    match row[x..].iter().position(|&b| b == value) {
-        Some(off) => x + off,
-        None => row.len(),
+    let mut out = 0u64;
+    let mut chunks = pixels.chunks_exact(8);
+    let mut shift = 0;
+    for c in &mut chunks {
+        // Invariant: `chunks_exact(8)` yields slices of length 8.
+        let bytes: [bool; 8] = c.try_into().expect("chunk of 8");
+        // Each byte is 0 or 1; the multiply gathers byte j's low bit into bit 56 + j without
+        // carries (the classic byte-to-bit gather).
+        let word = u64::from_le_bytes(bytes.map(u8::from));
+        out |= (word.wrapping_mul(0x0102_0408_1020_4080) >> 56) << shift;
+        shift += 8;
     }
+    for &p in chunks.remainder() {
+        out |= u64::from(p) << shift;
+        shift += 1;
+    }
+    out
 }
 
 fn find(parent: &mut [u32], mut a: usize) -> usize {
@@ -407,6 +437,45 @@ mod tests {
                 [false, false, false, false],
             ]
         );
+    }
+
+    #[test]
+    fn runs_of_wide_rows_match_a_naive_scan() {
+        // Rows wider than one 64-pixel word, with runs across word boundaries.
+        let mut state = 12345u64;
+        for w in [1usize, 7, 8, 63, 64, 65, 127, 128, 129, 200] {
+            for density in [1u64, 5, 9] {
+                let row: Vec<bool> = (0..w)
+                    .map(|_| {
+                        state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                        (state >> 60) < density
+                    })
+                    .collect();
+                let mut naive = Vec::new();
+                let mut x = 0;
+                while x < w {
+                    if row[x] {
+                        let s = x;
+                        while x < w && row[x] {
+                            x += 1;
+                        }
+                        naive.push((s, x));
+                    } else {
+                        x += 1;
+                    }
+                }
+                let (mut runs, mut parent) = (Vec::new(), Vec::new());
+                push_runs(&row, 3, &mut runs, &mut parent);
+                let got: Vec<_> = runs.iter().map(|r| (r.x_start, r.x_end)).collect();
+                assert_eq!(got, naive, "width {w}, density {density}");
+                assert!(runs.iter().all(|r| r.y == 3));
+            }
+        }
+        assert_eq!(pack_bits(&[true, false, true]), 0b101);
+        let mut full = [true; 64];
+        assert_eq!(pack_bits(&full), u64::MAX);
+        full[63] = false;
+        assert_eq!(pack_bits(&full), u64::MAX >> 1);
     }
 
     #[test]
