@@ -90,13 +90,13 @@ impl Default for MinArea {
 /// The result stays in canonical order and keeps the original labels.
 pub fn filter_blobs(blobs: &[Blob], min_area_px: usize, max_blobs: Option<usize>) -> Vec<Blob> {
     let mut kept: Vec<&Blob> = blobs.iter().filter(|b| b.area >= min_area_px).collect();
-    if let Some(n) = max_blobs {
-        if kept.len() > n {
-            // A stable sort by decreasing area keeps canonical order among equal areas.
-            kept.sort_by_key(|b| std::cmp::Reverse(b.area));
-            kept.truncate(n);
-            kept.sort_by_key(|b| b.label);
-        }
+    if let Some(n) = max_blobs
+        && kept.len() > n
+    {
+        // A stable sort by decreasing area keeps canonical order among equal areas.
+        kept.sort_by_key(|b| std::cmp::Reverse(b.area));
+        kept.truncate(n);
+        kept.sort_by_key(|b| b.label);
     }
     kept.into_iter().cloned().collect()
 }
