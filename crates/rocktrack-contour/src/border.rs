@@ -471,21 +471,64 @@ trait Label: Copy + Eq {
     const ZERO: Self;
     /// 1 for foreground, 0 for background.
     fn from_bool(v: bool) -> Self;
+    /// The first index `≥ from` in `data` whose label differs from `value` (or `data.len()`).
+    fn skip_run(data: &[Self], from: usize, value: Self) -> usize;
 }
 
 impl Label for u8 {
     const ZERO: Self = 0;
+
     #[inline]
     fn from_bool(v: bool) -> Self {
         u8::from(v)
+    }
+
+    /// Thirty-two labels per step, as four little-endian words XORed with the repeated value;
+    /// in the first non-zero word the lowest set bit lies in the first differing byte.
+    #[inline]
+    fn skip_run(data: &[u8], from: usize, value: u8) -> usize {
+        let pattern = u64::from_le_bytes([value; 8]);
+        let diff_at = |i: usize| {
+            let mut word = [0u8; 8];
+            word.copy_from_slice(&data[i..i + 8]);
+            u64::from_le_bytes(word) ^ pattern
+        };
+        let mut i = from;
+        while i + 32 <= data.len() {
+            let d = [diff_at(i), diff_at(i + 8), diff_at(i + 16), diff_at(i + 24)];
+            if d[0] | d[1] | d[2] | d[3] != 0 {
+                break;
+            }
+            i += 32;
+        }
+        while i + 8 <= data.len() {
+            let diff = diff_at(i);
+            if diff != 0 {
+                return i + (diff.trailing_zeros() / 8) as usize;
+            }
+            i += 8;
+        }
+        while i < data.len() && data[i] == value {
+            i += 1;
+        }
+        i
     }
 }
 
 impl Label for i32 {
     const ZERO: Self = 0;
+
     #[inline]
     fn from_bool(v: bool) -> Self {
         i32::from(v)
+    }
+
+    #[inline]
+    fn skip_run(data: &[i32], from: usize, value: i32) -> usize {
+        data[from..]
+            .iter()
+            .position(|&v| v != value)
+            .map_or(data.len(), |k| from + k)
     }
 }
 
@@ -607,25 +650,8 @@ impl Raster for MaskView<'_> {
     fn mark(&mut self, _p: usize, _right_is_zero: bool) {}
 }
 
-/// The first index in `from..end` whose value differs from `value` (or `end`), testing
-/// [`SKIP_CHUNK`] labels at a time (a branch-free fold the compiler vectorises).
+/// The first index in `from..end` whose value differs from `value` (or `end`).
 #[inline]
 fn skip_run<T: Label>(data: &[T], from: usize, end: usize, value: T) -> usize {
-    let mut i = from;
-    while i + SKIP_CHUNK <= end {
-        let differs = data[i..i + SKIP_CHUNK]
-            .iter()
-            .fold(false, |acc, &v| acc | (v != value));
-        if differs {
-            break;
-        }
-        i += SKIP_CHUNK;
-    }
-    while i < end && data[i] == value {
-        i += 1;
-    }
-    i
+    T::skip_run(&data[..end], from, value)
 }
-
-/// Labels tested per step by [`skip_run`].
-const SKIP_CHUNK: usize = 16;
