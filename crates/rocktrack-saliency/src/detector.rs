@@ -31,7 +31,7 @@ impl SaliencyDetector {
     pub fn new(params: SaliencyParams) -> Result<Self, SaliencyError> {
         params.validate()?;
         Ok(Self {
-            model: Model::new(params),
+            model: Model::new(params)?,
         })
     }
 

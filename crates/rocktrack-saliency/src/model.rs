@@ -9,6 +9,7 @@ use rocktrack_core::{Frame, Plane};
 use serde::{Deserialize, Serialize};
 
 use crate::channels;
+use crate::error::SaliencyError;
 use crate::normalize::{NormStats, normalize_in_place};
 use crate::ops::{self, GaborBank};
 use crate::params::{
@@ -138,27 +139,90 @@ pub fn saliency(frame: &Frame, params: &SaliencyParams) -> SaliencyResult {
     if let Err(e) = params.validate() {
         panic!("saliency called with invalid parameters: {e}");
     }
-    Model::new(params.clone()).run(frame)
+    match Model::new(params.clone()) {
+        Ok(model) => model.run(frame),
+        Err(e) => panic!("saliency called with an unusable orientation filter: {e}"),
+    }
 }
 
 /// Validated parameters plus the filters built from them.
 #[derive(Debug, Clone)]
 pub(crate) struct Model {
     pub(crate) params: SaliencyParams,
-    gabor: GaborBank,
+    orient: Orient,
+}
+
+/// The orientation filters, built once per parameter set.
+#[derive(Debug, Clone)]
+enum Orient {
+    Gabor(GaborBank),
+    Greenspan(rocktrack_pyramid::OrientationBank),
 }
 
 impl Model {
     /// `params` must be valid.
-    pub(crate) fn new(params: SaliencyParams) -> Self {
-        let gabor = match params.orientation {
+    ///
+    /// # Errors
+    /// [`SaliencyError::Filter`] when `rocktrack-pyramid` rejects the orientation filter.
+    pub(crate) fn new(params: SaliencyParams) -> Result<Self, SaliencyError> {
+        let orient = match params.orientation {
             OrientationFilter::Gabor {
                 period,
                 sigma,
                 size,
-            } => GaborBank::new(period, sigma, size, &params.orientations_deg),
+            } => Orient::Gabor(GaborBank::new(
+                period,
+                sigma,
+                size,
+                &params.orientations_deg,
+            )),
+            OrientationFilter::Greenspan { k } => {
+                let bank = rocktrack_pyramid::OrientationBank::new(
+                    &rocktrack_pyramid::OrientationFilter::Greenspan { k },
+                    &params.orientations_deg,
+                )
+                .map_err(|e| SaliencyError::Filter {
+                    what: "greenspan wave number",
+                    detail: e.to_string(),
+                })?;
+                Orient::Greenspan(bank)
+            }
         };
-        Self { params, gabor }
+        Ok(Self { params, orient })
+    }
+
+    fn n_orientations(&self) -> usize {
+        self.params.orientations_deg.len()
+    }
+
+    /// `[level] → [θ]` orientation maps for the requested levels.
+    fn orientation_maps(
+        &self,
+        frame: &Frame,
+        pyr_i: &Pyr<'_>,
+        levels: &[usize],
+        top: usize,
+    ) -> Vec<Vec<Plane>> {
+        match &self.orient {
+            Orient::Gabor(bank) => rayon_map(levels, |&l| bank.energies(pyr_i.level(l))),
+            Orient::Greenspan(bank) => {
+                // The steerable filters start from the 9-tap pyramid of level 0.
+                let i0 = match frame {
+                    Frame::Grey(p) => CowArray::from(p.view()),
+                    Frame::Rgb(f) => CowArray::from(channels::intensity(f.r(), f.g(), f.b())),
+                };
+                let gauss = rocktrack_pyramid::Pyramid::gaussian(i0.view(), top + 1);
+                let (lo, hi) = (levels[0], levels[levels.len() - 1]);
+                // Invariant: `hi ≤ top` is a level of `gauss`.
+                let per_theta = bank
+                    .pyramids(&gauss, lo..=hi)
+                    .expect("levels within pyramid");
+                levels
+                    .iter()
+                    .map(|&l| per_theta.iter().map(|o| o.level(l).to_owned()).collect())
+                    .collect()
+            }
+        }
     }
 
     pub(crate) fn run(&self, frame: &Frame) -> SaliencyResult {
@@ -215,8 +279,7 @@ impl Model {
         }
         {
             let levels: Vec<usize> = o_levels.keys().copied().collect();
-            let energies: Vec<Vec<Plane>> =
-                rayon_map(&levels, |&l| self.gabor.energies(pyr_i.level(l)));
+            let energies = self.orientation_maps(frame, &pyr_i, &levels, top);
             for (l, e) in levels.into_iter().zip(energies) {
                 o_levels.insert(l, e);
             }
@@ -281,7 +344,7 @@ impl Model {
             out
         };
 
-        let theta_idx: Vec<usize> = (0..self.gabor.len()).collect();
+        let theta_idx: Vec<usize> = (0..self.n_orientations()).collect();
         let ((gi, gc), go) = rayon::join(
             || rayon::join(intensity_group, colour_group),
             || rayon_map(&theta_idx, |&t| orientation_group(t)),

@@ -345,11 +345,6 @@ impl GaborBank {
         Self { half, orients }
     }
 
-    /// Number of orientations.
-    pub(crate) fn len(&self) -> usize {
-        self.orients.len()
-    }
-
     /// Orientation energy `|even| + |odd|` of `src` for every orientation of the bank,
     /// reflect-101 borders.
     pub(crate) fn energies(&self, src: ArrayView2<'_, f32>) -> Vec<Plane> {
@@ -456,5 +451,85 @@ impl GaborBank {
             out.push(plane);
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rocktrack_pyramid as pyr;
+
+    fn sample(h: usize, w: usize) -> Plane {
+        Plane::from_shape_fn((h, w), |(y, x)| ((x * 37 + y * 91 + x * y) % 256) as f32)
+    }
+
+    fn max_abs_diff(a: &Plane, b: &Plane) -> f32 {
+        assert_eq!(a.dim(), b.dim());
+        a.iter()
+            .zip(b.iter())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn reflect101_repeats() {
+        let got: Vec<usize> = (-5..8).map(|i| reflect101(i, 3)).collect();
+        assert_eq!(got, [1, 0, 1, 2, 1, 0, 1, 2, 1, 0, 1, 2, 1]);
+        assert_eq!(reflect101(-3, 1), 0);
+    }
+
+    #[test]
+    fn pyr_down_matches_rocktrack_pyramid() {
+        for (h, w) in [(1, 1), (1, 5), (2, 3), (7, 4), (13, 22), (48, 64)] {
+            let s = sample(h, w);
+            let d = max_abs_diff(&pyr_down(s.view()), &pyr::pyr_down(s.view()));
+            assert!(d <= 1e-4, "{h}x{w}: {d}");
+        }
+    }
+
+    #[test]
+    fn resize_matches_rocktrack_pyramid() {
+        for ((h, w), (oh, ow)) in [((2, 3), (7, 5)), ((5, 4), (40, 30)), ((30, 40), (480, 640))] {
+            let s = sample(h, w);
+            for (ours, theirs) in [
+                (
+                    AcrossScaleInterpolation::Bilinear,
+                    pyr::Interpolation::Bilinear,
+                ),
+                (
+                    AcrossScaleInterpolation::Nearest,
+                    pyr::Interpolation::Nearest,
+                ),
+            ] {
+                let a = resize(s.view(), (oh, ow), ours);
+                let b = pyr::resize(s.view(), (oh, ow), theirs);
+                let d = max_abs_diff(&a, &b);
+                assert!(d <= 1e-3, "{h}x{w} -> {oh}x{ow} {ours:?}: {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn separable_gabor_bank_matches_direct_filters() {
+        let thetas = [0.0f32, 45.0, 90.0, 135.0, 30.0];
+        let bank = GaborBank::new(7.0, 7.0 / 3.0, 9, &thetas);
+        let pairs: Vec<pyr::GaborPair> = thetas
+            .iter()
+            .map(|&t| pyr::GaborPair::new(&pyr::GaborParams::with_theta(t)).expect("valid"))
+            .collect();
+        for (h, w) in [(1, 1), (2, 3), (4, 5), (15, 20), (40, 31)] {
+            let s = sample(h, w);
+            let ours = bank.energies(s.view());
+            let theirs = pyr::gabor_energies(s.view(), &pairs, pyr::Border::Reflect101);
+            for (k, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                // 2e-6 · L1 norm (≤ 9 for these kernels) · max |src| per kernel, two kernels.
+                let d = max_abs_diff(a, b);
+                assert!(
+                    d <= 2.0 * 2e-6 * 9.0 * 255.0,
+                    "{h}x{w} theta {}: {d}",
+                    thetas[k]
+                );
+            }
+        }
     }
 }

@@ -86,6 +86,15 @@ pub enum OrientationFilter {
         /// Odd kernel side in pixels. DEFAULT 9.
         size: usize,
     },
+    /// Itti's own steerable realisation (realisation 1, iNVT `buildPyrOriented`; Greenspan
+    /// et al. 1994) from `rocktrack-pyramid`: Laplacian levels of the 9-tap pyramid
+    /// modulated at wave number `k`, low-passed, quadrature energy, 5-pixel border
+    /// attenuation.
+    Greenspan {
+        /// Carrier wave number in rad/pixel. DEFAULT 2.6.
+        #[serde(default = "default_greenspan_k")]
+        k: f32,
+    },
 }
 
 /// The normalisation operator N(·) (spec §1.5).
@@ -363,6 +372,11 @@ impl SaliencyParams {
                     );
                 }
             }
+            OrientationFilter::Greenspan { k } => {
+                if !(k.is_finite() && k > 0.0) {
+                    return invalid("orientation.k", k.to_string(), "must be finite and > 0");
+                }
+            }
         }
         if let Normalization::Iterative { n_iterations } = self.normalization
             && !(1..=100).contains(&n_iterations)
@@ -388,4 +402,8 @@ impl SaliencyParams {
 
 fn default_iterations() -> u32 {
     3
+}
+
+fn default_greenspan_k() -> f32 {
+    2.6
 }

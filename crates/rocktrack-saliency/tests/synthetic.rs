@@ -2,7 +2,7 @@
 //! extraction's edge cases.
 
 use rocktrack_core::{Frame, Plane, RgbFrame};
-use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
+use rocktrack_saliency::{OrientationFilter, SaliencyDetector, SaliencyParams};
 
 fn detector() -> SaliencyDetector {
     SaliencyDetector::new(SaliencyParams::default()).expect("defaults are valid")
@@ -139,11 +139,20 @@ fn oriented_bar_among_orthogonal_bars_wins_the_orientation_map() {
             }
         }
     }
-    let out = detector().saliency(&Frame::Grey(img));
+    let frame = Frame::Grey(img);
+    let out = detector().saliency(&frame);
     assert!(out.colour.is_none());
     assert_peak_near(&out.orientation, 48.0 + 192.0, 48.0 + 96.0, 4);
     // The odd bar is also the most salient location overall.
     assert_peak_near(&out.saliency, 48.0 + 192.0, 48.0 + 96.0, 4);
+    // Itti's steerable (Greenspan) filters find it too.
+    let greenspan = SaliencyDetector::new(SaliencyParams {
+        orientation: OrientationFilter::Greenspan { k: 2.6 },
+        ..SaliencyParams::default()
+    })
+    .expect("valid");
+    let out = greenspan.saliency(&frame);
+    assert_peak_near(&out.orientation, 48.0 + 192.0, 48.0 + 96.0, 4);
 }
 
 #[test]
