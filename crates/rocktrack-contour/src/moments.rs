@@ -16,34 +16,59 @@ const FLT_EPSILON: f64 = f32::EPSILON as f64;
 
 /// Spatial, central and normalised moments up to order 3, as OpenCV's `cv::Moments`.
 ///
-/// Coordinates are pixel centres (`x` = column, `y` = row). All values are `f64`. An empty
-/// region (or a degenerate polygon) has every field 0; then `mu_pq` and `nu_pq` are 0 as well.
+/// Coordinates are pixel centres (`x` = column, `y` = row). The spatial moments `m_pq` are
+/// `Σ x^p y^q` over foreground pixels for [`raster_moments`] and the integral `∬ x^p y^q dA`
+/// over the polygon for [`polygon_moments`]; the field docs use the `Σ` form for both. All
+/// values are `f64`. An empty region (or a degenerate polygon) has every field 0.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-#[allow(missing_docs)] // The 24 fields are the standard moment names, documented on the type.
 pub struct Moments {
+    /// Zeroth spatial moment: pixel count (raster) or unsigned polygon area (contour).
     pub m00: f64,
+    /// `Σ x`.
     pub m10: f64,
+    /// `Σ y`.
     pub m01: f64,
+    /// `Σ x²`.
     pub m20: f64,
+    /// `Σ x·y`.
     pub m11: f64,
+    /// `Σ y²`.
     pub m02: f64,
+    /// `Σ x³`.
     pub m30: f64,
+    /// `Σ x²·y`.
     pub m21: f64,
+    /// `Σ x·y²`.
     pub m12: f64,
+    /// `Σ y³`.
     pub m03: f64,
+    /// Central moment `μ20 = m20 − x̄·m10`.
     pub mu20: f64,
+    /// Central moment `μ11 = m11 − ȳ·m10`.
     pub mu11: f64,
+    /// Central moment `μ02 = m02 − ȳ·m01`.
     pub mu02: f64,
+    /// Central moment `μ30 = m30 − x̄(3μ20 + x̄·m10)`.
     pub mu30: f64,
+    /// Central moment `μ21 = m21 − x̄(2μ11 + x̄·m01) − ȳ·μ20`.
     pub mu21: f64,
+    /// Central moment `μ12 = m12 − ȳ(2μ11 + ȳ·m10) − x̄·μ02`.
     pub mu12: f64,
+    /// Central moment `μ03 = m03 − ȳ(3μ02 + ȳ·m01)`.
     pub mu03: f64,
+    /// Normalised `η20 = μ20 / m00²`.
     pub nu20: f64,
+    /// Normalised `η11 = μ11 / m00²`.
     pub nu11: f64,
+    /// Normalised `η02 = μ02 / m00²`.
     pub nu02: f64,
+    /// Normalised `η30 = μ30 / m00^2.5`.
     pub nu30: f64,
+    /// Normalised `η21 = μ21 / m00^2.5`.
     pub nu21: f64,
+    /// Normalised `η12 = μ12 / m00^2.5`.
     pub nu12: f64,
+    /// Normalised `η03 = μ03 / m00^2.5`.
     pub nu03: f64,
 }
 
@@ -138,28 +163,42 @@ pub fn polygon_moments_f64(points: &[Point]) -> Moments {
 
 /// Raster moments of the `true` pixels of `mask` (indexed `[y, x]`), as OpenCV's
 /// `cv::moments(img, binaryImage = true)`: `m_pq = Σ x^p y^q` over foreground pixel centres
-/// (paper eq. 8–9; `m00` is the pixel count). The spatial sums are accumulated exactly in
-/// integers, so they are exact for any mask whose sums fit in `f64` integers (any image up to
-/// 2^13 px on a side).
+/// (paper eq. 8–9; `m00` is the pixel count).
+///
+/// The spatial sums are exact: each row is split into foreground runs whose power sums have
+/// closed forms, accumulated in 128-bit integers and rounded to `f64` once, so they equal
+/// OpenCV's whenever its `f64` sums are exact (any image with `m30`, `m03` < 2^53).
 pub fn raster_moments(mask: ArrayView2<'_, bool>) -> Moments {
-    // Per-row power sums over x (exact integers), then combined with powers of y.
-    let mut acc = [0i128; 10];
+    let mut acc = [0u128; 10];
+    let width = mask.ncols();
     for (y, row) in mask.rows().into_iter().enumerate() {
-        let (mut s0, mut s1, mut s2, mut s3) = (0i64, 0i64, 0i64, 0i64);
+        // Power sums Σ x^k over the row's foreground pixels, k = 0..=3.
+        let mut sums = [0u128; 4];
+        let mut add_run = |x0: usize, x1: usize| {
+            let (a, b) = (power_sums(x0 as u128), power_sums(x1 as u128));
+            for k in 0..4 {
+                sums[k] += b[k] - a[k];
+            }
+        };
+        let mut run_start = None;
         for (x, &v) in row.iter().enumerate() {
-            if v {
-                let x = x as i64;
-                s0 += 1;
-                s1 += x;
-                s2 += x * x;
-                s3 += x * x * x;
+            match (v, run_start) {
+                (true, None) => run_start = Some(x),
+                (false, Some(x0)) => {
+                    add_run(x0, x);
+                    run_start = None;
+                }
+                _ => {}
             }
         }
-        if s0 == 0 {
+        if let Some(x0) = run_start {
+            add_run(x0, width);
+        }
+        if sums[0] == 0 {
             continue;
         }
-        let y = y as i128;
-        let (s0, s1, s2, s3) = (s0 as i128, s1 as i128, s2 as i128, s3 as i128);
+        let y = y as u128;
+        let [s0, s1, s2, s3] = sums;
         acc[0] += s0;
         acc[1] += s1;
         acc[2] += s0 * y;
@@ -172,6 +211,15 @@ pub fn raster_moments(mask: ArrayView2<'_, bool>) -> Moments {
         acc[9] += s0 * y * y * y;
     }
     Moments::from_spatial(acc.map(|v| v as f64))
+}
+
+/// `[Σ x^0, Σ x^1, Σ x^2, Σ x^3]` over `x in 0..n` (Faulhaber's formulas, exact).
+fn power_sums(n: u128) -> [u128; 4] {
+    if n == 0 {
+        return [0; 4];
+    }
+    let s1 = n * (n - 1) / 2;
+    [n, s1, (n - 1) * n * (2 * n - 1) / 6, s1 * s1]
 }
 
 /// Green's-theorem accumulation in OpenCV's evaluation order (`contourMoments`).

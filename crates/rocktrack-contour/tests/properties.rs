@@ -136,6 +136,22 @@ proptest! {
     }
 
     #[test]
+    fn raster_moments_equal_pixel_sums(mask in mask_strategy(32)) {
+        let mut s = [0.0f64; 10];
+        for ((y, x), &v) in mask.indexed_iter() {
+            if v {
+                let (x, y) = (x as f64, y as f64);
+                let terms = [1.0, x, y, x * x, x * y, y * y, x * x * x, x * x * y, x * y * y, y * y * y];
+                for (acc, t) in s.iter_mut().zip(terms) {
+                    *acc += t;
+                }
+            }
+        }
+        prop_assert_eq!(raster_moments(mask.view()), Moments::from_spatial(s));
+        prop_assert_eq!(raster_moments(mask.t()), raster_moments(mask.t().to_owned().view()));
+    }
+
+    #[test]
     fn strided_views_give_the_same_contours(mask in mask_strategy(20)) {
         let t = mask.t();
         let owned = t.to_owned();
