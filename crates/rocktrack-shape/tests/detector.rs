@@ -150,6 +150,30 @@ fn dark_tail_mode_keeps_only_dark_rocks() {
 }
 
 #[test]
+fn mean_std_mode_finds_both_rocks() {
+    let grey = soil_with(48, 64, &[(5, 4, 14, 12, 20.0), (40, 30, 14, 12, 240.0)]);
+    let out = detector(ShapeParams {
+        mode: ThresholdMode::MeanStd { k: 1.645 },
+        min_area: MinArea::Pixels(20),
+        ..ShapeParams::default()
+    })
+    .detect(&Frame::Grey(grey));
+    // The rocks are far outside μ ± 1.645σ, the soil (110..=130) well inside.
+    assert!(
+        out.thresholds.t0 > 20 && out.thresholds.t0 < 110,
+        "{:?}",
+        out.thresholds
+    );
+    assert!(
+        out.thresholds.t1 > 130 && out.thresholds.t1 < 240,
+        "{:?}",
+        out.thresholds
+    );
+    let xs: Vec<f64> = out.detections.iter().map(|d| d.bbox.x).collect();
+    assert_eq!(xs, [5.0, 40.0]);
+}
+
+#[test]
 fn raster_moments_source_uses_the_pixels() {
     let mask = mask_from_ascii(
         "
