@@ -118,18 +118,17 @@ pub fn outer_contours(mask: ArrayView2<'_, bool>, approx: ChainApprox) -> Vec<Co
             // Skip runs quickly: background when outside, unmarked interior always.
             let v = img.data[idx];
             if v == 0 || v == 1 {
-                let next = skip_run(&img.data, idx, row_start + w + 1, v);
                 if v == 1 && outside && img.data[idx - 1] == 0 {
-                    // Invariant: the run starts at idx, so idx is an unvisited pixel with a
-                    // background left neighbour: the start of an outermost border.
+                    // An unvisited pixel with a background left neighbour, met outside every
+                    // traced border: the start of an outermost border.
                     let mut points = Vec::new();
                     let pt = PixelPoint::new((x - 1) as i32, (y - 1) as i32);
                     follow(&mut img, idx, pt, false, approx, &mut points);
                     found.push(points);
-                    // The start pixel is now marked; handle it as a marked pixel below.
+                    // The follower always marks its start pixel; handle it as marked below.
                     continue;
                 }
-                x = next - row_start;
+                x = skip_run(&img.data, idx, row_start + w + 1, v) - row_start;
                 continue;
             }
             outside = v == MARK_NEG;
