@@ -270,8 +270,13 @@ fn algorithm_1(mask: ArrayView2<'_, bool>, approx: ChainApprox) -> Vec<Border> {
             let v = img.data[idx];
             if v != 1 {
                 lnbd = v.abs();
+                x += 1;
+            } else {
+                // Interior 1s start nothing and leave LNBD alone; jump to the run's last pixel,
+                // which may still start a hole border.
+                let run_end = skip_run(&img.data, idx, row_start + w + 1, 1);
+                x = (run_end - row_start - 1).max(x + 1);
             }
-            x += 1;
         }
     }
     borders
