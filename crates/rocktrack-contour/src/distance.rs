@@ -24,17 +24,19 @@ pub enum ShapeMetric {
 }
 
 /// What to return when exactly one of the two shapes has a non-zero Hu moment.
+///
+/// Serialised as `"open_cv4"` / `"open_cv2"` (`"opencv4"` / `"opencv2"` are accepted too).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum DegenerateRule {
     /// OpenCV ≥ 3 (`anyA != anyB`): [`ShapeDistance::Incomparable`] (OpenCV's `DBL_MAX`) when
     /// exactly one shape has some non-zero Hu moment (however small); two all-zero shapes are at
     /// distance 0. The default.
     #[default]
-    #[serde(rename = "opencv4")]
+    #[serde(alias = "opencv4")]
     OpenCv4,
     /// OpenCV 2.4 (the paper's era): no special case, so a degenerate pair is at distance 0.
-    #[serde(rename = "opencv2")]
+    #[serde(alias = "opencv2")]
     OpenCv2,
 }
 
