@@ -157,6 +157,11 @@ pub fn outer_contours(mask: ArrayView2<'_, bool>, approx: ChainApprox) -> Vec<Co
 /// blob's outer border (any mode), so a shape detector that already has connected components can
 /// get each blob's contour without a second full-image pass.
 ///
+/// "Blob" means the 8-connected foreground component containing `start` (what the follower
+/// sees); a 4-connected component that touches another diagonally must be traced in a mask
+/// holding it alone. The walk needs no marks, so `mask` is only read; a view that is not in
+/// standard (row-major, contiguous) layout is copied first.
+///
 /// # Errors
 /// [`ContourError::StartOutOfBounds`], [`ContourError::StartIsBackground`], or
 /// [`ContourError::StartNotFirstPixel`] when a left, upper-left, upper or upper-right neighbour
