@@ -74,7 +74,9 @@ pub struct BlobShapes {
     /// Kept blobs (after the area filter and `max_blobs`), canonical order; labels are those
     /// of the unfiltered labelling.
     pub blobs: Vec<Blob>,
-    /// Outer border of each kept blob (`CHAIN_APPROX_NONE`, image coordinates).
+    /// Outer border of each kept blob (`CHAIN_APPROX_NONE`, image coordinates): the points
+    /// `findContours(RETR_EXTERNAL)` returns for that blob. Unlike `RETR_EXTERNAL` on the whole
+    /// mask, a blob lying inside another blob's hole keeps its own border (it is a detection).
     pub contours: Vec<Vec<PixelPoint>>,
     /// One detection per kept blob: raster box, centroid and area, and
     /// `shape: Some(ShapeDescriptor)` with the Hu invariants of the chosen moments.
