@@ -17,6 +17,8 @@
 //!
 //! A consequence (SciPy issue #11602): a constant matrix yields the identity assignment.
 
+use std::borrow::Cow;
+
 use ndarray::ArrayView2;
 
 use crate::AssignError;
@@ -42,9 +44,18 @@ pub fn linear_sum_assignment(cost: ArrayView2<'_, f64>) -> Vec<(usize, usize)> {
     if n_rows == 0 || n_cols == 0 {
         return Vec::new();
     }
+    // Row-major entries, borrowed when the view is already contiguous.
+    let flat: Cow<'_, [f64]> = match cost.as_slice() {
+        Some(s) => Cow::Borrowed(s),
+        None => Cow::Owned(cost.iter().copied().collect()),
+    };
+    if flat.iter().all(|c| c.is_finite()) {
+        // Invariant: a finite matrix always has a complete assignment.
+        return solve(n_rows, n_cols, &flat).unwrap_or_default();
+    }
     let mut n_valid = 0usize;
     let mut max_abs = 0.0f64;
-    for &c in cost.iter() {
+    for &c in flat.iter() {
         if c.is_finite() {
             n_valid += 1;
             max_abs = max_abs.max(c.abs());
@@ -53,23 +64,18 @@ pub fn linear_sum_assignment(cost: ArrayView2<'_, f64>) -> Vec<(usize, usize)> {
     if n_valid == 0 {
         return Vec::new();
     }
-    if n_valid == n_rows * n_cols {
-        let flat: Vec<f64> = cost.iter().copied().collect();
-        // Invariant: a finite matrix always has a complete assignment.
-        return solve(n_rows, n_cols, &flat).unwrap_or_default();
-    }
     let r = n_rows.min(n_cols);
     let c = max_abs + 1.0;
     let prohibitive = (2 * r) as f64 * c + 1.0;
-    let flat: Vec<f64> = cost
+    let substituted: Vec<f64> = flat
         .iter()
         .map(|&x| if x.is_finite() { x } else { prohibitive })
         .collect();
     // Invariant: the substituted matrix is finite, so `solve` always succeeds.
-    let pairs = solve(n_rows, n_cols, &flat).unwrap_or_default();
+    let pairs = solve(n_rows, n_cols, &substituted).unwrap_or_default();
     pairs
         .into_iter()
-        .filter(|&(i, j)| cost[[i, j]].is_finite())
+        .filter(|&(i, j)| flat[i * n_cols + j].is_finite())
         .collect()
 }
 
