@@ -48,7 +48,8 @@ fn scene(n_frames: usize, n_objects: usize) -> (Vec<FrameLabels>, Vec<FrameLabel
                 30.0,
             )
             .expect("finite box");
-            let relabel = (f / 500 + k) as u64 * 100;
+            let epoch = f / 500;
+            let relabel = (1..=epoch).filter(|e| e % n_objects == k).count() as u64 * 100;
             p_boxes.push(LabelledBox {
                 id: TrackId(k as u64 + relabel),
                 bbox: jitter,

@@ -3,10 +3,10 @@
 //! it; spec §3.5. The two tools' rules are selected by [`Convention`].
 
 use ndarray::Array2;
-use rocktrack_assign::linear_sum_assignment;
 use rocktrack_core::FrameNumber;
 use serde::{Deserialize, Serialize};
 
+use crate::assign::{finite_entry_pairs, negative_entry_pairs};
 use crate::iou::EPS;
 use crate::sequence::Prepared;
 use crate::{Convention, IouArithmetic};
@@ -283,7 +283,8 @@ fn motmetrics_clear(seq: &Prepared, threshold: f64) -> ClearReport {
         n_gt_ids,
     );
 
-    for f in &seq.frames {
+    let ious = seq.ious(IouArithmetic::MotmetricsShifted);
+    for (f, iou) in seq.frames.iter().zip(ious) {
         let (no, nh) = (f.gt.len(), f.pred.len());
         let mut o_masked = vec![false; no];
         let mut h_masked = vec![false; nh];
@@ -295,7 +296,6 @@ fn motmetrics_clear(seq: &Prepared, threshold: f64) -> ClearReport {
             idsw: 0,
         };
         if no * nh > 0 {
-            let iou = f.iou_matrix(IouArithmetic::MotmetricsShifted);
             let mut dist = iou.mapv(|v| {
                 let d = 1.0 - v;
                 if d > distth { f64::NAN } else { d }
@@ -326,7 +326,7 @@ fn motmetrics_clear(seq: &Prepared, threshold: f64) -> ClearReport {
                     }
                 }
             }
-            for (i, j) in linear_sum_assignment(dist.view()) {
+            for (i, j) in finite_entry_pairs(&dist) {
                 let (o, h) = (f.gt_idx[i], f.pred_idx[j]);
                 let is_switch = m[o].is_some_and(|prev| prev != h);
                 if is_switch && !hyp_history[h] {
@@ -410,7 +410,8 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
     let mut gt_frag_count = vec![0usize; n_gt_ids];
     let mut prev_tracker_id: Vec<Option<usize>> = vec![None; n_gt_ids];
     let mut prev_timestep_tracker_id: Vec<Option<usize>> = vec![None; n_gt_ids];
-    for f in &seq.frames {
+    let sims = seq.ious(IouArithmetic::Corners);
+    for (f, sim) in seq.frames.iter().zip(sims) {
         let (ng, nt) = (f.gt.len(), f.pred.len());
         let mut frame = ClearFrame {
             frame: f.frame,
@@ -428,7 +429,6 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
             c.add_frame(frame);
             continue;
         }
-        let sim = f.iou_matrix(IouArithmetic::Corners);
         let score = Array2::from_shape_fn((ng, nt), |(i, j)| {
             let s = sim[[i, j]];
             if s < threshold - EPS {
@@ -439,7 +439,7 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
             }
         });
         let neg = score.mapv(|v| -v);
-        let matched: Vec<(usize, usize)> = linear_sum_assignment(neg.view())
+        let matched: Vec<(usize, usize)> = negative_entry_pairs(&neg)
             .into_iter()
             .filter(|&(i, j)| score[[i, j]] > EPS)
             .collect();

@@ -12,10 +12,12 @@
 use std::collections::HashMap;
 
 use ndarray::Array2;
+use rayon::prelude::*;
 use rocktrack_assign::linear_sum_assignment;
 use serde::{Deserialize, Serialize};
 
 use crate::IouArithmetic;
+use crate::assign::negative_entry_pairs;
 use crate::iou::EPS;
 use crate::sequence::Prepared;
 
@@ -113,23 +115,20 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
         return finish(&s);
     }
     let (ng, nt) = (seq.gt_ids.len(), seq.pred_ids.len());
-    let sims: Vec<Array2<f64>> = seq
-        .frames
-        .iter()
-        .map(|f| f.iou_matrix(IouArithmetic::Corners))
-        .collect();
+    let sims = seq.ious(IouArithmetic::Corners);
 
-    // Pass 1: global alignment between ids from per-frame normalised similarities.
+    // Pass 1: global alignment between ids from per-frame normalised similarities
+    // (normalised in parallel, accumulated in frame order).
+    let sim_ious: Vec<Array2<f64>> = sims.par_iter().map(normalised_similarity).collect();
     let mut potential = PairMap::<f64>::new(ng, nt);
     let mut gt_count = vec![0usize; ng];
     let mut tr_count = vec![0usize; nt];
-    for (f, sim) in seq.frames.iter().zip(&sims) {
-        let col_sums: Vec<f64> = sim.columns().into_iter().map(|c| c.sum()).collect();
-        let row_sums: Vec<f64> = sim.rows().into_iter().map(|r| r.sum()).collect();
-        for ((i, j), &v) in sim.indexed_iter() {
-            let denom = col_sums[j] + row_sums[i] - v;
-            let sim_iou = if denom > EPS { v / denom } else { 0.0 };
-            *potential.get_mut(f.gt_idx[i], f.pred_idx[j]) += sim_iou;
+    for (f, sim_iou) in seq.frames.iter().zip(&sim_ious) {
+        for (i, row) in sim_iou.rows().into_iter().enumerate() {
+            let g = f.gt_idx[i];
+            for (j, &v) in row.iter().enumerate() {
+                *potential.get_mut(g, f.pred_idx[j]) += v;
+            }
         }
         for &g in &f.gt_idx {
             gt_count[g] += 1;
@@ -138,6 +137,7 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
             tr_count[t] += 1;
         }
     }
+    drop(sim_ious);
     let alignment = |g: usize, t: usize| {
         let p = potential.get(g, t);
         p / (gt_count[g] as f64 + tr_count[t] as f64 - p)
@@ -147,7 +147,37 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
     let alphas = hota_alphas();
     let thresholds: [f64; N_ALPHAS] = std::array::from_fn(|a| alphas[a] - EPS);
     let mut matches = PairMap::<[u32; N_ALPHAS]>::new(ng, nt);
-    for (f, sim) in seq.frames.iter().zip(&sims) {
+    // The assignments are independent given the alignment: solve them in parallel.
+    let assignments: Vec<Vec<(usize, usize)>> = seq
+        .frames
+        .par_iter()
+        .zip(sims.par_iter())
+        .map(|(f, sim)| {
+            if f.gt.is_empty() || f.pred.is_empty() {
+                return Vec::new();
+            }
+            let mut underflow = false;
+            let neg_score = Array2::from_shape_fn(sim.dim(), |(i, j)| {
+                let v = sim[[i, j]];
+                // 0·alignment is 0; skip the division.
+                if v == 0.0 {
+                    return -0.0;
+                }
+                let score = alignment(f.gt_idx[i], f.pred_idx[j]) * v;
+                underflow |= score == 0.0;
+                -score
+            });
+            if underflow {
+                // A positive similarity with a zero score: TrackEval may still match it, so
+                // keep every pair of the full solution.
+                linear_sum_assignment(neg_score.view())
+            } else {
+                // Pairs with zero score have zero similarity and never pass any α.
+                negative_entry_pairs(&neg_score)
+            }
+        })
+        .collect();
+    for ((f, sim), pairs) in seq.frames.iter().zip(sims).zip(assignments) {
         let (n_g, n_t) = (f.gt.len(), f.pred.len());
         if n_g == 0 || n_t == 0 {
             for a in 0..N_ALPHAS {
@@ -156,10 +186,6 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
             }
             continue;
         }
-        let neg_score = Array2::from_shape_fn((n_g, n_t), |(i, j)| {
-            -(alignment(f.gt_idx[i], f.pred_idx[j]) * sim[[i, j]])
-        });
-        let pairs = linear_sum_assignment(neg_score.view());
         let mut frame_tp = [0usize; N_ALPHAS];
         for a in 0..N_ALPHAS {
             let mut loc = 0.0;
@@ -211,6 +237,20 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
         s.loc_a[a] = s.loc_a[a].max(1e-10) / (s.tp[a] as f64).max(1e-10);
     }
     finish(&s)
+}
+
+/// TrackEval's per-frame `sim_iou`: similarity over (row sum + column sum − similarity).
+fn normalised_similarity(sim: &Array2<f64>) -> Array2<f64> {
+    let col_sums: Vec<f64> = sim.columns().into_iter().map(|c| c.sum()).collect();
+    let row_sums: Vec<f64> = sim.rows().into_iter().map(|r| r.sum()).collect();
+    let mut out = sim.clone();
+    for (i, mut row) in out.rows_mut().into_iter().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            let denom = col_sums[j] + row_sums[i] - *v;
+            *v = if denom > EPS { *v / denom } else { 0.0 };
+        }
+    }
+    out
 }
 
 impl HotaReport {

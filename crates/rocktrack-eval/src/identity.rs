@@ -54,14 +54,16 @@ pub(crate) fn identity_metrics(
             // TrackEval Identity: no epsilon, unlike its CLEAR.
             Convention::TrackEval => v >= threshold,
         };
-        for f in &seq.frames {
+        for (f, iou) in seq.frames.iter().zip(seq.ious(arith)) {
             if f.gt.is_empty() || f.pred.is_empty() {
                 continue;
             }
-            let iou = f.iou_matrix(arith);
-            for ((i, j), &v) in iou.indexed_iter() {
-                if passes(v) {
-                    counts[[f.gt_idx[i], f.pred_idx[j]]] += 1.0;
+            for (i, row) in iou.rows().into_iter().enumerate() {
+                let g = f.gt_idx[i];
+                for (j, &v) in row.iter().enumerate() {
+                    if passes(v) {
+                        counts[[g, f.pred_idx[j]]] += 1.0;
+                    }
                 }
             }
         }

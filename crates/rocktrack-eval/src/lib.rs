@@ -26,6 +26,7 @@
 //! println!("{}", report.table());
 //! ```
 
+mod assign;
 mod clear;
 mod config;
 mod error;

@@ -3,10 +3,11 @@
 //! the columns of the paper's Tables 1–2.
 
 use ndarray::Array2;
-use rocktrack_assign::linear_sum_assignment;
+use rayon::prelude::*;
 use rocktrack_core::{FrameNumber, LabelledBox, TrackId};
 use serde::{Deserialize, Serialize};
 
+use crate::assign::negative_entry_pairs;
 use crate::iou::iou_with;
 use crate::sequence::Prepared;
 use crate::{EvalConfig, MatchOrder, Normaliser, SwitchCost, SwitchMemory};
@@ -115,7 +116,7 @@ pub struct PaperReport {
 /// true-positive pairs in GT order.
 ///
 /// The cost matrix has rows = GT and columns = predictions in slice order and is solved by
-/// [`linear_sum_assignment`] (SciPy's tie rule). [`MatchOrder::AssignThenThreshold`]
+/// `rocktrack_assign::linear_sum_assignment` (SciPy's tie rule). [`MatchOrder::AssignThenThreshold`]
 /// maximises the summed IoU over all pairs and keeps mapped pairs with `IoU > 0` and
 /// `IoU ≥ threshold`; [`MatchOrder::ThresholdThenAssign`] gives pairs below the threshold
 /// weight 0 first. IoUs use `config.iou`.
@@ -143,7 +144,8 @@ pub(crate) fn match_iou_matrix(
         MatchOrder::AssignThenThreshold => iou.mapv(|v| -v),
         MatchOrder::ThresholdThenAssign => iou.mapv(|v| -(if admissible(v) { v } else { 0.0 })),
     };
-    linear_sum_assignment(cost.view())
+    // Entries are ≤ 0; admissible pairs are exactly the negative ones.
+    negative_entry_pairs(&cost)
         .into_iter()
         .filter_map(|(i, j)| {
             let v = iou[[i, j]];
@@ -162,9 +164,13 @@ pub(crate) fn paper_metrics(seq: &Prepared, config: &EvalConfig) -> PaperReport 
     let mut last_label: Vec<Option<TrackId>> = vec![None; n_gt_ids];
     let mut last_pos: Vec<usize> = vec![usize::MAX; n_gt_ids];
     let mut per_frame = Vec::with_capacity(seq.frames.len());
-    for (pos, f) in seq.frames.iter().enumerate() {
-        let iou = f.iou_matrix(config.iou);
-        let pairs = match_iou_matrix(&iou, config.iou_threshold, config.matching);
+    // Frames are matched independently (in parallel); identities are then followed in order.
+    let matched: Vec<Vec<FramePair>> = seq
+        .ious(config.iou)
+        .par_iter()
+        .map(|iou| match_iou_matrix(iou, config.iou_threshold, config.matching))
+        .collect();
+    for (pos, (f, pairs)) in seq.frames.iter().zip(matched).enumerate() {
         let (mut sw_prev, mut sw_last) = (0, 0);
         let mut iou_sum = 0.0;
         let mut id_pairs = Vec::with_capacity(pairs.len());

@@ -102,14 +102,30 @@ pub fn evaluate_sequences(
 }
 
 fn evaluate_prepared(name: &str, seq: &Prepared, config: &EvalConfig) -> SequenceReport {
+    // The four families are independent computations on shared read-only data, so running
+    // them concurrently cannot change any result.
+    let ((paper, clear), (identity, hota)) = rayon::join(
+        || {
+            rayon::join(
+                || paper_metrics(seq, config),
+                || clear_metrics(seq, config.clear_threshold, config.convention),
+            )
+        },
+        || {
+            rayon::join(
+                || identity_metrics(seq, config.clear_threshold, config.convention),
+                || hota_metrics(seq),
+            )
+        },
+    );
     SequenceReport {
         name: name.to_owned(),
         n_gt_ids: seq.gt_ids.len(),
         n_pred_ids: seq.pred_ids.len(),
-        paper: paper_metrics(seq, config),
-        clear: clear_metrics(seq, config.clear_threshold, config.convention),
-        identity: identity_metrics(seq, config.clear_threshold, config.convention),
-        hota: hota_metrics(seq),
+        paper,
+        clear,
+        identity,
+        hota,
     }
 }
 

@@ -2,8 +2,10 @@
 //! the frames evaluated are the sorted union of the frame numbers present in either input).
 
 use std::collections::BTreeMap;
+use std::sync::OnceLock;
 
 use ndarray::Array2;
+use rayon::prelude::*;
 use rocktrack_core::{FrameLabels, FrameNumber, LabelledBox, TrackId};
 
 use crate::iou::iou_with;
@@ -29,6 +31,9 @@ pub(crate) struct Prepared {
     pub gt_ids: Vec<TrackId>,
     /// Sorted distinct predicted ids.
     pub pred_ids: Vec<TrackId>,
+    /// Per-frame IoU matrices, computed once per arithmetic on first use (indexed by
+    /// [`arith_slot`]).
+    ious: [OnceLock<Vec<Array2<f64>>>; 3],
 }
 
 impl Prepared {
@@ -69,6 +74,19 @@ impl Prepared {
             frames,
             gt_ids,
             pred_ids,
+            ious: Default::default(),
+        })
+    }
+
+    /// The IoU matrix `[gt, pred]` of every frame in `arith`, computed in parallel over
+    /// frames on first use (each matrix is independent, so the result does not depend on the
+    /// thread count).
+    pub fn ious(&self, arith: IouArithmetic) -> &[Array2<f64>] {
+        self.ious[arith_slot(arith)].get_or_init(|| {
+            self.frames
+                .par_iter()
+                .map(|f| f.iou_matrix(arith))
+                .collect()
         })
     }
 
@@ -86,9 +104,20 @@ impl Prepared {
 impl PreparedFrame {
     /// IoU matrix `[gt, pred]` in the given arithmetic.
     pub fn iou_matrix(&self, arith: IouArithmetic) -> Array2<f64> {
-        Array2::from_shape_fn((self.gt.len(), self.pred.len()), |(i, j)| {
-            iou_with(&self.gt[i].bbox, &self.pred[j].bbox, arith)
-        })
+        let mut data = Vec::with_capacity(self.gt.len() * self.pred.len());
+        for g in &self.gt {
+            data.extend(self.pred.iter().map(|p| iou_with(&g.bbox, &p.bbox, arith)));
+        }
+        // Invariant: `data` has exactly `n_gt · n_pred` entries in row-major order.
+        Array2::from_shape_vec((self.gt.len(), self.pred.len()), data).unwrap_or_default()
+    }
+}
+
+fn arith_slot(arith: IouArithmetic) -> usize {
+    match arith {
+        IouArithmetic::Core => 0,
+        IouArithmetic::Corners => 1,
+        IouArithmetic::MotmetricsShifted => 2,
     }
 }
 
