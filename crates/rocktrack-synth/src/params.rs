@@ -1,0 +1,1039 @@
+//! Scene parameters, presets and overrides.
+//!
+//! Every field has a default (the `Default` impls below; the values are stated in each
+//! field's docs). A preset is a complete TOML file under `presets/`, embedded in the binary;
+//! overrides are partial TOML tables merged over a parameter set, key by key.
+
+use serde::{Deserialize, Serialize};
+
+use crate::SynthError;
+
+/// The three built-in analogues of the paper's datasets (paper §5, Fig. 7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// SSC lab test-bed: flat sandy floor with rock clusters under indoor light,
+    /// 640×480, 230 frames at 15 fps.
+    Lab,
+    /// PANGU render: grey cratered regolith with hard low-sun shadows, 512×512, 111 frames.
+    Pangu,
+    /// RAL SEEKER field trial: outdoor desert with horizon and clutter, lower contrast,
+    /// 512×384, 54 frames at 5 fps.
+    Seeker,
+}
+
+impl Preset {
+    /// All presets, in paper order.
+    pub const ALL: [Preset; 3] = [Preset::Lab, Preset::Pangu, Preset::Seeker];
+
+    /// Lower-case name (`"lab"`, `"pangu"`, `"seeker"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Lab => "lab",
+            Preset::Pangu => "pangu",
+            Preset::Seeker => "seeker",
+        }
+    }
+
+    /// The preset named `name`, case-insensitive.
+    ///
+    /// # Errors
+    /// [`SynthError::InvalidInput`] for any other name.
+    pub fn from_name(name: &str) -> Result<Self, SynthError> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(name))
+            .ok_or_else(|| {
+                SynthError::InvalidInput(format!(
+                    "unknown preset `{name}`, expected lab, pangu or seeker"
+                ))
+            })
+    }
+
+    /// The embedded TOML text of the preset.
+    pub fn toml(self) -> &'static str {
+        match self {
+            Preset::Lab => include_str!("../presets/lab.toml"),
+            Preset::Pangu => include_str!("../presets/pangu.toml"),
+            Preset::Seeker => include_str!("../presets/seeker.toml"),
+        }
+    }
+
+    /// The preset's parameters.
+    pub fn params(self) -> SceneParams {
+        // Invariant: the embedded presets are parsed and validated by this crate's tests.
+        SceneParams::from_toml_str(self.toml(), self.name()).expect("embedded preset is valid")
+    }
+}
+
+/// Everything that defines a synthetic sequence except the seed.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneParams {
+    /// Sequence name (default `"synthetic"`).
+    pub name: String,
+    /// Image size, length and rate.
+    pub image: ImageParams,
+    /// Camera intrinsics and mounting.
+    pub camera: CameraParams,
+    /// Rover motion.
+    pub trajectory: TrajectoryParams,
+    /// Ground relief, craters, albedo and pebbles.
+    pub terrain: TerrainParams,
+    /// Annotated rocks.
+    pub rocks: RockParams,
+    /// Sun or lamp, ambient light, sky and reflectance.
+    pub lighting: LightingParams,
+    /// Sensor response and noise.
+    pub sensor: SensorParams,
+    /// The rule that decides which visible rocks a (simulated) annotator labels.
+    pub annotation: AnnotationParams,
+}
+
+/// Image size, sequence length and frame rate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImageParams {
+    /// Width in pixels (default 640).
+    pub width: usize,
+    /// Height in pixels (default 480).
+    pub height: usize,
+    /// Number of frames (default 230).
+    pub n_frames: usize,
+    /// Frame rate in frames per second (default 15).
+    pub fps: f64,
+}
+
+impl Default for ImageParams {
+    fn default() -> Self {
+        Self {
+            width: 640,
+            height: 480,
+            n_frames: 230,
+            fps: 15.0,
+        }
+    }
+}
+
+/// Pinhole camera on a mast.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraParams {
+    /// Horizontal field of view in degrees (default 60).
+    pub hfov_deg: f64,
+    /// Height of the optical centre above the ground under the rover, metres (default 0.6).
+    pub height_m: f64,
+    /// Downward tilt of the optical axis below the horizontal, degrees (default 35).
+    pub pitch_deg: f64,
+    /// Terrain beyond this distance (metres) is drawn as a flat far plane (default 30).
+    pub far_m: f64,
+}
+
+impl Default for CameraParams {
+    fn default() -> Self {
+        Self {
+            hfov_deg: 60.0,
+            height_m: 0.6,
+            pitch_deg: 35.0,
+            far_m: 30.0,
+        }
+    }
+}
+
+/// Rover trajectory: constant forward speed, slowly varying yaw, smooth pitch/roll jitter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrajectoryParams {
+    /// Forward speed, metres per second (default 0.1).
+    pub speed_mps: f64,
+    /// Mean yaw rate, degrees per second, positive to the left (default 0).
+    pub yaw_rate_dps: f64,
+    /// Amplitude of a sinusoidal yaw wobble, degrees (default 3).
+    pub yaw_wobble_deg: f64,
+    /// Period of the yaw wobble, seconds (default 12).
+    pub yaw_wobble_period_s: f64,
+    /// Amplitude of the pitch jitter, degrees (default 0.4).
+    pub pitch_jitter_deg: f64,
+    /// Amplitude of the roll jitter, degrees (default 0.4).
+    pub roll_jitter_deg: f64,
+    /// Typical period of the jitter, seconds (default 1.5).
+    pub jitter_period_s: f64,
+    /// Half-width of the corridor kept free of annotated rocks around the path, metres: the
+    /// rover does not drive through rocks (default 0.15).
+    pub clearance_m: f64,
+}
+
+impl Default for TrajectoryParams {
+    fn default() -> Self {
+        Self {
+            speed_mps: 0.1,
+            yaw_rate_dps: 0.0,
+            yaw_wobble_deg: 3.0,
+            yaw_wobble_period_s: 12.0,
+            pitch_jitter_deg: 0.4,
+            roll_jitter_deg: 0.4,
+            jitter_period_s: 1.5,
+            clearance_m: 0.15,
+        }
+    }
+}
+
+/// Ground: fractal heightfield, craters, albedo texture and pebbles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TerrainParams {
+    /// Heightfield cell size, metres (default 0.01).
+    pub cell_m: f64,
+    /// Standard amplitude of the fractal relief, metres (default 0.01).
+    pub relief_m: f64,
+    /// Largest wavelength of the relief, metres (default 1).
+    pub relief_scale_m: f64,
+    /// Amplitude ratio between successive relief octaves, in (0, 1) (default 0.5).
+    pub roughness: f64,
+    /// Craters per square metre (default 0).
+    pub crater_density_per_m2: f64,
+    /// Smallest crater diameter, metres (default 0.5).
+    pub crater_diameter_min_m: f64,
+    /// Largest crater diameter, metres (default 4).
+    pub crater_diameter_max_m: f64,
+    /// Crater depth over diameter (default 0.12).
+    pub crater_depth_ratio: f64,
+    /// Rim height over diameter (default 0.04).
+    pub crater_rim_ratio: f64,
+    /// Mean linear albedo of the ground, RGB in [0, 1] (default sand, [0.55, 0.47, 0.38]).
+    pub albedo_rgb: [f64; 3],
+    /// Relative amplitude of the large-scale albedo variation (default 0.15).
+    pub albedo_contrast: f64,
+    /// Wavelength of the albedo variation, metres (default 0.8).
+    pub albedo_scale_m: f64,
+    /// Relative amplitude of fine grain texture (default 0.12).
+    pub grain_contrast: f64,
+    /// Wavelength of the grain texture, metres (default 0.004).
+    pub grain_scale_m: f64,
+    /// Unannotated clutter pebbles per square metre (default 60).
+    pub pebble_density_per_m2: f64,
+    /// Smallest pebble diameter, metres (default 0.005).
+    pub pebble_diameter_min_m: f64,
+    /// Largest pebble diameter, metres (default 0.02).
+    pub pebble_diameter_max_m: f64,
+}
+
+impl Default for TerrainParams {
+    fn default() -> Self {
+        Self {
+            cell_m: 0.01,
+            relief_m: 0.01,
+            relief_scale_m: 1.0,
+            roughness: 0.5,
+            crater_density_per_m2: 0.0,
+            crater_diameter_min_m: 0.5,
+            crater_diameter_max_m: 4.0,
+            crater_depth_ratio: 0.12,
+            crater_rim_ratio: 0.04,
+            albedo_rgb: [0.55, 0.47, 0.38],
+            albedo_contrast: 0.15,
+            albedo_scale_m: 0.8,
+            grain_contrast: 0.12,
+            grain_scale_m: 0.004,
+            pebble_density_per_m2: 60.0,
+            pebble_diameter_min_m: 0.005,
+            pebble_diameter_max_m: 0.02,
+        }
+    }
+}
+
+/// How rock positions are drawn.
+///
+/// Both processes are stratified (one point per cell of a jittered grid) rather than
+/// Poisson, so that the number of rocks the camera sees varies less between seeds: the
+/// paper's sequences are short and a Poisson field would make the per-frame counts a lottery.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Placement {
+    /// One rock per cell of a jittered grid of cell area `1 / density_per_m2`.
+    #[default]
+    Uniform,
+    /// Cluster centres on a jittered grid (cell area `rocks_per_cluster / density_per_m2`),
+    /// each with about `rocks_per_cluster` rocks (±1) scattered with a Gaussian of standard
+    /// deviation `radius_m` around it (a stratified Thomas process).
+    Clustered {
+        /// Mean number of rocks per cluster (default 5).
+        rocks_per_cluster: f64,
+        /// Standard deviation of the scatter around a cluster centre, metres (default 0.12).
+        radius_m: f64,
+    },
+}
+
+/// Annotated rocks: convex irregular bodies (ellipsoids cut by random facets), partly buried.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RockParams {
+    /// Number of candidate rocks per square metre of the scene area (default 2).
+    pub density_per_m2: f64,
+    /// Target mean number of rocks per frame that the camera sees well enough to annotate,
+    /// estimated before rendering (projected centre inside the frame, projected area at
+    /// least `annotation.min_visible_px`, occlusion ignored). Candidates that would enter
+    /// the view are kept in random order until the estimate reaches the target; the others
+    /// are dropped (candidates never large enough in view are all kept). 0 disables the rule and keeps every candidate (default 0).
+    pub target_per_frame: f64,
+    /// Smallest rock diameter, metres (default 0.05).
+    pub diameter_min_m: f64,
+    /// Largest rock diameter, metres (default 0.25).
+    pub diameter_max_m: f64,
+    /// Golombek & Rapp (1997) decay rate `q` of the size–frequency law, per metre of
+    /// `diameter / size_scale`: diameters have density ∝ exp(−q·D/s)/D² (default 1.8).
+    pub size_decay: f64,
+    /// Length scale `s` applied to the Mars law (1 for Mars-sized rocks, default 0.1 for a
+    /// lab test-bed with rocks ten times smaller).
+    pub size_scale: f64,
+    /// Height over diameter, minimum and maximum (default [0.35, 0.7]).
+    pub height_ratio: [f64; 2],
+    /// Buried fraction of the height, minimum and maximum (default [0.1, 0.35]).
+    pub embed_fraction: [f64; 2],
+    /// Number of cutting facets per rock (default 9).
+    pub n_facets: usize,
+    /// Mean linear albedo, RGB in [0, 1] (default [0.42, 0.40, 0.38]).
+    pub albedo_rgb: [f64; 3],
+    /// Relative spread of the albedo between rocks, in [0, 1) (default 0.35).
+    pub albedo_spread: f64,
+    /// Relative amplitude of the surface texture (default 0.15).
+    pub texture_contrast: f64,
+    /// Spatial placement.
+    pub placement: Placement,
+}
+
+impl Default for RockParams {
+    fn default() -> Self {
+        Self {
+            density_per_m2: 2.0,
+            target_per_frame: 0.0,
+            diameter_min_m: 0.05,
+            diameter_max_m: 0.25,
+            size_decay: 1.8,
+            size_scale: 0.1,
+            height_ratio: [0.35, 0.7],
+            embed_fraction: [0.1, 0.35],
+            n_facets: 9,
+            albedo_rgb: [0.42, 0.40, 0.38],
+            albedo_spread: 0.35,
+            texture_contrast: 0.15,
+            placement: Placement::Uniform,
+        }
+    }
+}
+
+/// Surface reflectance law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reflectance {
+    /// Lambert: radiance ∝ albedo · cos i.
+    #[default]
+    Lambert,
+    /// Lommel–Seeliger (lunar regolith): radiance ∝ albedo · 2 cos i / (cos i + cos e).
+    LommelSeeliger,
+}
+
+/// Lighting and sky.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LightingParams {
+    /// Elevation of the sun or lamp above the horizon, degrees (default 50).
+    pub sun_elevation_deg: f64,
+    /// Azimuth of the light relative to the rover's initial heading, degrees, positive to
+    /// the left (default 40).
+    pub sun_azimuth_deg: f64,
+    /// Direct irradiance (linear units; 1 saturates a white Lambertian surface facing the
+    /// light at exposure 1) (default 1).
+    pub sun_irradiance: f64,
+    /// Ambient (sky or room) irradiance, same units (default 0.35).
+    pub ambient: f64,
+    /// Linear sky colour at the zenith, RGB (default [0.35, 0.5, 0.75]).
+    pub sky_zenith_rgb: [f64; 3],
+    /// Linear sky and haze colour at the horizon, RGB (default [0.75, 0.78, 0.8]).
+    pub sky_horizon_rgb: [f64; 3],
+    /// Distance at which haze hides 63 % of the surface contrast, metres; 0 disables haze
+    /// (default 0).
+    pub haze_distance_m: f64,
+    /// Reflectance law (default lambert).
+    pub reflectance: Reflectance,
+    /// Darkening of the ground around rock bases (contact occlusion), in [0, 1] (default 0.3).
+    pub contact_occlusion: f64,
+}
+
+impl Default for LightingParams {
+    fn default() -> Self {
+        Self {
+            sun_elevation_deg: 50.0,
+            sun_azimuth_deg: 40.0,
+            sun_irradiance: 1.0,
+            ambient: 0.35,
+            sky_zenith_rgb: [0.35, 0.5, 0.75],
+            sky_horizon_rgb: [0.75, 0.78, 0.8],
+            haze_distance_m: 0.0,
+            reflectance: Reflectance::Lambert,
+            contact_occlusion: 0.3,
+        }
+    }
+}
+
+/// Sensor response.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorParams {
+    /// Multiplier from scene radiance to the normalised sensor signal (default 1).
+    pub exposure: f64,
+    /// Display gamma: output = 255 · signal^(1/gamma) (default 2.2).
+    pub gamma: f64,
+    /// Full-well capacity in electrons, which sets the shot noise (default 4000).
+    pub full_well_e: f64,
+    /// Read noise in electrons (default 12).
+    pub read_noise_e: f64,
+    /// Relative darkening at the image corners, cos⁴-like, in [0, 1) (default 0.25).
+    pub vignetting: f64,
+    /// Standard deviation of the optical blur, pixels; 0 disables it (default 0.6).
+    pub blur_sigma_px: f64,
+}
+
+impl Default for SensorParams {
+    fn default() -> Self {
+        Self {
+            exposure: 1.0,
+            gamma: 2.2,
+            full_well_e: 4000.0,
+            read_noise_e: 12.0,
+            vignetting: 0.25,
+            blur_sigma_px: 0.6,
+        }
+    }
+}
+
+/// Which rocks a human annotator would label.
+///
+/// The defaults mimic a careful annotator: a rock is boxed once at least 40 of its pixels
+/// are visible (about a 7 × 7 px blob: smaller specks are not recognisable as rocks), at
+/// least 30 % of its unoccluded image area is visible (a mostly hidden rock is skipped) and
+/// at most 70 % of it is cut off by the image border.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnnotationParams {
+    /// Minimum number of visible pixels (default 40).
+    pub min_visible_px: u64,
+    /// Minimum visible fraction of the in-frame, unoccluded area, in [0, 1] (default 0.3).
+    pub min_visible_fraction: f64,
+    /// Maximum truncation by the image border, in [0, 1] (default 0.7).
+    pub max_truncation: f64,
+}
+
+impl Default for AnnotationParams {
+    fn default() -> Self {
+        Self {
+            min_visible_px: 40,
+            min_visible_fraction: 0.3,
+            max_truncation: 0.7,
+        }
+    }
+}
+
+impl SceneParams {
+    /// Parses and validates a complete or partial parameter set (missing keys take their
+    /// defaults). `source_name` labels error messages.
+    ///
+    /// # Errors
+    /// [`SynthError::Toml`] for syntax errors and unknown keys (the message names the key),
+    /// [`SynthError::InvalidParam`] for out-of-range values.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, SynthError> {
+        let params: SceneParams = toml::from_str(text).map_err(|e| SynthError::Toml {
+            source_name: source_name.to_owned(),
+            message: e.to_string().trim().replace('\n', " "),
+        })?;
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// The parameters with a partial TOML table merged over them: every key in `overrides`
+    /// must exist in the parameter set and replaces its value; nested tables merge key by
+    /// key; setting `rocks.placement.kind` replaces the whole placement table.
+    ///
+    /// ```
+    /// use rocktrack_synth::Preset;
+    /// let p = Preset::Lab.params().with_overrides("camera.pitch_deg = 30\n[image]\nn_frames = 5").unwrap();
+    /// assert_eq!((p.camera.pitch_deg, p.image.n_frames), (30.0, 5));
+    /// assert!(Preset::Lab.params().with_overrides("camera.pich_deg = 30").is_err());
+    /// ```
+    ///
+    /// # Errors
+    /// [`SynthError::UnknownKey`] naming the dotted key, [`SynthError::Toml`] for syntax or
+    /// type errors, [`SynthError::InvalidParam`] when the result is out of range.
+    pub fn with_overrides(&self, overrides: &str) -> Result<Self, SynthError> {
+        let over: toml::Table = toml::from_str(overrides).map_err(|e| SynthError::Toml {
+            source_name: "overrides".to_owned(),
+            message: e.to_string().trim().replace('\n', " "),
+        })?;
+        let mut base = toml::Table::try_from(self).map_err(|e| SynthError::Toml {
+            source_name: "parameters".to_owned(),
+            message: e.to_string(),
+        })?;
+        merge_table(&mut base, over, "")?;
+        let text = toml::to_string(&base).map_err(|e| SynthError::Toml {
+            source_name: "overrides".to_owned(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, "overrides")
+    }
+
+    /// The full parameter set as TOML (what is written beside a generated sequence).
+    pub fn to_toml_string(&self) -> String {
+        // Invariant: every field is a plain number, string, array or table, which TOML
+        // always serialises.
+        toml::to_string(self).expect("scene parameters serialise to toml")
+    }
+
+    /// Checks every range rule.
+    ///
+    /// # Errors
+    /// [`SynthError::InvalidParam`] naming the first offending key.
+    pub fn validate(&self) -> Result<(), SynthError> {
+        let f = |key: &'static str, v: f64, ok: bool, reason: &'static str| {
+            if ok && v.is_finite() {
+                Ok(())
+            } else {
+                Err(SynthError::InvalidParam {
+                    key,
+                    value: v.to_string(),
+                    reason,
+                })
+            }
+        };
+        let i = self;
+        f(
+            "image.width",
+            i.image.width as f64,
+            (16..=8192).contains(&i.image.width),
+            "must be in 16..=8192",
+        )?;
+        f(
+            "image.height",
+            i.image.height as f64,
+            (16..=8192).contains(&i.image.height),
+            "must be in 16..=8192",
+        )?;
+        f(
+            "image.n_frames",
+            i.image.n_frames as f64,
+            (1..=100_000).contains(&i.image.n_frames),
+            "must be in 1..=100000",
+        )?;
+        f(
+            "image.fps",
+            i.image.fps,
+            i.image.fps > 0.0,
+            "must be positive",
+        )?;
+        let c = &i.camera;
+        f(
+            "camera.hfov_deg",
+            c.hfov_deg,
+            c.hfov_deg > 5.0 && c.hfov_deg < 150.0,
+            "must be in (5, 150)",
+        )?;
+        f(
+            "camera.height_m",
+            c.height_m,
+            c.height_m > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "camera.pitch_deg",
+            c.pitch_deg,
+            c.pitch_deg > -30.0 && c.pitch_deg < 89.0,
+            "must be in (-30, 89)",
+        )?;
+        f(
+            "camera.far_m",
+            c.far_m,
+            c.far_m > c.height_m,
+            "must exceed camera.height_m",
+        )?;
+        let t = &i.trajectory;
+        f(
+            "trajectory.speed_mps",
+            t.speed_mps,
+            t.speed_mps >= 0.0,
+            "must be non-negative",
+        )?;
+        f(
+            "trajectory.yaw_rate_dps",
+            t.yaw_rate_dps,
+            t.yaw_rate_dps.abs() < 90.0,
+            "must be in (-90, 90)",
+        )?;
+        f(
+            "trajectory.yaw_wobble_deg",
+            t.yaw_wobble_deg,
+            t.yaw_wobble_deg.abs() < 90.0,
+            "must be in (-90, 90)",
+        )?;
+        f(
+            "trajectory.yaw_wobble_period_s",
+            t.yaw_wobble_period_s,
+            t.yaw_wobble_period_s > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "trajectory.pitch_jitter_deg",
+            t.pitch_jitter_deg,
+            (0.0..10.0).contains(&t.pitch_jitter_deg),
+            "must be in [0, 10)",
+        )?;
+        f(
+            "trajectory.roll_jitter_deg",
+            t.roll_jitter_deg,
+            (0.0..10.0).contains(&t.roll_jitter_deg),
+            "must be in [0, 10)",
+        )?;
+        f(
+            "trajectory.jitter_period_s",
+            t.jitter_period_s,
+            t.jitter_period_s > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "trajectory.clearance_m",
+            t.clearance_m,
+            t.clearance_m >= 0.0,
+            "must be non-negative",
+        )?;
+        let g = &i.terrain;
+        f(
+            "terrain.cell_m",
+            g.cell_m,
+            g.cell_m >= 1e-3 && g.cell_m <= 1.0,
+            "must be in [0.001, 1]",
+        )?;
+        f(
+            "terrain.relief_m",
+            g.relief_m,
+            g.relief_m >= 0.0 && g.relief_m < c.height_m,
+            "must be in [0, camera.height_m)",
+        )?;
+        f(
+            "terrain.relief_scale_m",
+            g.relief_scale_m,
+            g.relief_scale_m > g.cell_m,
+            "must exceed terrain.cell_m",
+        )?;
+        f(
+            "terrain.roughness",
+            g.roughness,
+            g.roughness > 0.0 && g.roughness < 1.0,
+            "must be in (0, 1)",
+        )?;
+        f(
+            "terrain.crater_density_per_m2",
+            g.crater_density_per_m2,
+            (0.0..=10.0).contains(&g.crater_density_per_m2),
+            "must be in [0, 10]",
+        )?;
+        f(
+            "terrain.crater_diameter_min_m",
+            g.crater_diameter_min_m,
+            g.crater_diameter_min_m > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "terrain.crater_diameter_max_m",
+            g.crater_diameter_max_m,
+            g.crater_diameter_max_m >= g.crater_diameter_min_m,
+            "must be at least terrain.crater_diameter_min_m",
+        )?;
+        f(
+            "terrain.crater_depth_ratio",
+            g.crater_depth_ratio,
+            (0.0..=0.5).contains(&g.crater_depth_ratio),
+            "must be in [0, 0.5]",
+        )?;
+        f(
+            "terrain.crater_rim_ratio",
+            g.crater_rim_ratio,
+            (0.0..=0.3).contains(&g.crater_rim_ratio),
+            "must be in [0, 0.3]",
+        )?;
+        for (k, v) in g.albedo_rgb.iter().enumerate() {
+            f(
+                [
+                    "terrain.albedo_rgb[0]",
+                    "terrain.albedo_rgb[1]",
+                    "terrain.albedo_rgb[2]",
+                ][k],
+                *v,
+                (0.0..=1.0).contains(v),
+                "must be in [0, 1]",
+            )?;
+        }
+        f(
+            "terrain.albedo_contrast",
+            g.albedo_contrast,
+            (0.0..1.0).contains(&g.albedo_contrast),
+            "must be in [0, 1)",
+        )?;
+        f(
+            "terrain.albedo_scale_m",
+            g.albedo_scale_m,
+            g.albedo_scale_m > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "terrain.grain_contrast",
+            g.grain_contrast,
+            (0.0..1.0).contains(&g.grain_contrast),
+            "must be in [0, 1)",
+        )?;
+        f(
+            "terrain.grain_scale_m",
+            g.grain_scale_m,
+            g.grain_scale_m > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "terrain.pebble_density_per_m2",
+            g.pebble_density_per_m2,
+            (0.0..=5000.0).contains(&g.pebble_density_per_m2),
+            "must be in [0, 5000]",
+        )?;
+        f(
+            "terrain.pebble_diameter_min_m",
+            g.pebble_diameter_min_m,
+            g.pebble_diameter_min_m > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "terrain.pebble_diameter_max_m",
+            g.pebble_diameter_max_m,
+            g.pebble_diameter_max_m >= g.pebble_diameter_min_m,
+            "must be at least terrain.pebble_diameter_min_m",
+        )?;
+        let r = &i.rocks;
+        f(
+            "rocks.density_per_m2",
+            r.density_per_m2,
+            (0.0..=1000.0).contains(&r.density_per_m2),
+            "must be in [0, 1000]",
+        )?;
+        f(
+            "rocks.target_per_frame",
+            r.target_per_frame,
+            (0.0..=1000.0).contains(&r.target_per_frame),
+            "must be in [0, 1000]",
+        )?;
+        f(
+            "rocks.diameter_min_m",
+            r.diameter_min_m,
+            r.diameter_min_m > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "rocks.diameter_max_m",
+            r.diameter_max_m,
+            r.diameter_max_m >= r.diameter_min_m
+                && r.diameter_max_m < 2.0 * c.height_m.max(0.5) * 4.0,
+            "must be at least rocks.diameter_min_m",
+        )?;
+        f(
+            "rocks.size_decay",
+            r.size_decay,
+            r.size_decay >= 0.0,
+            "must be non-negative",
+        )?;
+        f(
+            "rocks.size_scale",
+            r.size_scale,
+            r.size_scale > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "rocks.height_ratio[0]",
+            r.height_ratio[0],
+            r.height_ratio[0] > 0.05 && r.height_ratio[0] <= r.height_ratio[1],
+            "must be in (0.05, rocks.height_ratio[1]]",
+        )?;
+        f(
+            "rocks.height_ratio[1]",
+            r.height_ratio[1],
+            r.height_ratio[1] <= 1.5,
+            "must be at most 1.5",
+        )?;
+        f(
+            "rocks.embed_fraction[0]",
+            r.embed_fraction[0],
+            r.embed_fraction[0] >= 0.0 && r.embed_fraction[0] <= r.embed_fraction[1],
+            "must be in [0, rocks.embed_fraction[1]]",
+        )?;
+        f(
+            "rocks.embed_fraction[1]",
+            r.embed_fraction[1],
+            r.embed_fraction[1] < 0.9,
+            "must be below 0.9",
+        )?;
+        f(
+            "rocks.n_facets",
+            r.n_facets as f64,
+            r.n_facets <= 32,
+            "must be at most 32",
+        )?;
+        for (k, v) in r.albedo_rgb.iter().enumerate() {
+            f(
+                [
+                    "rocks.albedo_rgb[0]",
+                    "rocks.albedo_rgb[1]",
+                    "rocks.albedo_rgb[2]",
+                ][k],
+                *v,
+                (0.0..=1.0).contains(v),
+                "must be in [0, 1]",
+            )?;
+        }
+        f(
+            "rocks.albedo_spread",
+            r.albedo_spread,
+            (0.0..1.0).contains(&r.albedo_spread),
+            "must be in [0, 1)",
+        )?;
+        f(
+            "rocks.texture_contrast",
+            r.texture_contrast,
+            (0.0..1.0).contains(&r.texture_contrast),
+            "must be in [0, 1)",
+        )?;
+        if let Placement::Clustered {
+            rocks_per_cluster,
+            radius_m,
+        } = r.placement
+        {
+            f(
+                "rocks.placement.rocks_per_cluster",
+                rocks_per_cluster,
+                rocks_per_cluster >= 1.0,
+                "must be at least 1",
+            )?;
+            f(
+                "rocks.placement.radius_m",
+                radius_m,
+                radius_m > 0.0,
+                "must be positive",
+            )?;
+        }
+        let l = &i.lighting;
+        f(
+            "lighting.sun_elevation_deg",
+            l.sun_elevation_deg,
+            l.sun_elevation_deg >= 3.0 && l.sun_elevation_deg <= 90.0,
+            "must be in [3, 90]",
+        )?;
+        f(
+            "lighting.sun_azimuth_deg",
+            l.sun_azimuth_deg,
+            l.sun_azimuth_deg.abs() <= 360.0,
+            "must be in [-360, 360]",
+        )?;
+        f(
+            "lighting.sun_irradiance",
+            l.sun_irradiance,
+            l.sun_irradiance >= 0.0,
+            "must be non-negative",
+        )?;
+        f(
+            "lighting.ambient",
+            l.ambient,
+            l.ambient >= 0.0,
+            "must be non-negative",
+        )?;
+        for v in l.sky_zenith_rgb.iter().chain(l.sky_horizon_rgb.iter()) {
+            f(
+                "lighting.sky_*_rgb",
+                *v,
+                (0.0..=1.0).contains(v),
+                "must be in [0, 1]",
+            )?;
+        }
+        f(
+            "lighting.haze_distance_m",
+            l.haze_distance_m,
+            l.haze_distance_m >= 0.0,
+            "must be non-negative",
+        )?;
+        f(
+            "lighting.contact_occlusion",
+            l.contact_occlusion,
+            (0.0..=1.0).contains(&l.contact_occlusion),
+            "must be in [0, 1]",
+        )?;
+        let s = &i.sensor;
+        f(
+            "sensor.exposure",
+            s.exposure,
+            s.exposure > 0.0,
+            "must be positive",
+        )?;
+        f(
+            "sensor.gamma",
+            s.gamma,
+            s.gamma >= 0.5 && s.gamma <= 4.0,
+            "must be in [0.5, 4]",
+        )?;
+        f(
+            "sensor.full_well_e",
+            s.full_well_e,
+            s.full_well_e >= 10.0,
+            "must be at least 10",
+        )?;
+        f(
+            "sensor.read_noise_e",
+            s.read_noise_e,
+            s.read_noise_e >= 0.0,
+            "must be non-negative",
+        )?;
+        f(
+            "sensor.vignetting",
+            s.vignetting,
+            (0.0..1.0).contains(&s.vignetting),
+            "must be in [0, 1)",
+        )?;
+        f(
+            "sensor.blur_sigma_px",
+            s.blur_sigma_px,
+            (0.0..=3.0).contains(&s.blur_sigma_px),
+            "must be in [0, 3]",
+        )?;
+        let a = &i.annotation;
+        f(
+            "annotation.min_visible_fraction",
+            a.min_visible_fraction,
+            (0.0..=1.0).contains(&a.min_visible_fraction),
+            "must be in [0, 1]",
+        )?;
+        f(
+            "annotation.max_truncation",
+            a.max_truncation,
+            (0.0..=1.0).contains(&a.max_truncation),
+            "must be in [0, 1]",
+        )?;
+        Ok(())
+    }
+}
+
+/// Merges `over` into `base`; keys must already exist in `base`.
+fn merge_table(base: &mut toml::Table, over: toml::Table, prefix: &str) -> Result<(), SynthError> {
+    for (key, value) in over {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        // A new placement kind brings its own set of fields.
+        if let (toml::Value::Table(t), "rocks.placement") = (&value, path.as_str())
+            && t.contains_key("kind")
+        {
+            base.insert(key, value);
+            continue;
+        }
+        match base.get_mut(&key) {
+            None => return Err(SynthError::UnknownKey { key: path }),
+            Some(toml::Value::Table(bt)) => match value {
+                toml::Value::Table(ot) => merge_table(bt, ot, &path)?,
+                other => {
+                    return Err(SynthError::Toml {
+                        source_name: "overrides".to_owned(),
+                        message: format!("key `{path}` is a table, found {}", other.type_str()),
+                    });
+                }
+            },
+            Some(slot) => *slot = value,
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_parse_and_match_paper_sizes() {
+        let sizes: Vec<_> = Preset::ALL
+            .iter()
+            .map(|p| {
+                let q = p.params();
+                (q.image.width, q.image.height, q.image.n_frames)
+            })
+            .collect();
+        assert_eq!(
+            sizes,
+            vec![(640, 480, 230), (512, 512, 111), (512, 384, 54)]
+        );
+        assert_eq!(Preset::Lab.params().image.fps, 15.0);
+        assert_eq!(Preset::Seeker.params().image.fps, 5.0);
+        for p in Preset::ALL {
+            let q = p.params();
+            let back = SceneParams::from_toml_str(&q.to_toml_string(), "roundtrip").unwrap();
+            assert_eq!(back, q);
+        }
+    }
+
+    #[test]
+    fn unknown_keys_are_named() {
+        let err = SceneParams::from_toml_str("[camera]\npich_deg = 3\n", "x.toml").unwrap_err();
+        assert!(err.to_string().contains("pich_deg"), "{err}");
+        let err = Preset::Pangu
+            .params()
+            .with_overrides("[camera]\nfoo = 1")
+            .unwrap_err();
+        assert_eq!(
+            err,
+            SynthError::UnknownKey {
+                key: "camera.foo".into()
+            }
+        );
+    }
+
+    #[test]
+    fn invalid_values_are_rejected_with_key() {
+        let err = Preset::Lab
+            .params()
+            .with_overrides("sensor.gamma = 9.0")
+            .unwrap_err();
+        assert!(
+            matches!(
+                err,
+                SynthError::InvalidParam {
+                    key: "sensor.gamma",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let err = Preset::Lab
+            .params()
+            .with_overrides("image.width = \"wide\"")
+            .unwrap_err();
+        assert!(err.to_string().contains("width"), "{err}");
+    }
+
+    #[test]
+    fn placement_kind_can_be_switched() {
+        let p = Preset::Pangu
+            .params()
+            .with_overrides(
+                "[rocks.placement]\nkind = \"clustered\"\nrocks_per_cluster = 3.0\nradius_m = 0.5",
+            )
+            .unwrap();
+        assert_eq!(
+            p.rocks.placement,
+            Placement::Clustered {
+                rocks_per_cluster: 3.0,
+                radius_m: 0.5
+            }
+        );
+        assert_eq!(Preset::from_name("SEEKER").unwrap(), Preset::Seeker);
+        assert!(Preset::from_name("mars").is_err());
+    }
+}

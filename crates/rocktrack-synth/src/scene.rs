@@ -1,0 +1,1105 @@
+//! Scene construction: trajectory, terrain heightfield, rocks, pebbles and the light.
+//!
+//! Rock sizes follow the Golombek & Rapp (1997) Mars rock size–frequency model: the
+//! cumulative fractional area covered by rocks wider than `D` is `F(D) = k·exp(−q·D)`, so
+//! the number density of diameters is `n(D) ∝ exp(−q·D)/D²` (heavy-tailed towards small
+//! rocks). Craters use the usual bowl-plus-raised-rim profile with a power-law size
+//! distribution `N(>D) ∝ D⁻²`. The paper (Shaukat et al., §5) only describes its datasets;
+//! this module is rocktrack's own analogue of them.
+
+use crate::SynthError;
+use crate::noise::{Rng, fbm2};
+use crate::params::{Placement, SceneParams};
+
+pub(crate) type V3 = [f64; 3];
+
+#[inline]
+pub(crate) fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub(crate) fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+pub(crate) fn add_scaled(a: V3, b: V3, s: f64) -> V3 {
+    [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s]
+}
+#[inline]
+pub(crate) fn normalize(a: V3) -> V3 {
+    let n = dot(a, a).sqrt();
+    if n > 0.0 {
+        [a[0] / n, a[1] / n, a[2] / n]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+#[inline]
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// An explicitly placed rock, for hand-built test scenes ([`Scene::with_rocks`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RockSpec {
+    /// World x of the centre, metres.
+    pub x: f64,
+    /// World y of the centre, metres.
+    pub y: f64,
+    /// Diameter (largest horizontal extent before faceting), metres.
+    pub diameter_m: f64,
+    /// Height over diameter.
+    pub height_ratio: f64,
+    /// Buried fraction of the height, in [0, 1).
+    pub embed_fraction: f64,
+}
+
+/// The camera of one frame: optical centre and orthonormal axes in world coordinates
+/// (x, y horizontal, z up, metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraPose {
+    /// Optical centre.
+    pub position: [f64; 3],
+    /// Optical axis (unit).
+    pub forward: [f64; 3],
+    /// Image x axis (unit).
+    pub right: [f64; 3],
+    /// Image up axis (unit), opposite to the image row direction.
+    pub up: [f64; 3],
+}
+
+/// A generated scene: terrain, rocks, light and the camera pose of every frame.
+///
+/// Rock `k` (0-based) has the persistent ground-truth id `k + 1`.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub(crate) params: SceneParams,
+    pub(crate) seed: u64,
+    pub(crate) terrain: Terrain,
+    /// Annotated rocks first (`0..n_rocks`), then pebbles.
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) n_rocks: usize,
+    pub(crate) poses: Vec<CameraPose>,
+    pub(crate) sun: V3,
+    pub(crate) shadow_grid: CellGrid,
+    pub(crate) focal_px: f64,
+}
+
+impl Scene {
+    /// Generates a scene from validated parameters and a seed.
+    ///
+    /// # Errors
+    /// [`SynthError::InvalidParam`] when `params` fail [`SceneParams::validate`].
+    pub fn generate(params: &SceneParams, seed: u64) -> Result<Scene, SynthError> {
+        Self::build(params, seed, None)
+    }
+
+    /// A scene with the generated terrain, pebbles and trajectory of `(params, seed)` but with
+    /// exactly the given rocks instead of random ones (shapes and albedos still come from the
+    /// seed). Useful to construct occlusion cases.
+    ///
+    /// # Errors
+    /// As [`Scene::generate`]; [`SynthError::InvalidInput`] for a non-positive or non-finite
+    /// rock size.
+    pub fn with_rocks(
+        params: &SceneParams,
+        seed: u64,
+        rocks: &[RockSpec],
+    ) -> Result<Scene, SynthError> {
+        for (k, r) in rocks.iter().enumerate() {
+            let ok = [r.x, r.y, r.diameter_m, r.height_ratio, r.embed_fraction]
+                .iter()
+                .all(|v| v.is_finite())
+                && r.diameter_m > 0.0
+                && r.height_ratio > 0.0
+                && (0.0..1.0).contains(&r.embed_fraction);
+            if !ok {
+                return Err(SynthError::InvalidInput(format!(
+                    "rock spec {k} has an invalid size or position: {r:?}"
+                )));
+            }
+        }
+        Self::build(params, seed, Some(rocks))
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SceneParams {
+        &self.params
+    }
+
+    /// The seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Number of frames.
+    pub fn n_frames(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Number of annotatable rocks (ids `1 ..= n_rocks`).
+    pub fn n_rocks(&self) -> usize {
+        self.n_rocks
+    }
+
+    /// The camera of frame `idx` (0-based).
+    ///
+    /// # Panics
+    /// If `idx >= n_frames()`.
+    pub fn camera(&self, idx: usize) -> CameraPose {
+        self.poses[idx]
+    }
+
+    /// The rocks as placed (centre x, y, diameter, height ratio, buried fraction), in id
+    /// order.
+    pub fn rocks(&self) -> Vec<RockSpec> {
+        self.bodies[..self.n_rocks].iter().map(|b| b.spec).collect()
+    }
+
+    /// Terrain height at world `(x, y)`, metres (bilinear in the heightfield; clamped
+    /// outside the generated area).
+    pub fn terrain_height(&self, x: f64, y: f64) -> f64 {
+        self.terrain.height(x, y)
+    }
+
+    fn build(
+        params: &SceneParams,
+        seed: u64,
+        rocks: Option<&[RockSpec]>,
+    ) -> Result<Scene, SynthError> {
+        params.validate()?;
+        let p = params;
+        let n = p.image.n_frames;
+        let (w, h) = (p.image.width as f64, p.image.height as f64);
+        let focal_px = (w / 2.0) / (p.camera.hfov_deg.to_radians() / 2.0).tan();
+
+        // Trajectory in the plane (x, y, yaw) plus pitch and roll jitter.
+        let mut rng = Rng::new(seed, 1);
+        let tr = &p.trajectory;
+        let wobble_phase = rng.range(0.0, std::f64::consts::TAU);
+        let jitter: Vec<(f64, f64, f64)> = (0..6)
+            .map(|_| {
+                (
+                    rng.range(0.6, 1.6),
+                    rng.range(0.0, 6.3),
+                    rng.range(0.5, 1.0),
+                )
+            })
+            .collect();
+        let dt = 1.0 / p.image.fps;
+        let yaw_at = |t: f64| {
+            tr.yaw_rate_dps.to_radians() * t
+                + tr.yaw_wobble_deg.to_radians()
+                    * ((std::f64::consts::TAU * t / tr.yaw_wobble_period_s + wobble_phase).sin()
+                        - wobble_phase.sin())
+        };
+        let smooth_jitter = |t: f64, offset: usize| {
+            let mut s = 0.0;
+            for (k, &(fm, ph, a)) in jitter[offset..offset + 3].iter().enumerate() {
+                s += a
+                    * (std::f64::consts::TAU * t * fm * (k as f64 + 1.0) / tr.jitter_period_s + ph)
+                        .sin();
+            }
+            s / 1.7
+        };
+        let mut xy = Vec::with_capacity(n);
+        let (mut x, mut y) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            xy.push((x, y, yaw_at(k as f64 * dt)));
+            let sub_steps = 8;
+            for s in 0..sub_steps {
+                let yaw = yaw_at((k as f64 + (s as f64 + 0.5) / sub_steps as f64) * dt);
+                x += tr.speed_mps * dt / sub_steps as f64 * yaw.cos();
+                y += tr.speed_mps * dt / sub_steps as f64 * yaw.sin();
+            }
+        }
+        let orient = |k: usize| {
+            let t = k as f64 * dt;
+            let pitch =
+                (p.camera.pitch_deg + tr.pitch_jitter_deg * smooth_jitter(t, 0)).to_radians();
+            let roll = (tr.roll_jitter_deg * smooth_jitter(t, 3)).to_radians();
+            (pitch, roll)
+        };
+        let basis = |yaw: f64, pitch: f64, roll: f64| {
+            let f = [
+                yaw.cos() * pitch.cos(),
+                yaw.sin() * pitch.cos(),
+                -pitch.sin(),
+            ];
+            let r0 = [yaw.sin(), -yaw.cos(), 0.0];
+            let u0 = cross(r0, f);
+            let (sr, cr) = roll.sin_cos();
+            let r = [
+                r0[0] * cr + u0[0] * sr,
+                r0[1] * cr + u0[1] * sr,
+                r0[2] * cr + u0[2] * sr,
+            ];
+            let u = [
+                u0[0] * cr - r0[0] * sr,
+                u0[1] * cr - r0[1] * sr,
+                u0[2] * cr - r0[2] * sr,
+            ];
+            (f, r, u)
+        };
+
+        // The ground area the camera can see, plus a margin for shadows and rock sizes.
+        let far = p.camera.far_m;
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for (k, &(cx, cy, yaw)) in xy.iter().enumerate() {
+            let (pitch, roll) = orient(k);
+            let (f, r, u) = basis(yaw, pitch, roll);
+            let o = [cx, cy, p.camera.height_m];
+            let mut grow = |q: [f64; 2]| {
+                x0 = x0.min(q[0]);
+                x1 = x1.max(q[0]);
+                y0 = y0.min(q[1]);
+                y1 = y1.max(q[1]);
+            };
+            grow([cx, cy]);
+            for (su, sv) in [
+                (-1.0, -1.0),
+                (1.0, -1.0),
+                (-1.0, 1.0),
+                (1.0, 1.0),
+                (0.0, 1.0),
+                (0.0, -1.0),
+                (-1.0, 0.0),
+                (1.0, 0.0),
+            ] {
+                let d = normalize(add_scaled(
+                    add_scaled(f, r, su * w / 2.0 / focal_px),
+                    u,
+                    -sv * h / 2.0 / focal_px,
+                ));
+                let horiz = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+                let t = if d[2] < -1e-9 {
+                    (o[2] / -d[2]).min(far / horiz)
+                } else {
+                    far / horiz
+                };
+                grow([o[0] + d[0] * t, o[1] + d[1] * t]);
+            }
+        }
+        let sun_el = p.lighting.sun_elevation_deg.to_radians();
+        let margin =
+            2.0 * p.rocks.diameter_max_m + (p.rocks.diameter_max_m / sun_el.tan()).min(4.0) + 0.2;
+        let (x0, x1, y0, y1) = (x0 - margin, x1 + margin, y0 - margin, y1 + margin);
+
+        let terrain = Terrain::generate(p, seed, x0, y0, x1, y1);
+        let sun_az = p.lighting.sun_azimuth_deg.to_radians();
+        let sun = [
+            sun_el.cos() * sun_az.cos(),
+            sun_el.cos() * sun_az.sin(),
+            sun_el.sin(),
+        ];
+        let terrain = terrain.with_self_shadow(sun);
+
+        let poses: Vec<CameraPose> = xy
+            .iter()
+            .enumerate()
+            .map(|(k, &(cx, cy, yaw))| {
+                let (pitch, roll) = orient(k);
+                let (f, r, u) = basis(yaw, pitch, roll);
+                // The rover rests on the ground: average the height under its wheelbase.
+                let l = p.camera.height_m * 0.5;
+                let g = (terrain.height(cx, cy)
+                    + terrain.height(cx + l, cy)
+                    + terrain.height(cx - l, cy)
+                    + terrain.height(cx, cy + l)
+                    + terrain.height(cx, cy - l))
+                    / 5.0;
+                CameraPose {
+                    position: [cx, cy, g + p.camera.height_m],
+                    forward: f,
+                    right: r,
+                    up: u,
+                }
+            })
+            .collect();
+
+        // Rocks.
+        let mut rng = Rng::new(seed, 2);
+        let area = (x1 - x0) * (y1 - y0);
+        let specs: Vec<RockSpec> = match rocks {
+            Some(r) => r.to_vec(),
+            None => {
+                let candidates = place_rocks(p, &mut rng, [x0, y0, x1, y1], area, &xy);
+                if p.rocks.target_per_frame > 0.0 {
+                    thin_to_target(p, &mut rng, candidates, &poses, &terrain, focal_px)
+                } else {
+                    candidates
+                }
+            }
+        };
+        let mut bodies: Vec<Body> = specs
+            .iter()
+            .enumerate()
+            .map(|(k, s)| Body::new(*s, &terrain, p, seed, k as u64, false))
+            .collect();
+        let n_rocks = bodies.len();
+        let mut rng = Rng::new(seed, 3);
+        let n_pebbles = rng.poisson(p.terrain.pebble_density_per_m2 * area);
+        let (pmin, pmax) = (
+            p.terrain.pebble_diameter_min_m,
+            p.terrain.pebble_diameter_max_m,
+        );
+        for k in 0..n_pebbles {
+            let u = rng.uniform();
+            // Diameter density ∝ D⁻³ between the bounds: many grains, few large pebbles.
+            let d = 1.0 / ((1.0 - u) / (pmin * pmin) + u / (pmax * pmax)).sqrt();
+            let spec = RockSpec {
+                x: rng.range(x0, x1),
+                y: rng.range(y0, y1),
+                diameter_m: d,
+                height_ratio: rng.range(0.35, 0.7),
+                embed_fraction: rng.range(0.15, 0.45),
+            };
+            bodies.push(Body::new(
+                spec,
+                &terrain,
+                p,
+                seed,
+                (n_rocks + k) as u64,
+                true,
+            ));
+        }
+
+        let shadow_grid = CellGrid::build(&bodies, &terrain, sun, [x0, y0, x1, y1]);
+        Ok(Scene {
+            params: p.clone(),
+            seed,
+            terrain,
+            bodies,
+            n_rocks,
+            poses,
+            sun,
+            shadow_grid,
+            focal_px,
+        })
+    }
+}
+
+/// Draws rock positions and sizes (Golombek & Rapp law; uniform or Thomas-clustered).
+fn place_rocks(
+    p: &SceneParams,
+    rng: &mut Rng,
+    bounds: [f64; 4],
+    area: f64,
+    path: &[(f64, f64, f64)],
+) -> Vec<RockSpec> {
+    let r = &p.rocks;
+    let [x0, y0, x1, y1] = bounds;
+    let expected = r.density_per_m2 * area;
+    let _ = expected;
+    let mut centres: Vec<(f64, f64)> = Vec::new();
+    // One point per cell of a jittered grid with cells of `cell_area`.
+    let jittered = |rng: &mut Rng, cell_area: f64| {
+        let s = cell_area.sqrt();
+        let (nx, ny) = (
+            ((x1 - x0) / s).ceil() as usize,
+            ((y1 - y0) / s).ceil() as usize,
+        );
+        let mut pts = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                pts.push((
+                    x0 + (i as f64 + rng.uniform()) * s,
+                    y0 + (j as f64 + rng.uniform()) * s,
+                ));
+            }
+        }
+        pts
+    };
+    if r.density_per_m2 > 0.0 {
+        match r.placement {
+            Placement::Uniform => centres = jittered(rng, 1.0 / r.density_per_m2),
+            Placement::Clustered {
+                rocks_per_cluster,
+                radius_m,
+            } => {
+                for (cx, cy) in jittered(rng, rocks_per_cluster / r.density_per_m2) {
+                    let n = (rocks_per_cluster + rng.range(-1.0, 1.0)).round().max(1.0) as usize;
+                    for _ in 0..n {
+                        centres.push((cx + radius_m * rng.normal(), cy + radius_m * rng.normal()));
+                    }
+                }
+            }
+        }
+    }
+    let mut placed: Vec<RockSpec> = Vec::new();
+    for (cx, cy) in centres {
+        let d = sample_diameter(
+            rng,
+            r.diameter_min_m,
+            r.diameter_max_m,
+            r.size_decay / r.size_scale,
+        );
+        let spec = RockSpec {
+            x: cx,
+            y: cy,
+            diameter_m: d,
+            height_ratio: rng.range(r.height_ratio[0], r.height_ratio[1]),
+            embed_fraction: rng.range(r.embed_fraction[0], r.embed_fraction[1]),
+        };
+        let clear = p.trajectory.clearance_m + d / 2.0;
+        let near_path = path
+            .iter()
+            .any(|&(px, py, _)| (px - cx).hypot(py - cy) < clear);
+        let overlaps = placed
+            .iter()
+            .any(|q| (q.x - cx).hypot(q.y - cy) < 0.45 * (q.diameter_m + d));
+        if !near_path && !overlaps {
+            placed.push(spec);
+        }
+    }
+    placed
+}
+
+/// Keeps candidates that enter the view in random order until the estimated mean number of
+/// annotatable rocks per frame reaches `rocks.target_per_frame`; drops the rest of those and
+/// keeps every candidate that never gets large enough in view.
+fn thin_to_target(
+    p: &SceneParams,
+    rng: &mut Rng,
+    candidates: Vec<RockSpec>,
+    poses: &[CameraPose],
+    terrain: &Terrain,
+    fpx: f64,
+) -> Vec<RockSpec> {
+    let (w, h) = (p.image.width as f64, p.image.height as f64);
+    let (cx, cy) = ((w - 1.0) / 2.0, (h - 1.0) / 2.0);
+    let min_px = p.annotation.min_visible_px.max(1) as f64;
+    let n_frames = poses.len() as f64;
+    // Frames (as a count) in which each candidate is estimated annotatable.
+    let seen: Vec<f64> = candidates
+        .iter()
+        .map(|r| {
+            let z =
+                terrain.height(r.x, r.y) + r.diameter_m * r.height_ratio * (0.5 - r.embed_fraction);
+            let q0 = [r.x, r.y, z];
+            poses
+                .iter()
+                .filter(|pose| {
+                    let q = sub(q0, pose.position);
+                    let zc = dot(q, pose.forward);
+                    if zc <= 1e-3 {
+                        return false;
+                    }
+                    let u = cx + fpx * dot(q, pose.right) / zc;
+                    let v = cy - fpx * dot(q, pose.up) / zc;
+                    let d_px = fpx * r.diameter_m / zc;
+                    let area = 0.6 * d_px * d_px * r.height_ratio.min(1.0) * 1.3;
+                    (0.0..w).contains(&u) && (0.0..h).contains(&v) && area >= min_px
+                })
+                .count() as f64
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    // Fisher–Yates with the scene's generator.
+    for i in (1..order.len()).rev() {
+        let j = (rng.uniform() * (i + 1) as f64) as usize;
+        order.swap(i, j.min(i));
+    }
+    let target = p.rocks.target_per_frame * n_frames;
+    let mut total = 0.0;
+    let mut keep = vec![false; candidates.len()];
+    for k in order {
+        if seen[k] == 0.0 {
+            // Never large enough to annotate: keep it as scenery.
+            keep[k] = true;
+            continue;
+        }
+        // Keep the rock if that brings the total closer to the target.
+        if (total + seen[k] - target).abs() <= (total - target).abs() {
+            total += seen[k];
+            keep[k] = true;
+        }
+    }
+    candidates
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(r, k)| k.then_some(r))
+        .collect()
+}
+
+/// Inverse-CDF sample of `D⁻²` on `[a, b]`, thinned by `exp(−q (D − a))`.
+fn sample_diameter(rng: &mut Rng, a: f64, b: f64, q: f64) -> f64 {
+    if b <= a {
+        return a;
+    }
+    loop {
+        let u = rng.uniform();
+        let d = 1.0 / (1.0 / a - u * (1.0 / a - 1.0 / b));
+        if rng.uniform() < (-q * (d - a)).exp() {
+            return d;
+        }
+    }
+}
+
+/// A convex rock body: an ellipsoid cut by random planes, in a local frame.
+#[derive(Debug, Clone)]
+pub(crate) struct Body {
+    pub(crate) spec: RockSpec,
+    pub(crate) centre: V3,
+    /// Columns: local axes in world coordinates.
+    pub(crate) axes: [V3; 3],
+    pub(crate) radii: V3,
+    /// Planes `n · q <= d` in the unit-sphere space.
+    pub(crate) planes: Vec<(V3, f64)>,
+    pub(crate) bound_r: f64,
+    pub(crate) albedo: [f32; 3],
+    pub(crate) tex_seed: u64,
+    pub(crate) pebble: bool,
+    /// Radius of the footprint where the body emerges from the ground.
+    pub(crate) foot_r: f64,
+}
+
+impl Body {
+    fn new(
+        spec: RockSpec,
+        terrain: &Terrain,
+        p: &SceneParams,
+        seed: u64,
+        k: u64,
+        pebble: bool,
+    ) -> Body {
+        let mut rng = Rng::new(seed ^ 0xA5A5_0000, 1000 + k);
+        let a = spec.diameter_m / 2.0;
+        let b = a * rng.range(0.6, 1.0);
+        let c = a * 2.0 * spec.height_ratio / 2.0 * 1.0;
+        let yaw = rng.range(0.0, std::f64::consts::TAU);
+        let tilt = rng.range(-0.25, 0.25);
+        let (sy, cy) = yaw.sin_cos();
+        let (st, ct) = tilt.sin_cos();
+        let ax0 = [cy * ct, sy * ct, st];
+        let ax1 = [-sy, cy, 0.0];
+        let ax2 = cross(ax0, ax1);
+        let n_facets = if pebble { 4 } else { p.rocks.n_facets };
+        let planes = (0..n_facets)
+            .map(|_| {
+                let mut n = rng.unit_vector();
+                // Facets on the buried underside are wasted: bias them upwards.
+                n[2] = n[2].abs() * 0.8 - 0.1;
+                (normalize(n), rng.range(0.55, 0.92))
+            })
+            .collect();
+        let ground_z = terrain.height(spec.x, spec.y);
+        let centre = [spec.x, spec.y, ground_z + c - 2.0 * c * spec.embed_fraction];
+        let (base, spread) = if pebble {
+            (p.terrain.albedo_rgb, 0.35)
+        } else {
+            (p.rocks.albedo_rgb, p.rocks.albedo_spread)
+        };
+        let level = 1.0 + spread * rng.range(-1.0, 1.0);
+        let tint = [
+            rng.range(-0.06, 0.06),
+            rng.range(-0.04, 0.04),
+            rng.range(-0.06, 0.06),
+        ];
+        let albedo =
+            [0, 1, 2].map(|i| ((base[i] * level * (1.0 + tint[i])).clamp(0.02, 0.95)) as f32);
+        let depth = (centre[2] - ground_z) / c;
+        let foot_r = 0.5 * (a + b) * (1.0 - depth * depth).max(0.05).sqrt();
+        Body {
+            spec,
+            centre,
+            axes: [ax0, ax1, ax2],
+            radii: [a, b, c],
+            planes,
+            bound_r: a.max(b).max(c),
+            albedo,
+            tex_seed: rng.next_u64(),
+            pebble,
+            foot_r,
+        }
+    }
+
+    /// Entry distance and outward unit normal of the ray `o + t d` (t > `t_min`), if it
+    /// hits the body.
+    #[inline]
+    pub(crate) fn intersect(&self, o: V3, d: V3, t_min: f64) -> Option<(f64, V3)> {
+        // Bounding-sphere rejection first.
+        let oc = sub(o, self.centre);
+        let b = dot(oc, d);
+        let c = dot(oc, oc) - self.bound_r * self.bound_r;
+        if b > 0.0 && c > 0.0 {
+            return None;
+        }
+        if b * b - c * dot(d, d) < 0.0 {
+            return None;
+        }
+        let inv = [
+            1.0 / self.radii[0],
+            1.0 / self.radii[1],
+            1.0 / self.radii[2],
+        ];
+        let ol = [
+            dot(oc, self.axes[0]) * inv[0],
+            dot(oc, self.axes[1]) * inv[1],
+            dot(oc, self.axes[2]) * inv[2],
+        ];
+        let dl = [
+            dot(d, self.axes[0]) * inv[0],
+            dot(d, self.axes[1]) * inv[1],
+            dot(d, self.axes[2]) * inv[2],
+        ];
+        let qa = dot(dl, dl);
+        let qb = dot(ol, dl);
+        let qc = dot(ol, ol) - 1.0;
+        let disc = qb * qb - qa * qc;
+        if disc < 0.0 {
+            return None;
+        }
+        let s = disc.sqrt();
+        let mut t0 = (-qb - s) / qa;
+        let mut t1 = (-qb + s) / qa;
+        let mut entry: Option<usize> = None;
+        for (k, (n, dk)) in self.planes.iter().enumerate() {
+            let denom = dot(*n, dl);
+            let num = dk - dot(*n, ol);
+            if denom.abs() < 1e-12 {
+                if num < 0.0 {
+                    return None;
+                }
+            } else if denom > 0.0 {
+                t1 = t1.min(num / denom);
+            } else {
+                let t = num / denom;
+                if t > t0 {
+                    t0 = t;
+                    entry = Some(k);
+                }
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+        if t0 <= t_min || t1 <= t0 {
+            return None;
+        }
+        let nl = match entry {
+            Some(k) => self.planes[k].0,
+            None => add_scaled(ol, dl, t0),
+        };
+        let nl = [nl[0] * inv[0], nl[1] * inv[1], nl[2] * inv[2]];
+        let nw = [
+            self.axes[0][0] * nl[0] + self.axes[1][0] * nl[1] + self.axes[2][0] * nl[2],
+            self.axes[0][1] * nl[0] + self.axes[1][1] * nl[1] + self.axes[2][1] * nl[2],
+            self.axes[0][2] * nl[0] + self.axes[1][2] * nl[1] + self.axes[2][2] * nl[2],
+        ];
+        Some((t0, normalize(nw)))
+    }
+
+    /// Point in the body's local (unscaled) frame, for solid texturing.
+    #[inline]
+    pub(crate) fn local(&self, p: V3) -> V3 {
+        let q = sub(p, self.centre);
+        [
+            dot(q, self.axes[0]),
+            dot(q, self.axes[1]),
+            dot(q, self.axes[2]),
+        ]
+    }
+}
+
+/// A world-space heightfield with gradients, a terrain self-shadow map and per-tile maxima.
+#[derive(Debug, Clone)]
+pub(crate) struct Terrain {
+    pub(crate) x0: f64,
+    pub(crate) y0: f64,
+    pub(crate) cell: f64,
+    pub(crate) nx: usize,
+    pub(crate) ny: usize,
+    pub(crate) h: Vec<f32>,
+    pub(crate) gx: Vec<f32>,
+    pub(crate) gy: Vec<f32>,
+    pub(crate) lit: Vec<f32>,
+    pub(crate) hmin: f64,
+    pub(crate) hmax: f64,
+    pub(crate) tile: usize,
+    pub(crate) ntx: usize,
+    /// Max height over each tile and its 8 neighbours.
+    pub(crate) tile_max: Vec<f32>,
+    pub(crate) mean: f64,
+    /// Largest gradient magnitude: rays descending more steeply cross the surface once.
+    pub(crate) max_slope: f64,
+}
+
+impl Terrain {
+    fn generate(p: &SceneParams, seed: u64, x0: f64, y0: f64, x1: f64, y1: f64) -> Terrain {
+        let t = &p.terrain;
+        let cell = t.cell_m;
+        let nx = ((x1 - x0) / cell).ceil() as usize + 2;
+        let ny = ((y1 - y0) / cell).ceil() as usize + 2;
+        let relief_seed = crate::noise::mix64(seed ^ 0x7E44_A1D0);
+        let mut h = vec![0f32; nx * ny];
+        let (scale, rough, amp) = (
+            t.relief_scale_m as f32,
+            t.roughness as f32,
+            t.relief_m as f32,
+        );
+        // The fBm sum is normalised to about unit amplitude; scale to relief_m.
+        h.iter_mut().enumerate().for_each(|(i, v)| {
+            let (ix, iy) = (i % nx, i / nx);
+            let (x, y) = (
+                (x0 + ix as f64 * cell) as f32,
+                (y0 + iy as f64 * cell) as f32,
+            );
+            *v = amp * 1.6 * fbm2(relief_seed, x, y, scale, rough, 0.5 * cell as f32, 12);
+        });
+        // Craters: bowl with a raised rim and ejecta falloff.
+        let mut rng = Rng::new(seed, 4);
+        let area = (x1 - x0) * (y1 - y0);
+        let n_craters = rng.poisson(t.crater_density_per_m2 * area);
+        let (dmin, dmax) = (t.crater_diameter_min_m, t.crater_diameter_max_m);
+        for _ in 0..n_craters {
+            let u = rng.uniform();
+            let d = 1.0 / ((1.0 - u) / (dmin * dmin) + u / (dmax * dmax)).sqrt();
+            let (cx, cy) = (rng.range(x0, x1), rng.range(y0, y1));
+            let r = d / 2.0;
+            let depth = t.crater_depth_ratio * d;
+            let rim = t.crater_rim_ratio * d;
+            let reach = 2.5 * r;
+            let ix0 = (((cx - reach - x0) / cell).floor().max(0.0)) as usize;
+            let ix1 = ((((cx + reach - x0) / cell).ceil()) as usize).min(nx - 1);
+            let iy0 = (((cy - reach - y0) / cell).floor().max(0.0)) as usize;
+            let iy1 = ((((cy + reach - y0) / cell).ceil()) as usize).min(ny - 1);
+            for iy in iy0..=iy1 {
+                for ix in ix0..=ix1 {
+                    let (x, y) = (x0 + ix as f64 * cell, y0 + iy as f64 * cell);
+                    let q = (x - cx).hypot(y - cy) / r;
+                    let dz = if q < 1.0 {
+                        rim - (depth + rim) * (1.0 - q * q) * (1.0 - 0.3 * q * q)
+                    } else if q < 2.5 {
+                        rim * ((1.0 / q).powi(3) - (0.4f64).powi(3) * (q - 1.0) / 1.5).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    h[iy * nx + ix] += dz as f32;
+                }
+            }
+        }
+        let mean = h.iter().map(|&v| v as f64).sum::<f64>() / h.len() as f64;
+        let idx = |ix: usize, iy: usize| iy * nx + ix;
+        let mut gx = vec![0f32; nx * ny];
+        let mut gy = vec![0f32; nx * ny];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let (xa, xb) = (ix.saturating_sub(1), (ix + 1).min(nx - 1));
+                let (ya, yb) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
+                gx[idx(ix, iy)] =
+                    (h[idx(xb, iy)] - h[idx(xa, iy)]) / ((xb - xa) as f64 * cell) as f32;
+                gy[idx(ix, iy)] =
+                    (h[idx(ix, yb)] - h[idx(ix, ya)]) / ((yb - ya) as f64 * cell) as f32;
+            }
+        }
+        let hmin = h.iter().copied().fold(f32::MAX, f32::min) as f64;
+        let hmax = h.iter().copied().fold(f32::MIN, f32::max) as f64;
+        let tile = 16;
+        let ntx = nx.div_ceil(tile);
+        let nty = ny.div_ceil(tile);
+        let mut own = vec![f32::MIN; ntx * nty];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let k = (iy / tile) * ntx + ix / tile;
+                own[k] = own[k].max(h[idx(ix, iy)]);
+            }
+        }
+        let mut tile_max = vec![f32::MIN; ntx * nty];
+        for ty in 0..nty {
+            for tx in 0..ntx {
+                let mut m = f32::MIN;
+                for dy in ty.saturating_sub(1)..=(ty + 1).min(nty - 1) {
+                    for dx in tx.saturating_sub(1)..=(tx + 1).min(ntx - 1) {
+                        m = m.max(own[dy * ntx + dx]);
+                    }
+                }
+                tile_max[ty * ntx + tx] = m;
+            }
+        }
+        let max_slope = gx
+            .iter()
+            .zip(&gy)
+            .map(|(a, b)| a.hypot(*b))
+            .fold(0f32, f32::max) as f64;
+        Terrain {
+            x0,
+            y0,
+            cell,
+            nx,
+            ny,
+            h,
+            gx,
+            gy,
+            lit: Vec::new(),
+            hmin,
+            hmax,
+            tile,
+            ntx,
+            tile_max,
+            mean,
+            max_slope,
+        }
+    }
+
+    /// Adds the self-shadow map: a cell is dark when the heightfield blocks the sun.
+    fn with_self_shadow(mut self, sun: V3) -> Terrain {
+        let horiz = (sun[0] * sun[0] + sun[1] * sun[1]).sqrt().max(1e-9);
+        let (ux, uy) = (sun[0] / horiz, sun[1] / horiz);
+        let slope = sun[2] / horiz;
+        let relief = self.hmax - self.hmin;
+        let max_len = (relief / slope.max(1e-3)).min(50.0);
+        let step = self.cell;
+        let n_steps = (max_len / step).ceil() as usize;
+        let mut lit = vec![1f32; self.nx * self.ny];
+        if relief > 0.0 {
+            for iy in 0..self.ny {
+                for ix in 0..self.nx {
+                    let z0 = self.h[iy * self.nx + ix] as f64;
+                    let (x, y) = (
+                        self.x0 + ix as f64 * self.cell,
+                        self.y0 + iy as f64 * self.cell,
+                    );
+                    for s in 1..=n_steps {
+                        let l = s as f64 * step;
+                        let zr = z0 + l * slope;
+                        if zr > self.hmax {
+                            break;
+                        }
+                        if self.height(x + ux * l, y + uy * l) > zr + 1e-4 {
+                            lit[iy * self.nx + ix] = 0.0;
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        self.lit = lit;
+        self
+    }
+
+    #[inline]
+    fn coords(&self, x: f64, y: f64) -> (usize, usize, f32, f32) {
+        let fx = ((x - self.x0) / self.cell).clamp(0.0, (self.nx - 2) as f64);
+        let fy = ((y - self.y0) / self.cell).clamp(0.0, (self.ny - 2) as f64);
+        let (ix, iy) = (fx as usize, fy as usize);
+        (
+            ix.min(self.nx - 2),
+            iy.min(self.ny - 2),
+            (fx - ix as f64) as f32,
+            (fy - iy as f64) as f32,
+        )
+    }
+
+    #[inline]
+    fn bilinear(&self, v: &[f32], ix: usize, iy: usize, tx: f32, ty: f32) -> f32 {
+        let i = iy * self.nx + ix;
+        let a = v[i] + (v[i + 1] - v[i]) * tx;
+        let b = v[i + self.nx] + (v[i + self.nx + 1] - v[i + self.nx]) * tx;
+        a + (b - a) * ty
+    }
+
+    /// Height at `(x, y)`.
+    #[inline]
+    pub(crate) fn height(&self, x: f64, y: f64) -> f64 {
+        let (ix, iy, tx, ty) = self.coords(x, y);
+        self.bilinear(&self.h, ix, iy, tx, ty) as f64
+    }
+
+    /// Unit normal at `(x, y)`.
+    #[inline]
+    pub(crate) fn normal(&self, x: f64, y: f64) -> V3 {
+        let (ix, iy, tx, ty) = self.coords(x, y);
+        let gx = self.bilinear(&self.gx, ix, iy, tx, ty) as f64;
+        let gy = self.bilinear(&self.gy, ix, iy, tx, ty) as f64;
+        normalize([-gx, -gy, 1.0])
+    }
+
+    /// Fraction of direct light not blocked by the heightfield, in [0, 1].
+    #[inline]
+    pub(crate) fn lit(&self, x: f64, y: f64) -> f64 {
+        let (ix, iy, tx, ty) = self.coords(x, y);
+        self.bilinear(&self.lit, ix, iy, tx, ty) as f64
+    }
+
+    /// Max height within one tile width of `(x, y)`.
+    #[inline]
+    fn local_max(&self, x: f64, y: f64) -> f64 {
+        let fx = ((x - self.x0) / self.cell).clamp(0.0, (self.nx - 1) as f64) as usize;
+        let fy = ((y - self.y0) / self.cell).clamp(0.0, (self.ny - 1) as f64) as usize;
+        self.tile_max[(fy / self.tile) * self.ntx + fx / self.tile] as f64
+    }
+
+    /// First intersection of the ray `o + t d` (unit `d`) with the heightfield for
+    /// `t < t_max`. `pixel_angle` sets the fine step (one pixel footprint).
+    pub(crate) fn march(&self, o: V3, d: V3, t_max: f64, pixel_angle: f64) -> Option<f64> {
+        if d[2] >= -1e-9 {
+            return None;
+        }
+        let dz = -d[2];
+        let t_enter = ((o[2] - self.hmax) / dz).max(0.0);
+        let t_exit = ((o[2] - self.hmin) / dz).min(t_max);
+        if t_enter >= t_exit {
+            return None;
+        }
+        let dxy = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+        let reach = self.tile as f64 * self.cell / dxy;
+        let f = |t: f64| o[2] + d[2] * t - self.height(o[0] + d[0] * t, o[1] + d[1] * t);
+        // A ray steeper than every terrain slope crosses the surface exactly once, and the
+        // fixed-point iteration t ← (o_z − h(t)) / d_z contracts with factor
+        // slope · d_xy / d_z < 1: a few iterations replace the march.
+        let contraction = self.max_slope * dxy / dz;
+        if contraction < 0.5 {
+            if t_exit < (o[2] - self.hmin) / dz && f(t_exit) > 0.0 {
+                return None;
+            }
+            let mut t = (o[2] - self.mean) / dz;
+            for _ in 0..8 {
+                let t_new = (o[2] - self.height(o[0] + d[0] * t, o[1] + d[1] * t)) / dz;
+                let done = (t_new - t).abs() < 1e-5 * t_new.max(1e-3);
+                t = t_new;
+                if done {
+                    break;
+                }
+            }
+            return (t < t_max).then_some(t.max(0.0));
+        }
+        let mut t = t_enter;
+        let mut f_prev = f(t);
+        if f_prev <= 0.0 {
+            return Some(t);
+        }
+        while t < t_exit {
+            let (x, y, z) = (o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t);
+            let fine = (0.5 * self.cell / dxy).max(t * pixel_angle);
+            let gap = z - self.local_max(x, y);
+            if gap > 0.0 {
+                let skip = (gap / dz).min(reach);
+                if skip > fine {
+                    t += skip;
+                    f_prev = f(t.min(t_exit));
+                    continue;
+                }
+            }
+            let t_new = (t + fine).min(t_exit);
+            let f_new = f(t_new);
+            if f_new <= 0.0 {
+                // Bisection, then a final secant step.
+                let (mut a, mut b, mut fa, mut fb) = (t, t_new, f_prev, f_new);
+                for _ in 0..3 {
+                    let m = 0.5 * (a + b);
+                    let fm = f(m);
+                    if fm > 0.0 {
+                        a = m;
+                        fa = fm;
+                    } else {
+                        b = m;
+                        fb = fm;
+                    }
+                }
+                let denom = fa - fb;
+                return Some(if denom > 0.0 {
+                    a + (b - a) * fa / denom
+                } else {
+                    b
+                });
+            }
+            if t_new >= t_exit {
+                break;
+            }
+            t = t_new;
+            f_prev = f_new;
+        }
+        None
+    }
+}
+
+/// A uniform world grid listing, per cell, the bodies that may shadow or darken (contact
+/// occlusion) points in it.
+#[derive(Debug, Clone)]
+pub(crate) struct CellGrid {
+    x0: f64,
+    y0: f64,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl CellGrid {
+    fn build(bodies: &[Body], terrain: &Terrain, sun: V3, bounds: [f64; 4]) -> CellGrid {
+        let [x0, y0, x1, y1] = bounds;
+        let area = (x1 - x0) * (y1 - y0);
+        let cell = (area / (bodies.len().max(1) as f64))
+            .sqrt()
+            .clamp(4.0 * terrain.cell, 2.0);
+        let nx = ((x1 - x0) / cell).ceil() as usize + 1;
+        let ny = ((y1 - y0) / cell).ceil() as usize + 1;
+        let horiz = (sun[0] * sun[0] + sun[1] * sun[1]).sqrt().max(1e-9);
+        let (ux, uy) = (sun[0] / horiz, sun[1] / horiz);
+        let slope = sun[2] / horiz;
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+        for (k, b) in bodies.iter().enumerate() {
+            let top = b.centre[2] + b.bound_r - terrain.hmin;
+            let len = (top / slope.max(1e-3)).min(20.0);
+            let r = b.bound_r * 1.6;
+            let (ex, ey) = (b.centre[0] - ux * len, b.centre[1] - uy * len);
+            let (bx0, bx1) = (b.centre[0].min(ex) - r, b.centre[0].max(ex) + r);
+            let (by0, by1) = (b.centre[1].min(ey) - r, b.centre[1].max(ey) + r);
+            let cx0 = (((bx0 - x0) / cell).floor().max(0.0) as usize).min(nx - 1);
+            let cx1 = (((bx1 - x0) / cell).floor().max(0.0) as usize).min(nx - 1);
+            let cy0 = (((by0 - y0) / cell).floor().max(0.0) as usize).min(ny - 1);
+            let cy1 = (((by1 - y0) / cell).floor().max(0.0) as usize).min(ny - 1);
+            for cy in cy0..=cy1 {
+                for cx in cx0..=cx1 {
+                    // Keep only cells within r of the shadow capsule's axis.
+                    let (qx, qy) = (x0 + (cx as f64 + 0.5) * cell, y0 + (cy as f64 + 0.5) * cell);
+                    let (vx, vy) = (ex - b.centre[0], ey - b.centre[1]);
+                    let l2 = vx * vx + vy * vy;
+                    let s = if l2 > 0.0 {
+                        (((qx - b.centre[0]) * vx + (qy - b.centre[1]) * vy) / l2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let dist = (qx - b.centre[0] - s * vx).hypot(qy - b.centre[1] - s * vy);
+                    if dist <= r + cell * std::f64::consts::FRAC_1_SQRT_2 {
+                        lists[cy * nx + cx].push(k as u32);
+                    }
+                }
+            }
+        }
+        let mut start = Vec::with_capacity(nx * ny + 1);
+        let mut items = Vec::new();
+        for l in &lists {
+            start.push(items.len() as u32);
+            items.extend_from_slice(l);
+        }
+        start.push(items.len() as u32);
+        CellGrid {
+            x0,
+            y0,
+            cell,
+            nx,
+            ny,
+            start,
+            items,
+        }
+    }
+
+    /// Bodies listed for the cell containing `(x, y)`.
+    #[inline]
+    pub(crate) fn at(&self, x: f64, y: f64) -> &[u32] {
+        let cx = ((x - self.x0) / self.cell).floor();
+        let cy = ((y - self.y0) / self.cell).floor();
+        if cx < 0.0 || cy < 0.0 || cx >= self.nx as f64 || cy >= self.ny as f64 {
+            return &[];
+        }
+        let k = cy as usize * self.nx + cx as usize;
+        &self.items[self.start[k] as usize..self.start[k + 1] as usize]
+    }
+}
