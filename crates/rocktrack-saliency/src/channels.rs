@@ -78,20 +78,20 @@ pub(crate) fn opponents(
     let limit = mask_limit(r, g, b, mode);
     let (h, w) = r.dim();
     let mut planes: [Plane; 3] = std::array::from_fn(|_| Array2::<f32>::zeros((h, w)));
-    let (mut rr, mut gg, mut bb) = (vec![0.0; w], vec![0.0; w], vec![0.0; w]);
+    let (mut sr, mut sg, mut sb) = (Vec::new(), Vec::new(), Vec::new());
     for y in 0..h {
-        copy_row(r, y, &mut rr);
-        copy_row(g, y, &mut gg);
-        copy_row(b, y, &mut bb);
+        let rr = row_slice(r, y, &mut sr);
+        let gg = row_slice(g, y, &mut sg);
+        let bb = row_slice(b, y, &mut sb);
         let [pi, prg, pby] = &mut planes;
         let mut ri = pi.row_mut(y);
         let mut rrg = prg.row_mut(y);
         let mut rby = pby.row_mut(y);
         // Invariant: rows of freshly allocated planes are contiguous.
         opponent_row(
-            &rr,
-            &gg,
-            &bb,
+            rr,
+            gg,
+            bb,
             limit,
             [
                 ri.as_slice_mut().expect("contiguous"),
@@ -118,12 +118,12 @@ pub(crate) fn level1_opponents(
 ) -> [Plane; 3] {
     let limit = mask_limit(r, g, b, mode);
     let (h, w) = r.dim();
-    let (mut rr, mut gg, mut bb) = (vec![0.0; w], vec![0.0; w], vec![0.0; w]);
+    let (mut sr, mut sg, mut sb) = (Vec::new(), Vec::new(), Vec::new());
     ops::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
-        copy_row(r, y, &mut rr);
-        copy_row(g, y, &mut gg);
-        copy_row(b, y, &mut bb);
-        opponent_row(&rr, &gg, &bb, limit, out);
+        let rr = row_slice(r, y, &mut sr);
+        let gg = row_slice(g, y, &mut sg);
+        let bb = row_slice(b, y, &mut sb);
+        opponent_row(rr, gg, bb, limit, out);
     })
 }
 
@@ -149,11 +149,16 @@ fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&m
     }
 }
 
-fn copy_row(p: ArrayView2<'_, f32>, y: usize, dst: &mut [f32]) {
-    let row = p.row(y);
-    match row.as_slice() {
-        Some(s) => dst.copy_from_slice(s),
-        None => dst.iter_mut().zip(row.iter()).for_each(|(d, &v)| *d = v),
+/// Row `y` of `p` as a slice: borrowed when the row is contiguous, else copied to `scratch`.
+fn row_slice<'s>(p: ArrayView2<'s, f32>, y: usize, scratch: &'s mut Vec<f32>) -> &'s [f32] {
+    let row = p.index_axis_move(ndarray::Axis(0), y);
+    match row.to_slice() {
+        Some(s) => s,
+        None => {
+            scratch.clear();
+            scratch.extend(row.iter().copied());
+            scratch
+        }
     }
 }
 
@@ -169,11 +174,11 @@ fn mask_limit(
         ColourMask::Relative => {
             let mut max = [f32::NEG_INFINITY; 8];
             let w = r.ncols();
-            let (mut rr, mut gg, mut bb) = (vec![0.0; w], vec![0.0; w], vec![0.0; w]);
+            let (mut sr, mut sg, mut sb) = (Vec::new(), Vec::new(), Vec::new());
             for y in 0..r.nrows() {
-                copy_row(r, y, &mut rr);
-                copy_row(g, y, &mut gg);
-                copy_row(b, y, &mut bb);
+                let rr = row_slice(r, y, &mut sr);
+                let gg = row_slice(g, y, &mut sg);
+                let bb = row_slice(b, y, &mut sb);
                 // Eight lanes with a plain compare-select vectorise; NaN samples are skipped.
                 let n8 = w / 8 * 8;
                 for x0 in (0..n8).step_by(8) {

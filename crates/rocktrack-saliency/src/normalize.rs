@@ -90,10 +90,13 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         };
     }
     let range = hi - lo;
-    let stretch = |v: f32| (v.max(0.0) - lo) / range * NORM_RANGE;
     let threshold = NORM_RANGE / 10.0;
     if !map.is_standard_layout() {
         *map = map.as_standard_layout().to_owned();
+    }
+    if min_in < 0.0 {
+        // Rectify once so the scans below compare plain values.
+        map.mapv_inplace(|v| v.max(0.0));
     }
     let (h, w) = map.dim();
     let mut n_maxima = 0usize;
@@ -104,33 +107,56 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
-        let global_idx = d.iter().position(|&v| v.max(0.0) == hi);
-        for y in 1..h.saturating_sub(1) {
+        let global_idx = d.iter().position(|&v| v == hi);
+        let scale = NORM_RANGE / range;
+        let rows = if w >= 3 { 1..h.saturating_sub(1) } else { 0..0 };
+        for y in rows {
             let (up, row, down) = (
                 &d[(y - 1) * w..y * w],
                 &d[y * w..(y + 1) * w],
                 &d[(y + 1) * w..(y + 2) * w],
             );
-            // Branch-free candidate test (a lower bound on the threshold); the rare
-            // candidates then take the exact stretched test.
-            let t_raw = lo + range * (0.1 * (1.0 - 1e-5));
-            for x in 1..w - 1 {
-                let v = row[x].max(0.0);
-                let cand = (v >= up[x].max(0.0))
-                    & (v >= down[x].max(0.0))
-                    & (v >= row[x - 1].max(0.0))
-                    & (v >= row[x + 1].max(0.0))
-                    & (v >= t_raw);
-                if cand {
-                    let sv = stretch(row[x]);
-                    if sv >= threshold {
-                        n_maxima += 1;
-                        sum += f64::from(sv);
-                        if global_idx == Some(y * w + x) {
-                            first_global = Some(f64::from(sv));
-                        }
-                    }
+            // Branch-free: count and sum in eight f32 lanes per row (fixed order), rows
+            // summed in f64.
+            let mut lane_n = [0u32; 8];
+            let mut lane_sum = [0.0f32; 8];
+            let n = w - 2;
+            let (c, l, r, u, dn) = (
+                &row[1..w - 1],
+                &row[..w - 2],
+                &row[2..],
+                &up[1..w - 1],
+                &down[1..w - 1],
+            );
+            let mut test = |k: usize, v: f32, l: f32, r: f32, u: f32, dn: f32| {
+                let sv = (v - lo) * scale;
+                let ok = (v >= u) & (v >= dn) & (v >= l) & (v >= r) & (sv >= threshold);
+                lane_n[k] += u32::from(ok);
+                lane_sum[k] += if ok { sv } else { 0.0 };
+            };
+            let n8 = n / 8 * 8;
+            for base in (0..n8).step_by(8) {
+                let arr = |s: &[f32]| -> [f32; 8] {
+                    // Invariant: `base + 8 ≤ n8 ≤ n = s.len()`.
+                    s[base..base + 8].try_into().expect("8 values")
+                };
+                let (cv, lv, rv, uv, dv) = (arr(c), arr(l), arr(r), arr(u), arr(dn));
+                for k in 0..8 {
+                    test(k, cv[k], lv[k], rv[k], uv[k], dv[k]);
                 }
+            }
+            for i in n8..n {
+                test(0, c[i], l[i], r[i], u[i], dn[i]);
+            }
+            n_maxima += lane_n.iter().sum::<u32>() as usize;
+            sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
+        }
+        // The first pixel attaining the maximum is a detected maximum iff it is interior,
+        // ≥ its neighbours (it is the maximum) and above the threshold (M ≥ M/10).
+        if let Some(g) = global_idx {
+            let (gy, gx) = (g / w, g % w);
+            if gy > 0 && gy + 1 < h && gx > 0 && gx + 1 < w {
+                first_global = Some(f64::from((hi - lo) * scale));
             }
         }
     }
@@ -147,7 +173,7 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         }
     };
     let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
-    map.mapv_inplace(|v| (v.max(0.0) - lo) * scale);
+    map.mapv_inplace(|v| (v - lo) * scale);
     NormStats {
         n_maxima,
         mean_others,
@@ -246,17 +272,17 @@ pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
     let mut lo = [f32::INFINITY; 8];
     let mut hi = [f32::NEG_INFINITY; 8];
     let mut scan = |s: &[f32]| {
-        // Eight lanes with plain compare-selects vectorise.
+        // Eight independent lanes of `f32::min`/`max` (NaN-ignoring) vectorise.
         let mut chunks = s.chunks_exact(8);
         for c in &mut chunks {
             for k in 0..8 {
-                lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
-                hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
             }
         }
         for &v in chunks.remainder() {
-            lo[0] = if v < lo[0] { v } else { lo[0] };
-            hi[0] = if v > hi[0] { v } else { hi[0] };
+            lo[0] = lo[0].min(v);
+            hi[0] = hi[0].max(v);
         }
     };
     match map.as_slice() {

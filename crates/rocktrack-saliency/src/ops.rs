@@ -53,6 +53,7 @@ pub(crate) fn pyr_down_fused<const N: usize>(
     let mut cache: Vec<Vec<Vec<f32>>> = (0..5).map(|_| vec![vec![0.0f32; w]; N]).collect();
     let mut cached = [usize::MAX; 5];
     let mut tmp = vec![0.0f32; w];
+    let (mut even, mut odd) = (Vec::with_capacity(w / 2 + 1), Vec::with_capacity(w / 2 + 1));
     for i in 0..oh {
         let c = 2 * i as isize;
         let rows = [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, h));
@@ -83,14 +84,19 @@ pub(crate) fn pyr_down_fused<const N: usize>(
             }
             let mut orow = out.row_mut(i);
             // Invariant: rows of a freshly allocated plane are contiguous.
-            hpass_even(&tmp, orow.as_slice_mut().expect("contiguous row"));
+            hpass_even(
+                &tmp,
+                orow.as_slice_mut().expect("contiguous row"),
+                &mut even,
+                &mut odd,
+            );
         }
     }
     outs
 }
 
 /// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
-fn hpass_even(row: &[f32], out: &mut [f32]) {
+fn hpass_even(row: &[f32], out: &mut [f32], even: &mut Vec<f32>, odd: &mut Vec<f32>) {
     let w = row.len();
     let tap = |c: isize| row[reflect101(c, w)];
     let at = |j: usize| {
@@ -112,10 +118,15 @@ fn hpass_even(row: &[f32], out: &mut [f32]) {
         // out[j] = (E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j] with E, O the even and odd
         // samples: contiguous slices, so the loop vectorises.
         let n = j_hi - j_lo;
-        let mut even: Vec<f32> = Vec::with_capacity(row.len().div_ceil(2));
-        even.extend(row.iter().step_by(2));
-        let mut odd: Vec<f32> = Vec::with_capacity(row.len() / 2);
-        odd.extend(row.iter().skip(1).step_by(2));
+        even.resize(row.len().div_ceil(2), 0.0);
+        odd.resize(row.len() / 2, 0.0);
+        for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(row.chunks_exact(2)) {
+            *e = pair[0];
+            *o = pair[1];
+        }
+        if row.len() % 2 == 1 {
+            even[row.len() / 2] = row[row.len() - 1];
+        }
         let (em, e0, ep) = (&even[j_lo - 1..], &even[j_lo..], &even[j_lo + 1..]);
         let (om, o0) = (&odd[j_lo - 1..], &odd[j_lo..]);
         let it = out[j_lo..j_hi]
@@ -388,28 +399,15 @@ impl GaborBank {
         let mut zre = vec![0.0f32; w];
         let mut zim = vec![0.0f32; w];
         let mut out = Vec::with_capacity(self.orients.len());
-        for o in &self.orients {
-            // Horizontal complex pass over every padded row.
-            hre.iter_mut().for_each(|v| *v = 0.0);
-            him.iter_mut().for_each(|v| *v = 0.0);
-            for py in 0..ph {
-                let prow = &pad[py * pw..(py + 1) * pw];
-                let rrow = &mut hre[py * w..(py + 1) * w];
-                for (k, &kr) in o.hx_re.iter().enumerate() {
-                    let seg = &prow[k..k + w];
-                    for (a, &v) in rrow.iter_mut().zip(seg) {
-                        *a += kr * v;
-                    }
-                }
-                if let Some(hx_im) = &o.hx_im {
-                    let irow = &mut him[py * w..(py + 1) * w];
-                    for (k, &ki) in hx_im.iter().enumerate() {
-                        let seg = &prow[k..k + w];
-                        for (a, &v) in irow.iter_mut().zip(seg) {
-                            *a += ki * v;
-                        }
-                    }
-                }
+        for (idx, o) in self.orients.iter().enumerate() {
+            // Orientations with the same horizontal kernel (θ and 180° − θ share sin θ) reuse
+            // the horizontal pass of the previous one.
+            let shared = idx > 0 && {
+                let p = &self.orients[idx - 1];
+                p.hx_re == o.hx_re && p.hx_im == o.hx_im
+            };
+            if !shared {
+                horizontal(o, &pad, pw, w, &mut hre, &mut him);
             }
             let mut plane = Array2::<f32>::zeros((h, w));
             for y in 0..h {
@@ -451,6 +449,30 @@ impl GaborBank {
             out.push(plane);
         }
         out
+    }
+}
+
+/// Horizontal complex pass of `o` over every padded row (`pw` wide) into `hre`, `him`
+/// (`w` wide).
+fn horizontal(o: &GaborOrient, pad: &[f32], pw: usize, w: usize, hre: &mut [f32], him: &mut [f32]) {
+    hre.iter_mut().for_each(|v| *v = 0.0);
+    him.iter_mut().for_each(|v| *v = 0.0);
+    for (prow, (rrow, irow)) in pad
+        .chunks_exact(pw)
+        .zip(hre.chunks_exact_mut(w).zip(him.chunks_exact_mut(w)))
+    {
+        for (k, &kr) in o.hx_re.iter().enumerate() {
+            for (a, &v) in rrow.iter_mut().zip(&prow[k..k + w]) {
+                *a += kr * v;
+            }
+        }
+        if let Some(hx_im) = &o.hx_im {
+            for (k, &ki) in hx_im.iter().enumerate() {
+                for (a, &v) in irow.iter_mut().zip(&prow[k..k + w]) {
+                    *a += ki * v;
+                }
+            }
+        }
     }
 }
 

@@ -129,9 +129,10 @@ fn spec_default_saliency_matches_reference_frames() {
             .collect();
         assert_eq!(res.level_dims, sizes, "{name}: level sizes");
 
-        // The normalisation log, row by row: the number of local maxima must agree exactly
-        // and the factor to 1e-3 relative, which localises any disagreement to one map.
+        // The normalisation log, row by row: the number of local maxima and the factor
+        // (M − m̄)² must agree, which localises any disagreement to one map.
         let log = v["normalization_log"].as_array().expect("log");
+        let mut worst_factor = 0.0f64;
         assert_eq!(res.normalization_log.len(), log.len(), "{name}: log length");
         for (ours, row) in res.normalization_log.iter().zip(log) {
             let label = row[0].as_str().expect("label");
@@ -146,8 +147,9 @@ fn spec_default_saliency_matches_reference_frames() {
             let n_ref = row[3].as_u64().expect("n") as usize;
             let f_ref = row[5].as_f64().expect("factor");
             let f_rel = (ours.stats.factor - f_ref).abs() / f_ref.abs().max(1e-12);
+            worst_factor = worst_factor.max(f_rel);
             assert!(
-                ours.stats.n_maxima.abs_diff(n_ref) <= 1 && f_rel < 2e-2,
+                ours.stats.n_maxima == n_ref && f_rel < 1e-4,
                 "{name}: N({label} {:?}): ours n={} factor={} vs reference n={n_ref} factor={f_ref}",
                 ours.target,
                 ours.stats.n_maxima,
@@ -155,6 +157,10 @@ fn spec_default_saliency_matches_reference_frames() {
             );
         }
 
+        eprintln!(
+            "{name}: {} N() rows agree, worst factor rel diff {worst_factor:.1e}",
+            log.len()
+        );
         check_map(name, "I_bar", &res.intensity, &v["maps"]["I_bar"]);
         check_map(
             name,
@@ -176,10 +182,33 @@ fn spec_default_saliency_matches_reference_frames() {
             v["blobs"].as_array().expect("blobs").len()
         );
 
+        // The quantised map's histogram (what Otsu saw): pixels in different bins.
+        let hist_ref: Vec<u64> = v["u8_histogram"]
+            .as_array()
+            .expect("histogram")
+            .iter()
+            .map(|c| c.as_u64().expect("count"))
+            .collect();
+        let mut hist = vec![0u64; 256];
+        for &q in out.rois.u8_map.iter() {
+            hist[q as usize] += 1;
+        }
+        let moved: u64 = hist
+            .iter()
+            .zip(&hist_ref)
+            .map(|(a, b)| a.abs_diff(*b))
+            .sum::<u64>()
+            / 2;
+        assert!(
+            moved as usize * 1000 <= out.rois.u8_map.len(),
+            "{name}: {moved} pixels quantised to another level"
+        );
+
         // One-to-one matching of reference boxes at IoU ≥ 0.9.
         let blobs = v["blobs"].as_array().expect("blobs");
         assert_eq!(out.rois.detections.len(), blobs.len(), "{name}: blob count");
         let mut used = vec![false; out.rois.detections.len()];
+        let mut worst_iou = 1.0f64;
         for b in blobs {
             let rb = bbox_of(&b["bbox"]);
             let best = out
@@ -192,7 +221,9 @@ fn spec_default_saliency_matches_reference_frames() {
                 .max_by(|a, b| a.1.total_cmp(&b.1));
             let (i, iou) = best.expect("an unmatched detection remains");
             assert!(iou >= 0.9, "{name}: reference box {rb:?} best IoU {iou}");
+            worst_iou = worst_iou.min(iou);
             used[i] = true;
         }
+        eprintln!("{name}: {moved} pixels on another u8 level, worst box IoU {worst_iou}");
     }
 }
