@@ -1,10 +1,12 @@
 //! Criterion benchmarks of the issue #3 targets (one core: run with `RAYON_NUM_THREADS=1`):
 //! a 9-level Gaussian pyramid of a 640×480 plane (target ≤ 0.15 ms) and the four Gabor
-//! orientations on levels 2..=8 of that pyramid (target ≤ 0.3 ms).
+//! orientations on levels 2..=8 of that pyramid (target ≤ 0.3 ms). Also measured: the
+//! pyramid without the copy of level 0, the Greenspan orientation set and the six
+//! centre-surround differences of one feature.
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rocktrack_core::Plane;
 use rocktrack_pyramid::{
     Interpolation, OrientationBank, OrientationFilter, Pyramid, across_scale_diff,
@@ -25,6 +27,15 @@ fn benches(c: &mut Criterion) {
     let frame = test_plane(480, 640);
     c.bench_function("gaussian_pyramid_9_levels_640x480", |b| {
         b.iter(|| Pyramid::gaussian(black_box(frame.view()), 9))
+    });
+
+    // The same without copying level 0 (the input plane is moved in; the clone is setup).
+    c.bench_function("gaussian_pyramid_9_levels_640x480_owned_input", |b| {
+        b.iter_batched(
+            || frame.clone(),
+            |f| Pyramid::gaussian_from_plane(f, 9),
+            BatchSize::LargeInput,
+        )
     });
 
     let gauss = Pyramid::gaussian(frame.view(), 9);

@@ -163,11 +163,15 @@ pub(crate) fn row_border(border: Border, kx: &Taps) -> Border {
     }
 }
 
-/// Correlates every row of the `h x w` plane `src` with `taps` along x.
+/// Correlates every row of the `h x w` plane `src` with `taps` along x. Each row is first
+/// extended by `r` samples per side through `border` into a scratch row, so the whole output
+/// row, borders included, runs through the vectorised interior loop.
 pub(crate) fn h_pass(src: &[f32], h: usize, w: usize, taps: &Taps, border: Border) -> Vec<f32> {
+    let r = taps.len() / 2;
     let mut out = vec![0.0f32; h * w];
-    for_each_row(&mut out, w, |y, drow| {
-        correlate_row(&src[y * w..(y + 1) * w], taps, border, drow);
+    for_each_row_scratch(&mut out, w, w + 2 * r, |y, drow, padded| {
+        pad_row(&src[y * w..(y + 1) * w], r, border, padded);
+        taps.correlate_valid(padded, drow);
     });
     out
 }
@@ -178,15 +182,17 @@ pub(crate) fn v_pass(src: &[f32], h: usize, w: usize, taps: &Taps, border: Borde
     let const_row = vec![constant_of(border); w];
     let mut out = vec![0.0f32; h * w];
     for_each_row(&mut out, w, |y, drow| {
-        let rows = window_rows(src, h, w, y, taps.len(), border, &const_row);
-        taps.dot_rows(&rows, drow);
+        with_window_rows(src, h, w, y, taps.len(), border, &const_row, |rows| {
+            taps.dot_rows(rows, drow)
+        });
     });
     out
 }
 
-/// The `n` rows `y - n/2 ..= y + n/2` of the `h x w` plane `src` through `border`
-/// (`const_row` for rows outside a constant border).
-pub(crate) fn window_rows<'a>(
+/// Calls `f` with the `n` rows `y - n/2 ..= y + n/2` of the `h x w` plane `src` through
+/// `border` (`const_row` for rows outside a constant border), without allocating for `n ≤ 15`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn with_window_rows<'a, R>(
     src: &'a [f32],
     h: usize,
     w: usize,
@@ -194,33 +200,29 @@ pub(crate) fn window_rows<'a>(
     n: usize,
     border: Border,
     const_row: &'a [f32],
-) -> Vec<&'a [f32]> {
+    f: impl FnOnce(&[&'a [f32]]) -> R,
+) -> R {
     let r = (n / 2) as isize;
-    (0..n)
-        .map(|t| match border.index(y as isize + t as isize - r, h) {
-            Some(sy) => &src[sy * w..(sy + 1) * w],
-            None => const_row,
-        })
-        .collect()
-}
-
-/// Correlates one row with `taps` (anchor centred) into `dst` (same length as `src`).
-pub(crate) fn correlate_row(src: &[f32], taps: &Taps, border: Border, dst: &mut [f32]) {
-    let n = src.len();
-    let r = taps.len() / 2;
-    // Interior: every tap lands inside the row, no index mapping.
-    let (a, b) = if n > 2 * r { (r, n - r) } else { (n, n) };
-    if a < b {
-        taps.correlate_valid(src, &mut dst[a..b]);
-    }
-    for x in (0..a).chain(b..n) {
-        dst[x] = taps.eval(|t| border.sample(src, x as isize + t as isize - r as isize));
+    let row = |t: usize| match border.index(y as isize + t as isize - r, h) {
+        Some(sy) => &src[sy * w..(sy + 1) * w],
+        None => const_row,
+    };
+    const STACK: usize = 15;
+    if n <= STACK {
+        let mut rows: [&[f32]; STACK] = [&[]; STACK];
+        for (t, slot) in rows[..n].iter_mut().enumerate() {
+            *slot = row(t);
+        }
+        f(&rows[..n])
+    } else {
+        let rows: Vec<&[f32]> = (0..n).map(row).collect();
+        f(&rows)
     }
 }
 
 /// Writes `row` extended by `r` samples on each side through `border` into `dst`
 /// (length `row.len() + 2r`).
-fn pad_row(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
+pub(crate) fn pad_row(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
     let n = row.len();
     dst[r..r + n].copy_from_slice(row);
     for i in 0..r {

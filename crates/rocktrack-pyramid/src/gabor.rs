@@ -22,7 +22,8 @@ use ndarray::{Array2, ArrayView2};
 use rocktrack_core::Plane;
 
 use crate::convolve::{
-    as_slice, contiguous, for_each_row_scratch, h_pass, plane_from_vec, row_border, window_rows,
+    as_slice, contiguous, for_each_row_scratch, h_pass, plane_from_vec, row_border,
+    with_window_rows,
 };
 use crate::lanes::{LANES, Taps};
 use crate::{Border, Kernel2d, PyramidError};
@@ -237,7 +238,7 @@ impl GaborPlan {
         let mut out = vec![0.0f32; h * row_w];
         for_each_row_scratch(&mut out, row_w, n_products * w, |y, drow, prods| {
             for ((xi, ytaps), prow) in self.products.iter().zip(prods.chunks_exact_mut(w)) {
-                let rows = window_rows(
+                with_window_rows(
                     &x_planes[*xi],
                     h,
                     w,
@@ -245,8 +246,8 @@ impl GaborPlan {
                     ytaps.len(),
                     x_borders[*xi],
                     &const_rows[*xi],
+                    |rows| ytaps.dot_rows(rows, prow),
                 );
-                ytaps.dot_rows(&rows, prow);
             }
             let prods = &*prods;
             for (combo, orow) in self.combos.iter().zip(drow.chunks_exact_mut(w)) {
@@ -271,22 +272,35 @@ impl GaborPlan {
 /// (`w` samples each), each sum accumulated from 0 in list order, in blocks of [`LANES`].
 fn combine(prods: &[f32], w: usize, combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
     let row = |j: usize| &prods[j * w..(j + 1) * w];
-    let mut x = 0;
-    while x < w {
-        let m = LANES.min(w - x);
-        let mut sums = [[0.0f32; LANES]; 2];
-        for (acc, list) in sums.iter_mut().zip(combo) {
-            for &(j, c) in list {
-                let p = &row(j)[x..x + m];
-                for (a, &v) in acc.iter_mut().zip(p) {
-                    *a += c * v;
-                }
+    let sum = |list: &[(usize, f32)], x: usize| {
+        let mut acc = [0.0f32; LANES];
+        for &(j, c) in list {
+            // Invariant: x + LANES <= w in the block loop below.
+            let p = <&[f32; LANES]>::try_from(&row(j)[x..x + LANES]).expect("block of LANES");
+            for l in 0..LANES {
+                acc[l] += c * p[l];
             }
         }
-        for (l, o) in out[x..x + m].iter_mut().enumerate() {
-            *o = sums[0][l].abs() + sums[1][l].abs();
+        acc
+    };
+    let mut blocks = out.chunks_exact_mut(LANES);
+    let mut x = 0;
+    for block in &mut blocks {
+        let (e, o) = (sum(&combo[0], x), sum(&combo[1], x));
+        for l in 0..LANES {
+            block[l] = e[l].abs() + o[l].abs();
         }
-        x += m;
+        x += LANES;
+    }
+    for (i, d) in blocks.into_remainder().iter_mut().enumerate() {
+        let one = |list: &[(usize, f32)]| {
+            let mut acc = 0.0f32;
+            for &(j, c) in list {
+                acc += c * row(j)[x + i];
+            }
+            acc
+        };
+        *d = one(&combo[0]).abs() + one(&combo[1]).abs();
     }
 }
 

@@ -7,7 +7,8 @@
 //! blocks (`LANES` independent outputs, vectorised), tails and border samples, so every path
 //! gives the same bits for the same inputs.
 
-/// Outputs per block; 16 `f32` keep four SSE (or two AVX) registers of accumulators busy.
+/// Outputs per block: 16 `f32` keep four SSE (or two AVX) registers of accumulators busy
+/// (32 measured no faster).
 pub(crate) const LANES: usize = 16;
 
 /// A validated 1-D kernel, classified by symmetry. `n = len()` is odd, `r = n / 2`.
@@ -117,19 +118,17 @@ impl Taps {
 
     /// `dst[x] = eval(|t| rows[t][x])` (every row at least `dst.len()` long, `n` rows).
     pub(crate) fn dot_rows(&self, rows: &[&[f32]], dst: &mut [f32]) {
-        let m = dst.len();
         let mut blocks = dst.chunks_exact_mut(LANES);
         let mut x = 0;
         for block in &mut blocks {
             let mut acc = [0.0f32; LANES];
             self.block(&mut acc, |t| {
-                // Invariant: every row holds at least `m ≥ x + LANES` samples.
+                // Invariant: every row holds at least `dst.len() ≥ x + LANES` samples.
                 <&[f32; LANES]>::try_from(&rows[t][x..x + LANES]).expect("row of LANES")
             });
             block.copy_from_slice(&acc);
             x += LANES;
         }
-        let rows: Vec<&[f32]> = rows.iter().map(|r| &r[..m]).collect();
         for (i, d) in blocks.into_remainder().iter_mut().enumerate() {
             *d = self.eval(|t| rows[t][x + i]);
         }

@@ -11,7 +11,9 @@ use std::ops::Range;
 use ndarray::ArrayView2;
 use rocktrack_core::Plane;
 
-use crate::convolve::{as_slice, contiguous, for_each_row_scratch, plane_from_vec};
+use crate::convolve::{
+    as_slice, contiguous, for_each_row_scratch, plane_from_vec, with_window_rows,
+};
 use crate::lanes::Taps;
 use crate::{Border, Kernel1d};
 
@@ -112,16 +114,17 @@ pub fn reduce(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule) -> Pl
     let inner = interior(dw, w, r);
     let mut out = vec![0.0f32; dh * dw];
     for_each_row_scratch(&mut out, dw, w, |yo, drow, buf| {
-        let rows: Vec<&[f32]> = (0..taps.len())
-            .map(|t| {
-                // Invariant: reflect-101 always maps into 0..h.
-                let sy = Border::Reflect101
-                    .index((2 * yo + t) as isize - r as isize, h)
-                    .expect("reflect-101 maps inside");
-                &s[sy * w..(sy + 1) * w]
-            })
-            .collect();
-        taps.dot_rows(&rows, buf);
+        // Reflect-101 never reads the constant row.
+        with_window_rows(
+            s,
+            h,
+            w,
+            2 * yo,
+            taps.len(),
+            Border::Reflect101,
+            &[],
+            |rows| taps.dot_rows(rows, buf),
+        );
         let buf = &*buf;
         for (xo, d) in drow.iter_mut().enumerate() {
             let first = (2 * xo) as isize - r as isize;
