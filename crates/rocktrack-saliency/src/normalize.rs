@@ -107,7 +107,6 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
-        let global_idx = d.iter().position(|&v| v == hi);
         let scale = NORM_RANGE / range;
         let rows = if w >= 3 { 1..h.saturating_sub(1) } else { 0..0 };
         for y in rows {
@@ -153,6 +152,12 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         }
         // The first pixel attaining the maximum is a detected maximum iff it is interior,
         // ≥ its neighbours (it is the maximum) and above the threshold (M ≥ M/10).
+        // Only needed when it would be excluded from the mean.
+        let global_idx = if include_global_max || n_maxima < 2 {
+            None
+        } else {
+            first_index_of(d, hi)
+        };
         if let Some(g) = global_idx {
             let (gy, gx) = (g / w, g % w);
             if gy > 0 && gy + 1 < h && gx > 0 && gx + 1 < w {
@@ -265,6 +270,19 @@ fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
         }
     }
     out
+}
+
+/// Index of the first element equal to `target`, scanning 16-element chunks with a
+/// vectorisable test first.
+fn first_index_of(d: &[f32], target: f32) -> Option<usize> {
+    let chunk = d
+        .chunks(16)
+        .position(|c| c.iter().fold(false, |acc, &v| acc | (v == target)))?;
+    let start = chunk * 16;
+    d[start..]
+        .iter()
+        .position(|&v| v == target)
+        .map(|i| start + i)
 }
 
 /// Minimum and maximum of a map (`(0, 0)` for an empty one); NaN values are skipped.

@@ -247,6 +247,52 @@ pub(crate) fn resize_apply(
     }
 }
 
+/// A resize that is never stored: calls `f(y, row)` with each output row in order, so a
+/// frame-size upsampling can be consumed row by row (spec §1.7) without a frame-size plane.
+pub(crate) struct RowResizer {
+    xm: AxisMap,
+    ym: AxisMap,
+    /// Horizontally resampled source rows, row-major `sh × w`.
+    rows: Vec<f32>,
+    w: usize,
+}
+
+impl RowResizer {
+    pub(crate) fn new(
+        src: ArrayView2<'_, f32>,
+        (h, w): (usize, usize),
+        interp: AcrossScaleInterpolation,
+    ) -> Self {
+        let (sh, sw) = src.dim();
+        let xm = AxisMap::new(sw, w, interp);
+        let ym = AxisMap::new(sh, h, interp);
+        let mut rows = vec![0.0f32; sh * w];
+        for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
+            let r = src.row(sy);
+            for (x, d) in dst.iter_mut().enumerate() {
+                let (a, b, fx) = (xm.idx0[x], xm.idx1[x], xm.frac[x]);
+                *d = r[a] + (r[b] - r[a]) * fx;
+            }
+        }
+        Self { xm, ym, rows, w }
+    }
+
+    /// Output row `y` into `out` (`w` long).
+    pub(crate) fn row(&self, y: usize, out: &mut [f32]) {
+        let w = self.w;
+        let (i0, i1) = (self.ym.idx0[y], self.ym.idx1[y]);
+        let (r0, r1) = (
+            &self.rows[i0 * w..(i0 + 1) * w],
+            &self.rows[i1 * w..(i1 + 1) * w],
+        );
+        let fy = self.ym.frac[y];
+        for ((o, &a), &b) in out.iter_mut().zip(r0).zip(r1) {
+            *o = a + (b - a) * fy;
+        }
+        debug_assert_eq!(self.xm.idx0.len(), w);
+    }
+}
+
 /// A bank of quadrature Gabor pairs (spec §1.3 realisation 2), one per orientation, applied
 /// separably.
 ///

@@ -41,19 +41,23 @@ pub fn extract_rois(
         !saliency.is_empty() && frame_dim.0 > 0 && frame_dim.1 > 0,
         "extract_rois needs a non-empty map and frame"
     );
-    let mut up = if saliency.dim() == frame_dim {
-        saliency.to_owned()
-    } else {
-        ops::resize(saliency, frame_dim, params.upsample)
+    let (u8_map, hist) = match (params.closing_size, params.quantization) {
+        // The default path: the frame-size map is produced row by row twice (min/max, then
+        // quantisation and histogram) instead of being stored.
+        (None, Quantization::MinMax) => quantize_streamed(saliency, frame_dim, params),
+        _ => {
+            let mut up = ops::resize(saliency, frame_dim, params.upsample);
+            if let Some(size) = params.closing_size {
+                up = grey_closing(up.view(), size);
+            }
+            let u8_map = match params.quantization {
+                Quantization::MinMax => quantize_minmax(up.view()),
+                Quantization::Scale255 => up.map(|&v| round_half_even_u8(255.0 * f64::from(v))),
+            };
+            let hist = Histogram::from_u8(u8_map.view());
+            (u8_map, hist)
+        }
     };
-    if let Some(size) = params.closing_size {
-        up = grey_closing(up.view(), size);
-    }
-    let u8_map = match params.quantization {
-        Quantization::MinMax => quantize_minmax(up.view()),
-        Quantization::Scale255 => up.map(|&v| round_half_even_u8(255.0 * f64::from(v))),
-    };
-    let hist = Histogram::from_u8(u8_map.view());
     let flat = hist.min_level() == hist.max_level();
     let level = if flat { 0 } else { otsu_level(&hist) };
     let mask = if flat {
@@ -126,6 +130,63 @@ pub fn grey_erode(src: ArrayView2<'_, f32>, size: usize) -> Plane {
 /// If `size` is even.
 pub fn grey_closing(src: ArrayView2<'_, f32>, size: usize) -> Plane {
     grey_erode(grey_dilate(src, size).view(), size)
+}
+
+/// The upsampled map quantised as [`quantize_minmax`] and its histogram, without storing the
+/// frame-size float map.
+fn quantize_streamed(
+    saliency: ArrayView2<'_, f32>,
+    frame_dim: (usize, usize),
+    params: &RoiParams,
+) -> (Array2<u8>, Histogram) {
+    let (h, w) = frame_dim;
+    let rs = ops::RowResizer::new(saliency, frame_dim, params.upsample);
+    let mut row = vec![0.0f32; w];
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for y in 0..h {
+        rs.row(y, &mut row);
+        let (l, u) = crate::normalize::min_max(ndarray::aview1(&row).insert_axis(ndarray::Axis(0)));
+        lo = lo.min(l);
+        hi = hi.max(u);
+    }
+    let mut u8_map = Array2::<u8>::zeros(frame_dim);
+    let mut counts = [0u64; 256];
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) || !(hi - lo).is_finite() {
+        counts[0] = (h * w) as u64;
+        return (u8_map, Histogram::from_counts(counts));
+    }
+    const MAGIC: f32 = 12_582_912.0;
+    let k = (255.0 / (f64::from(hi) - f64::from(lo))) as f32;
+    let mut sub = [[0u64; 256]; 4];
+    for (y, mut out) in u8_map.rows_mut().into_iter().enumerate() {
+        rs.row(y, &mut row);
+        for (o, &v) in out.iter_mut().zip(&row) {
+            let q = ((v - lo) * k).clamp(0.0, 255.0);
+            *o = ((q + MAGIC) - MAGIC) as u8;
+        }
+        // Four interleaved sub-histograms break the store-to-load chains on runs of equal
+        // levels; summed in a fixed order, so the counts are exact.
+        if let Some(o) = out.as_slice() {
+            let mut chunks = o.chunks_exact(4);
+            for c in &mut chunks {
+                sub[0][c[0] as usize] += 1;
+                sub[1][c[1] as usize] += 1;
+                sub[2][c[2] as usize] += 1;
+                sub[3][c[3] as usize] += 1;
+            }
+            for &q in chunks.remainder() {
+                counts[q as usize] += 1;
+            }
+        } else {
+            for &q in out.iter() {
+                counts[q as usize] += 1;
+            }
+        }
+    }
+    for (i, c) in counts.iter_mut().enumerate() {
+        *c += sub[0][i] + sub[1][i] + sub[2][i] + sub[3][i];
+    }
+    (u8_map, Histogram::from_counts(counts))
 }
 
 /// Spec §1.7 step 2: `rint(255·(v − min)/(max − min))`, round half to even; a flat map gives
@@ -271,6 +332,17 @@ mod tests {
         let ties = [0.5, 1.5, 2.5, 254.5, 255.5, -3.0, 300.0, 7.49, f64::NAN];
         let got = ties.map(round_half_even_u8);
         assert_eq!(got, [0, 2, 2, 254, 255, 0, 255, 7, 0]);
+    }
+
+    #[test]
+    fn streamed_and_stored_quantisation_agree() {
+        let s = Plane::from_shape_fn((6, 8), |(y, x)| ((x * 13 + y * 7) % 11) as f32 + 0.25);
+        let params = RoiParams::default();
+        let (streamed, hist) = quantize_streamed(s.view(), (50, 70), &params);
+        let up = ops::resize(s.view(), (50, 70), params.upsample);
+        let stored = quantize_minmax(up.view());
+        assert_eq!(streamed, stored);
+        assert_eq!(hist, Histogram::from_u8(stored.view()));
     }
 
     #[test]
