@@ -18,6 +18,7 @@
 //! A consequence (SciPy issue #11602): a constant matrix yields the identity assignment.
 
 use std::borrow::Cow;
+use std::cell::RefCell;
 
 use ndarray::ArrayView2;
 
@@ -125,7 +126,9 @@ fn solve(n_rows: usize, n_cols: usize, cost: &[f64]) -> Option<Vec<(usize, usize
         (n_rows, n_cols, cost)
     };
 
-    let mut s = Solver::new(c, nr, nc);
+    // Small solves are dominated by allocation: reuse this thread's work vectors. Every
+    // vector is reset before use, so results never depend on earlier calls.
+    let mut s = Solver::new(c, nr, nc, BUFFERS.with(RefCell::take));
     for cur_row in 0..nr {
         let (sink, min_val) = s.augmenting_path(cur_row)?;
         // Update the dual variables.
@@ -159,7 +162,26 @@ fn solve(n_rows: usize, n_cols: usize, cost: &[f64]) -> Option<Vec<(usize, usize
         (0..nr).map(|i| (i, s.col4row[i])).collect()
     };
     pairs.sort_unstable();
+    BUFFERS.with(|b| b.replace(s.into_buffers()));
     Some(pairs)
+}
+
+/// Reusable allocations of [`Solver`].
+#[derive(Default)]
+struct Buffers {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    shortest: Vec<f64>,
+    path: Vec<usize>,
+    col4row: Vec<usize>,
+    row4col: Vec<usize>,
+    sr: Vec<bool>,
+    sc: Vec<bool>,
+    remaining: Vec<usize>,
+}
+
+thread_local! {
+    static BUFFERS: RefCell<Buffers> = RefCell::new(Buffers::default());
 }
 
 /// State of the successive shortest path solver (names follow Crouse's pseudocode).
@@ -178,19 +200,40 @@ struct Solver<'a> {
 }
 
 impl<'a> Solver<'a> {
-    fn new(cost: &'a [f64], nr: usize, nc: usize) -> Self {
+    /// A solver for an `nr × nc` problem whose work vectors reuse `b`'s allocations.
+    fn new(cost: &'a [f64], nr: usize, nc: usize, b: Buffers) -> Self {
+        fn reset<T: Clone>(mut v: Vec<T>, n: usize, value: T) -> Vec<T> {
+            v.clear();
+            v.resize(n, value);
+            v
+        }
         Self {
             cost,
             nc,
-            u: vec![0.0; nr],
-            v: vec![0.0; nc],
-            shortest: vec![f64::INFINITY; nc],
-            path: vec![NONE; nc],
-            col4row: vec![NONE; nr],
-            row4col: vec![NONE; nc],
-            sr: vec![false; nr],
-            sc: vec![false; nc],
-            remaining: vec![0; nc],
+            u: reset(b.u, nr, 0.0),
+            v: reset(b.v, nc, 0.0),
+            shortest: reset(b.shortest, nc, f64::INFINITY),
+            path: reset(b.path, nc, NONE),
+            col4row: reset(b.col4row, nr, NONE),
+            row4col: reset(b.row4col, nc, NONE),
+            sr: reset(b.sr, nr, false),
+            sc: reset(b.sc, nc, false),
+            remaining: reset(b.remaining, nc, 0),
+        }
+    }
+
+    /// Hands the work vectors back for the next solve on this thread.
+    fn into_buffers(self) -> Buffers {
+        Buffers {
+            u: self.u,
+            v: self.v,
+            shortest: self.shortest,
+            path: self.path,
+            col4row: self.col4row,
+            row4col: self.row4col,
+            sr: self.sr,
+            sc: self.sc,
+            remaining: self.remaining,
         }
     }
 

@@ -429,19 +429,20 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
             c.add_frame(frame);
             continue;
         }
-        let score = Array2::from_shape_fn((ng, nt), |(i, j)| {
+        // Negated TrackEval score: 1000·[continues the previous timestep] + similarity, 0 for
+        // pairs below the threshold.
+        let neg = Array2::from_shape_fn((ng, nt), |(i, j)| {
             let s = sim[[i, j]];
             if s < threshold - EPS {
-                0.0
+                -0.0
             } else {
                 let cont = prev_timestep_tracker_id[f.gt_idx[i]] == Some(f.pred_idx[j]);
-                1000.0 * f64::from(u8::from(cont)) + s
+                -(1000.0 * f64::from(u8::from(cont)) + s)
             }
         });
-        let neg = score.mapv(|v| -v);
         let matched: Vec<(usize, usize)> = negative_entry_pairs(&neg)
             .into_iter()
-            .filter(|&(i, j)| score[[i, j]] > EPS)
+            .filter(|&(i, j)| -neg[[i, j]] > EPS)
             .collect();
         for &(i, j) in &matched {
             let (g, t) = (f.gt_idx[i], f.pred_idx[j]);

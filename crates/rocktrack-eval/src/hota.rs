@@ -117,17 +117,25 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
     let (ng, nt) = (seq.gt_ids.len(), seq.pred_ids.len());
     let sims = seq.ious(IouArithmetic::Corners);
 
-    // Pass 1: global alignment between ids from per-frame normalised similarities
-    // (normalised in parallel, accumulated in frame order).
-    let sim_ious: Vec<Array2<f64>> = sims.par_iter().map(normalised_similarity).collect();
+    // Pass 1: global alignment between ids from per-frame normalised similarities,
+    // accumulated in frame order. Zero similarities add nothing and are skipped.
     let mut potential = PairMap::<f64>::new(ng, nt);
     let mut gt_count = vec![0usize; ng];
     let mut tr_count = vec![0usize; nt];
-    for (f, sim_iou) in seq.frames.iter().zip(&sim_ious) {
-        for (i, row) in sim_iou.rows().into_iter().enumerate() {
+    for (f, sim) in seq.frames.iter().zip(sims) {
+        let col_sums: Vec<f64> = sim.columns().into_iter().map(|c| c.sum()).collect();
+        for (i, row) in sim.rows().into_iter().enumerate() {
             let g = f.gt_idx[i];
+            let row_sum = row.sum();
             for (j, &v) in row.iter().enumerate() {
-                *potential.get_mut(g, f.pred_idx[j]) += v;
+                if v == 0.0 {
+                    continue;
+                }
+                // TrackEval: sim / (column sum + row sum − sim), 0 unless the denominator > ε.
+                let denom = col_sums[j] + row_sum - v;
+                if denom > EPS {
+                    *potential.get_mut(g, f.pred_idx[j]) += v / denom;
+                }
             }
         }
         for &g in &f.gt_idx {
@@ -137,7 +145,6 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
             tr_count[t] += 1;
         }
     }
-    drop(sim_ious);
     let alignment = |g: usize, t: usize| {
         let p = potential.get(g, t);
         p / (gt_count[g] as f64 + tr_count[t] as f64 - p)
@@ -186,28 +193,28 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
             }
             continue;
         }
+        // A pair passes the α thresholds 0..k (they increase), so test each pair once and
+        // add its similarity to the first k per-α sums in pair order, as TrackEval sums them.
         let mut frame_tp = [0usize; N_ALPHAS];
-        for a in 0..N_ALPHAS {
-            let mut loc = 0.0;
-            for &(i, j) in &pairs {
-                let v = sim[[i, j]];
-                if v >= thresholds[a] {
-                    frame_tp[a] += 1;
-                    loc += v;
-                }
-            }
-            // TrackEval adds the frame's sum only when it has matches; the value is the same.
-            s.loc_a[a] += loc;
-        }
+        let mut frame_loc = [0.0f64; N_ALPHAS];
         for &(i, j) in &pairs {
             let v = sim[[i, j]];
-            let k = thresholds.iter().take_while(|&&th| v >= th).count();
-            if k > 0 {
-                let cell = matches.get_mut(f.gt_idx[i], f.pred_idx[j]);
-                for c in cell.iter_mut().take(k) {
-                    *c += 1;
-                }
+            let k = thresholds.partition_point(|&th| v >= th);
+            if k == 0 {
+                continue;
             }
+            for a in 0..k {
+                frame_tp[a] += 1;
+                frame_loc[a] += v;
+            }
+            let cell = matches.get_mut(f.gt_idx[i], f.pred_idx[j]);
+            for c in cell.iter_mut().take(k) {
+                *c += 1;
+            }
+        }
+        for a in 0..N_ALPHAS {
+            // TrackEval adds the frame's sum only when it has matches; the value is the same.
+            s.loc_a[a] += frame_loc[a];
         }
         for a in 0..N_ALPHAS {
             s.tp[a] += frame_tp[a];
@@ -237,20 +244,6 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
         s.loc_a[a] = s.loc_a[a].max(1e-10) / (s.tp[a] as f64).max(1e-10);
     }
     finish(&s)
-}
-
-/// TrackEval's per-frame `sim_iou`: similarity over (row sum + column sum − similarity).
-fn normalised_similarity(sim: &Array2<f64>) -> Array2<f64> {
-    let col_sums: Vec<f64> = sim.columns().into_iter().map(|c| c.sum()).collect();
-    let row_sums: Vec<f64> = sim.rows().into_iter().map(|r| r.sum()).collect();
-    let mut out = sim.clone();
-    for (i, mut row) in out.rows_mut().into_iter().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            let denom = col_sums[j] + row_sums[i] - *v;
-            *v = if denom > EPS { *v / denom } else { 0.0 };
-        }
-    }
-    out
 }
 
 impl HotaReport {

@@ -10,6 +10,8 @@ pub(crate) const EPS: f64 = f64::EPSILON;
 /// IoU of two boxes computed with `arith`; always in `[0, 1]`.
 pub fn iou_with(a: &BBox, b: &BBox, arith: IouArithmetic) -> f64 {
     match arith {
+        // Disjoint boxes (most pairs of a frame) skip the division; `BBox::iou` is 0 for them.
+        IouArithmetic::Core if a.intersection_area(b) == 0.0 => 0.0,
         IouArithmetic::Core => a.iou(b),
         IouArithmetic::Corners => iou_corners(a, b),
         IouArithmetic::MotmetricsShifted => iou_motmetrics(a, b),
@@ -20,7 +22,12 @@ pub fn iou_with(a: &BBox, b: &BBox, arith: IouArithmetic) -> f64 {
 fn iou_corners(a: &BBox, b: &BBox) -> f64 {
     let (ax0, ay0, ax1, ay1) = (a.x, a.y, a.x + a.width, a.y + a.height);
     let (bx0, by0, bx1, by1) = (b.x, b.y, b.x + b.width, b.y + b.height);
-    let mut inter = (ax1.min(bx1) - ax0.max(bx0)).max(0.0) * (ay1.min(by1) - ay0.max(by0)).max(0.0);
+    let (iw, ih) = (ax1.min(bx1) - ax0.max(bx0), ay1.min(by1) - ay0.max(by0));
+    if iw <= 0.0 || ih <= 0.0 {
+        // The intersection is 0, so the result is 0 whatever the union guards do.
+        return 0.0;
+    }
+    let mut inter = iw * ih;
     let area_a = (ax1 - ax0) * (ay1 - ay0);
     let area_b = (bx1 - bx0) * (by1 - by0);
     let mut union = area_a + area_b - inter;
@@ -42,10 +49,13 @@ fn iou_motmetrics(a: &BBox, b: &BBox) -> f64 {
     let iw = (ax1.min(bx1) - ax0.max(bx0)).max(0.0);
     let ih = (ay1.min(by1) - ay0.max(by0)).max(0.0);
     let i_vol = iw * ih;
+    if i_vol == 0.0 {
+        return 0.0;
+    }
     let a_vol = (ax1 - ax0).max(0.0) * (ay1 - ay0).max(0.0);
     let b_vol = (bx1 - bx0).max(0.0) * (by1 - by0).max(0.0);
     let u_vol = a_vol + b_vol - i_vol;
-    if i_vol == 0.0 { 0.0 } else { i_vol / u_vol }
+    i_vol / u_vol
 }
 
 #[cfg(test)]
