@@ -38,6 +38,12 @@ fn benches(c: &mut Criterion) {
         )
     });
 
+    // Per-frame use: recompute an existing pyramid in place (no allocation, level 0 copied).
+    let mut reused = Pyramid::gaussian(frame.view(), 9);
+    c.bench_function("gaussian_pyramid_9_levels_640x480_refill", |b| {
+        b.iter(|| reused.refill(black_box(frame.view())))
+    });
+
     let gauss = Pyramid::gaussian(frame.view(), 9);
     let thetas = [0.0, 45.0, 90.0, 135.0];
     let gabor = OrientationBank::new(&OrientationFilter::default(), &thetas).unwrap();

@@ -55,5 +55,5 @@ pub use kernel::{Kernel1d, Kernel2d};
 pub use oriented::{
     OrientationBank, OrientationFilter, OrientedPyramid, greenspan_energy, orientation_pyramids,
 };
-pub use pyramid::{Pyramid, SizeRule, pyr_down, reduce};
+pub use pyramid::{Pyramid, SizeRule, pyr_down, pyr_down_into, reduce, reduce_into};
 pub use resize::{Interpolation, across_scale_diff, resize};

@@ -11,9 +11,7 @@ use std::ops::Range;
 use ndarray::ArrayView2;
 use rocktrack_core::Plane;
 
-use crate::convolve::{
-    as_slice, contiguous, for_each_row_scratch, plane_from_vec, with_window_rows,
-};
+use crate::convolve::{as_slice, contiguous, for_each_row_scratch, with_window_rows};
 use crate::lanes::Taps;
 use crate::{Border, Kernel1d};
 
@@ -48,18 +46,29 @@ impl SizeRule {
 /// differ by rounding only (≤ 1e-6 relative, tested against OpenCV's vectors).
 pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
     let (h, w) = src.dim();
+    let mut dst = Plane::zeros((SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w)));
+    pyr_down_into(src, &mut dst);
+    dst
+}
+
+/// [`pyr_down`] into an existing plane (saves the allocation when called per frame).
+///
+/// # Panics
+/// If `dst` is not of shape `(⌈h/2⌉, ⌈w/2⌉)` or not in standard (row-major) layout.
+pub fn pyr_down_into(src: ArrayView2<'_, f32>, dst: &mut Plane) {
+    let (h, w) = src.dim();
     let (dh, dw) = (SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w));
+    let out = out_slice(dst, (dh, dw));
     if dh == 0 || dw == 0 {
-        return Plane::zeros((dh, dw));
+        return;
     }
     let src = contiguous(src);
     let s = as_slice(&src);
-    let mut out = vec![0.0f32; dh * dw];
     // The interior of the x pass: kept columns whose five taps all lie inside the row.
     let inner = interior(dw, w, 2);
     // The y-filtered row, padded to an even length so it splits into (even, odd) pairs.
     let padded_w = w + w % 2;
-    for_each_row_scratch(&mut out, dw, padded_w, |yo, drow, buf| {
+    for_each_row_scratch(out, dw, padded_w, |yo, drow, buf| {
         let row = |t: isize| {
             // Invariant: reflect-101 always maps into 0..h.
             let sy = Border::Reflect101
@@ -93,7 +102,6 @@ pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
             }
         }
     });
-    plane_from_vec(dh, dw, out)
 }
 
 /// One general REDUCE step: correlate with `kernel` in y and x ([`Border::Reflect101`]), keep
@@ -103,17 +111,28 @@ pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
 /// (the taps are multiplied one by one instead of being grouped by symmetry).
 pub fn reduce(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule) -> Plane {
     let (h, w) = src.dim();
+    let mut dst = Plane::zeros((rule.reduced(h), rule.reduced(w)));
+    reduce_into(src, kernel, rule, &mut dst);
+    dst
+}
+
+/// [`reduce`] into an existing plane.
+///
+/// # Panics
+/// If `dst` does not have the reduced shape or is not in standard (row-major) layout.
+pub fn reduce_into(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule, dst: &mut Plane) {
+    let (h, w) = src.dim();
     let (dh, dw) = (rule.reduced(h), rule.reduced(w));
+    let out = out_slice(dst, (dh, dw));
     if dh == 0 || dw == 0 {
-        return Plane::zeros((dh, dw));
+        return;
     }
     let src = contiguous(src);
     let s = as_slice(&src);
     let taps = Taps::new(kernel.taps());
     let r = kernel.radius();
     let inner = interior(dw, w, r);
-    let mut out = vec![0.0f32; dh * dw];
-    for_each_row_scratch(&mut out, dw, w, |yo, drow, buf| {
+    for_each_row_scratch(out, dw, w, |yo, drow, buf| {
         // Reflect-101 never reads the constant row.
         with_window_rows(
             s,
@@ -135,7 +154,6 @@ pub fn reduce(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule) -> Pl
             };
         }
     });
-    plane_from_vec(dh, dw, out)
 }
 
 /// A Gaussian pyramid: level 0 is the input, level `k + 1` is REDUCE of level `k`.
@@ -147,6 +165,14 @@ pub struct Pyramid {
     levels: Vec<Plane>,
     kernel: Kernel1d,
     rule: SizeRule,
+    step: Step,
+}
+
+/// Which REDUCE implementation built the levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Step {
+    PyrDown,
+    Reduce,
 }
 
 impl Pyramid {
@@ -161,7 +187,7 @@ impl Pyramid {
             n_levels,
             Kernel1d::binomial5(),
             SizeRule::Ceil,
-            pyr_down,
+            Step::PyrDown,
         )
     }
 
@@ -175,7 +201,7 @@ impl Pyramid {
             n_levels,
             Kernel1d::binomial5(),
             SizeRule::Ceil,
-            pyr_down,
+            Step::PyrDown,
         )
     }
 
@@ -190,9 +216,7 @@ impl Pyramid {
         kernel: &Kernel1d,
         rule: SizeRule,
     ) -> Self {
-        Self::build(src, n_levels, kernel.clone(), rule, |p| {
-            reduce(p, kernel, rule)
-        })
+        Self::build(src, n_levels, kernel.clone(), rule, Step::Reduce)
     }
 
     /// Level `k` (level 0 is the input).
@@ -228,12 +252,34 @@ impl Pyramid {
         self.rule
     }
 
+    /// Recomputes every level for a new input with the same kernel and size rule, reusing the
+    /// level buffers when `src` has the shape of the current level 0 (per-frame use). The
+    /// result equals a freshly built pyramid bit for bit.
+    pub fn refill(&mut self, src: ArrayView2<'_, f32>) {
+        if src.dim() != self.levels[0].dim() {
+            *self = Self::build(
+                src,
+                self.levels.len(),
+                self.kernel.clone(),
+                self.rule,
+                self.step,
+            );
+            return;
+        }
+        self.levels[0].assign(&src);
+        for k in 1..self.levels.len() {
+            let (done, rest) = self.levels.split_at_mut(k);
+            self.step
+                .run(done[k - 1].view(), &self.kernel, self.rule, &mut rest[0]);
+        }
+    }
+
     fn build(
         src: ArrayView2<'_, f32>,
         n_levels: usize,
         kernel: Kernel1d,
         rule: SizeRule,
-        step: impl Fn(ArrayView2<'_, f32>) -> Plane,
+        step: Step,
     ) -> Self {
         assert!(n_levels >= 1, "a pyramid needs at least one level");
         Self::build_owned(src.to_owned(), n_levels, kernel, rule, step)
@@ -244,20 +290,47 @@ impl Pyramid {
         n_levels: usize,
         kernel: Kernel1d,
         rule: SizeRule,
-        step: impl Fn(ArrayView2<'_, f32>) -> Plane,
+        step: Step,
     ) -> Self {
         assert!(n_levels >= 1, "a pyramid needs at least one level");
         let mut levels = Vec::with_capacity(n_levels);
         levels.push(src);
         for k in 1..n_levels {
-            let next = step(levels[k - 1].view());
+            let (h, w) = levels[k - 1].dim();
+            let mut next = Plane::zeros((rule.reduced(h), rule.reduced(w)));
+            step.run(levels[k - 1].view(), &kernel, rule, &mut next);
             levels.push(next);
         }
         Self {
             levels,
             kernel,
             rule,
+            step,
         }
+    }
+}
+
+impl Step {
+    fn run(self, src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule, dst: &mut Plane) {
+        match self {
+            Step::PyrDown => pyr_down_into(src, dst),
+            Step::Reduce => reduce_into(src, kernel, rule, dst),
+        }
+    }
+}
+
+/// The row-major data of `dst`, checked to have shape `dim`.
+fn out_slice(dst: &mut Plane, dim: (usize, usize)) -> &mut [f32] {
+    assert_eq!(
+        dst.dim(),
+        dim,
+        "output plane has shape {:?}, expected {:?} (height, width)",
+        dst.dim(),
+        dim
+    );
+    match dst.as_slice_mut() {
+        Some(s) => s,
+        None => panic!("output plane must be in standard (row-major) layout"),
     }
 }
 
@@ -310,6 +383,24 @@ mod tests {
         // 1x3: [a b c] → columns 0 and 2: (6a + 8b + 2c)/16, (2a + 8b + 6c)/16.
         let out = pyr_down(array![[16.0f32, 0.0, 0.0]].view());
         assert_eq!(out, array![[6.0f32, 2.0]]);
+    }
+
+    #[test]
+    fn refill_equals_a_fresh_pyramid() {
+        let a = Plane::from_shape_fn((37, 23), |(y, x)| ((x * 13 + y * 7) % 97) as f32 * 1.3);
+        let b = a.mapv(|v| 255.0 - v * 0.7);
+        let c = Plane::from_shape_fn((9, 40), |(y, x)| (x + y) as f32);
+        let k9 = Kernel1d::binomial9();
+        for make in [
+            &(|p: &Plane| Pyramid::gaussian(p.view(), 6)) as &dyn Fn(&Plane) -> Pyramid,
+            &|p: &Plane| Pyramid::with_kernel(p.view(), 6, &k9, SizeRule::Floor),
+        ] {
+            let mut pyr = make(&a);
+            pyr.refill(b.view());
+            assert_eq!(pyr, make(&b));
+            pyr.refill(c.view());
+            assert_eq!(pyr, make(&c));
+        }
     }
 
     #[test]
