@@ -461,35 +461,51 @@ impl GaborBank {
                 zim.iter_mut().for_each(|v| *v = 0.0);
                 for k in 0..n {
                     let hr = &hre[(y + k) * w..(y + k + 1) * w];
+                    let hi = &him[(y + k) * w..(y + k + 1) * w];
                     let ar = o.vy_re[k];
-                    for x in 0..w {
-                        zre[x] += ar * hr[x];
-                    }
-                    if o.hx_im.is_some() {
-                        let hi = &him[(y + k) * w..(y + k + 1) * w];
-                        for x in 0..w {
-                            zim[x] += ar * hi[x];
-                        }
-                        if let Some(vy_im) = &o.vy_im {
+                    // One fused pass per tap; the imaginary parts that are identically zero
+                    // (θ = 0 has a real horizontal kernel, θ = 90° a real vertical one) are
+                    // skipped.
+                    match (o.hx_im.is_some(), &o.vy_im) {
+                        (true, Some(vy_im)) => {
                             let ai = vy_im[k];
-                            for x in 0..w {
-                                zre[x] -= ai * hi[x];
-                                zim[x] += ai * hr[x];
+                            let it = zre.iter_mut().zip(zim.iter_mut()).zip(hr).zip(hi);
+                            for (((zr, zi), &r), &i) in it {
+                                *zr += ar * r - ai * i;
+                                *zi += ar * i + ai * r;
                             }
                         }
-                    } else if let Some(vy_im) = &o.vy_im {
-                        let ai = vy_im[k];
-                        for x in 0..w {
-                            zim[x] += ai * hr[x];
+                        (true, None) => {
+                            let it = zre.iter_mut().zip(zim.iter_mut()).zip(hr).zip(hi);
+                            for (((zr, zi), &r), &i) in it {
+                                *zr += ar * r;
+                                *zi += ar * i;
+                            }
+                        }
+                        (false, Some(vy_im)) => {
+                            let ai = vy_im[k];
+                            let it = zre.iter_mut().zip(zim.iter_mut()).zip(hr);
+                            for ((zr, zi), &r) in it {
+                                *zr += ar * r;
+                                *zi += ai * r;
+                            }
+                        }
+                        (false, None) => {
+                            for (zr, &r) in zre.iter_mut().zip(hr) {
+                                *zr += ar * r;
+                            }
                         }
                     }
                 }
                 let brow = &boxs[y * w..(y + 1) * w];
                 let mut orow = plane.row_mut(y);
-                for x in 0..w {
-                    let even = (zre[x] - o.even_mean * brow[x]) * o.even_inv_norm;
-                    let odd = zim[x] * o.odd_inv_norm;
-                    orow[x] = even.abs() + odd.abs();
+                // Invariant: rows of a freshly allocated plane are contiguous.
+                let orow = orow.as_slice_mut().expect("contiguous row");
+                let it = orow.iter_mut().zip(&zre).zip(&zim).zip(brow);
+                for (((out, &zr), &zi), &bx) in it {
+                    let even = (zr - o.even_mean * bx) * o.even_inv_norm;
+                    let odd = zi * o.odd_inv_norm;
+                    *out = even.abs() + odd.abs();
                 }
             }
             out.push(plane);
