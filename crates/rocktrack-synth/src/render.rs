@@ -29,7 +29,8 @@ pub struct RockVisibility {
     pub unoccluded_px: u64,
     /// `visible_px / unoccluded_px` (0 when both are 0).
     pub visible_fraction: f64,
-    /// Estimated fraction of the rock's image outside the frame, from its projected bounds.
+    /// Estimated fraction of the rock's image outside the frame, from its projected
+    /// bounding sphere.
     pub truncation: f64,
     /// Whether the annotation rule ([`crate::AnnotationParams`]) labels it.
     pub annotated: bool,
@@ -124,9 +125,7 @@ impl Scene {
                 continue;
             }
             let slot = if k < self.n_rocks {
-                let full = (bx1 - bx0) * (by1 - by0);
-                let inside = (fx1 - fx0) * (fy1 - fy0);
-                slots.push((k, (1.0 - inside / full).clamp(0.0, 1.0)));
+                slots.push((k, truncation(b, &pose, fpx, cx, cy, w, h)));
                 (slots.len() - 1) as u32
             } else {
                 NO_SLOT
@@ -599,6 +598,35 @@ fn project_bounds(
         y1 = y1.max(v);
     }
     Some((x0 - 0.5, y0 - 0.5, x1 + 0.5, y1 + 0.5))
+}
+
+/// Estimated fraction of a rock's image outside the frame: one minus the in-frame share of
+/// the box of its projected bounding sphere (centre ± `fpx · r / depth`); 0 for a rock
+/// straddling the image plane.
+fn truncation(
+    b: &Body,
+    pose: &crate::CameraPose,
+    fpx: f64,
+    cx: f64,
+    cy: f64,
+    w: usize,
+    h: usize,
+) -> f64 {
+    let q = sub(b.centre, pose.position);
+    let zc = dot(q, pose.forward);
+    let r = 0.5 * (b.radii[0] + b.radii[1]).max(b.radii[2]);
+    if zc <= r {
+        return 0.0;
+    }
+    let (u, v) = (
+        cx + fpx * dot(q, pose.right) / zc,
+        cy - fpx * dot(q, pose.up) / zc,
+    );
+    let rp = fpx * r / zc;
+    let (x0, x1, y0, y1) = (u - rp, u + rp, v - rp, v + rp);
+    let inside = (x1.min(w as f64 - 0.5) - x0.max(-0.5)).max(0.0)
+        * (y1.min(h as f64 - 0.5) - y0.max(-0.5)).max(0.0);
+    (1.0 - inside / (4.0 * rp * rp)).clamp(0.0, 1.0)
 }
 
 /// Separable Gaussian blur with edge clamping.

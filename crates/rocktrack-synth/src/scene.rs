@@ -347,16 +347,28 @@ impl Scene {
             p.terrain.pebble_diameter_min_m,
             p.terrain.pebble_diameter_max_m,
         );
+        // Pebbles farther from the path than where the largest one shrinks below 1.5 px
+        // are invisible: skip them (the albedo texture stands in for them).
+        let pebble_range = focal_px * pmax / 1.5 + p.camera.height_m;
         for k in 0..n_pebbles {
+            let (px, py) = (rng.range(x0, x1), rng.range(y0, y1));
             let u = rng.uniform();
+            let (hr, ef) = (rng.range(0.35, 0.7), rng.range(0.15, 0.45));
+            if !xy
+                .iter()
+                .step_by(4)
+                .any(|&(cx, cy, _)| (cx - px).hypot(cy - py) < pebble_range)
+            {
+                continue;
+            }
             // Diameter density ∝ D⁻³ between the bounds: many grains, few large pebbles.
             let d = 1.0 / ((1.0 - u) / (pmin * pmin) + u / (pmax * pmax)).sqrt();
             let spec = RockSpec {
-                x: rng.range(x0, x1),
-                y: rng.range(y0, y1),
+                x: px,
+                y: py,
                 diameter_m: d,
-                height_ratio: rng.range(0.35, 0.7),
-                embed_fraction: rng.range(0.15, 0.45),
+                height_ratio: hr,
+                embed_fraction: ef,
             };
             bodies.push(Body::new(
                 spec,
@@ -595,10 +607,11 @@ impl Body {
             (p.rocks.albedo_rgb, p.rocks.albedo_spread)
         };
         let level = 1.0 + spread * rng.range(-1.0, 1.0);
+        let warm = rng.range(-1.0, 1.0);
         let tint = [
-            rng.range(-0.06, 0.06),
-            rng.range(-0.04, 0.04),
-            rng.range(-0.06, 0.06),
+            0.12 * warm + rng.range(-0.03, 0.03),
+            0.03 * warm,
+            -0.12 * warm + rng.range(-0.03, 0.03),
         ];
         let albedo =
             [0, 1, 2].map(|i| ((base[i] * level * (1.0 + tint[i])).clamp(0.02, 0.95)) as f32);
@@ -856,6 +869,7 @@ impl Terrain {
         let step = self.cell;
         let n_steps = (max_len / step).ceil() as usize;
         let mut lit = vec![1f32; self.nx * self.ny];
+        let band = 0.5 * self.cell * slope.max(0.2);
         if relief > 0.0 {
             for iy in 0..self.ny {
                 for ix in 0..self.nx {
@@ -864,17 +878,21 @@ impl Terrain {
                         self.x0 + ix as f64 * self.cell,
                         self.y0 + iy as f64 * self.cell,
                     );
+                    // Soft edge: the light fraction falls from 1 to 0 as the highest
+                    // blocker rises through one cell-sized band above the sun ray.
+                    let mut excess = f64::MIN;
                     for s in 1..=n_steps {
                         let l = s as f64 * step;
                         let zr = z0 + l * slope;
                         if zr > self.hmax {
                             break;
                         }
-                        if self.height(x + ux * l, y + uy * l) > zr + 1e-4 {
-                            lit[iy * self.nx + ix] = 0.0;
+                        excess = excess.max(self.height(x + ux * l, y + uy * l) - zr);
+                        if excess > band {
                             break;
                         }
                     }
+                    lit[iy * self.nx + ix] = (0.5 - excess / band).clamp(0.0, 1.0) as f32;
                 }
             }
         }
@@ -975,7 +993,8 @@ impl Terrain {
         }
         while t < t_exit {
             let (x, y, z) = (o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t);
-            let fine = (0.5 * self.cell / dxy).max(t * pixel_angle);
+            // Steps of about 1.5 pixel footprints; thinner occluders may be missed.
+            let fine = (self.cell / dxy).max(1.5 * t * pixel_angle);
             let gap = z - self.local_max(x, y);
             if gap > 0.0 {
                 let skip = (gap / dz).min(reach);
