@@ -180,6 +180,13 @@ impl AxisMap {
                     idx1.push((i0 + 1).min(n_in - 1));
                     frac.push(f as f32);
                 }
+                AcrossScaleInterpolation::BilinearSampleGrid => {
+                    let s = (d as f64 * scale).min((n_in - 1) as f64);
+                    let i0 = s.floor() as usize;
+                    idx0.push(i0);
+                    idx1.push((i0 + 1).min(n_in - 1));
+                    frac.push((s - i0 as f64) as f32);
+                }
                 AcrossScaleInterpolation::Nearest => {
                     let i0 = ((d as f64 * scale).floor() as usize).min(n_in - 1);
                     idx0.push(i0);

@@ -137,6 +137,11 @@ pub enum AcrossScaleInterpolation {
     Bilinear,
     /// OpenCV `INTER_NEAREST` (`src = floor(dst · in/out)`), pixel replication.
     Nearest,
+    /// Bilinear on the REDUCE sample grid: `src = dst · in/out`, clamped. REDUCE keeps the
+    /// even samples, so level-`L` pixel `j` lies on level-0 pixel `2^L·j`; the half-pixel
+    /// rule instead places it at `2^L·j + (2^L − 1)/2` and shifts upsampled maps (and ROIs,
+    /// by 7.5 px from level 4) towards the bottom right. Not in the spec; off by default.
+    BilinearSampleGrid,
 }
 
 /// How a map at level `c` is brought to the map level.

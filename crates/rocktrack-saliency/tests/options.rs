@@ -176,6 +176,7 @@ fn every_option_runs_finite_and_non_negative() {
             centre_levels: vec![1, 2],
             deltas: vec![2],
             map_level: 3,
+            across_scale: AcrossScaleInterpolation::BilinearSampleGrid,
             ..base.clone()
         },
         SaliencyParams {

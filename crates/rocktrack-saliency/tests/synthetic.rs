@@ -2,7 +2,9 @@
 //! extraction's edge cases.
 
 use rocktrack_core::{Frame, Plane, RgbFrame};
-use rocktrack_saliency::{OrientationFilter, SaliencyDetector, SaliencyParams};
+use rocktrack_saliency::{
+    AcrossScaleInterpolation, OrientationFilter, SaliencyDetector, SaliencyParams,
+};
 
 fn detector() -> SaliencyDetector {
     SaliencyDetector::new(SaliencyParams::default()).expect("defaults are valid")
@@ -59,6 +61,19 @@ fn single_bright_disc_is_the_only_roi() {
     assert!((d.centroid.x - cx).abs() <= 9.0, "{:?}", d.centroid);
     assert!((d.centroid.y - cy).abs() <= 9.0, "{:?}", d.centroid);
     assert_eq!(out.rois.mask.iter().filter(|m| **m).count() as f64, d.area);
+}
+
+#[test]
+fn sample_grid_upsampling_removes_the_half_pixel_shift() {
+    let (cx, cy) = (100.0f64, 60.0f64);
+    let img = disc(128, 160, cx as f32, cy as f32, 10.0, 200.0, 50.0);
+    let mut params = SaliencyParams::default();
+    params.roi.upsample = AcrossScaleInterpolation::BilinearSampleGrid;
+    let det = SaliencyDetector::new(params).expect("valid");
+    let out = det.detect(&Frame::Grey(img));
+    assert_eq!(out.rois.detections.len(), 1, "{:?}", out.rois.detections);
+    let c = out.rois.detections[0].centroid;
+    assert!((c.x - cx).abs() <= 2.0 && (c.y - cy).abs() <= 2.0, "{c:?}");
 }
 
 #[test]
