@@ -9,6 +9,14 @@
 //! files (use `rocktrack-io`), runs no tracker, and does not implement F4DE's sequence-level
 //! tracking mapping or the VACE SFDA/ATA measures (spec §3.4).
 //!
+//! Conventions: the paper metrics use [`rocktrack_core::BBox::iou`] by default
+//! ([`IouArithmetic`] selects the tools' bit-exact formulas); undefined ratios are 0 except
+//! under [`Convention::PyMotmetrics`], which reports py-motmetrics' `NaN`/`±inf`. Each
+//! sequence's per-frame IoU matrices are computed once per arithmetic (in parallel) and kept
+//! while it is evaluated (8 bytes per GT×prediction pair and frame). Results do not depend on
+//! the number of threads: parallel work is per frame or per metric family, and every
+//! reduction runs in frame order.
+//!
 //! # Example
 //!
 //! ```
