@@ -245,18 +245,18 @@ impl Model {
             Frame::Rgb(rgb) if !needs_level0 => {
                 let [i1, rg1, by1] =
                     channels::level1_opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
-                let (pi, pc) = rayon::join(
+                let (pi, pc) = join(
                     || Pyr::from_level1(i1, top),
-                    || rayon::join(|| Pyr::from_level1(rg1, top), || Pyr::from_level1(by1, top)),
+                    || join(|| Pyr::from_level1(rg1, top), || Pyr::from_level1(by1, top)),
                 );
                 (pi, Some(pc))
             }
             Frame::Rgb(rgb) => {
                 let o = channels::opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
-                let (pi, pc) = rayon::join(
+                let (pi, pc) = join(
                     || Pyr::build(CowArray::from(o.intensity), top),
                     || {
-                        rayon::join(
+                        join(
                             || Pyr::build(CowArray::from(o.red_green), top),
                             || Pyr::build(CowArray::from(o.blue_yellow), top),
                         )
@@ -345,8 +345,8 @@ impl Model {
         };
 
         let theta_idx: Vec<usize> = (0..self.n_orientations()).collect();
-        let ((gi, gc), go) = rayon::join(
-            || rayon::join(intensity_group, colour_group),
+        let ((gi, gc), go) = join(
+            || join(intensity_group, colour_group),
             || rayon_map(&theta_idx, |&t| orientation_group(t)),
         );
 
@@ -596,8 +596,22 @@ fn rescale(
 }
 
 /// Order-preserving parallel map (results in input order, so outputs never depend on the
-/// thread count).
+/// thread count); sequential on a one-thread pool, where handing work to the pool's thread
+/// would only add a wake-up per call.
 fn rayon_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&T) -> U + Sync + Send) -> Vec<U> {
     use rayon::prelude::*;
-    items.par_iter().map(f).collect()
+    if rayon::current_num_threads() > 1 {
+        items.par_iter().map(f).collect()
+    } else {
+        items.iter().map(f).collect()
+    }
+}
+
+/// `rayon::join`, or the two closures in order on a one-thread pool (see [`rayon_map`]).
+fn join<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    if rayon::current_num_threads() > 1 {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
 }
