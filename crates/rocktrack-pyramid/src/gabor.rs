@@ -19,11 +19,12 @@
 //! with the pair's kernels up to `f32` rounding (tested against both).
 
 use ndarray::{Array2, ArrayView2};
+use rayon::prelude::*;
 use rocktrack_core::Plane;
 
 use crate::convolve::{
-    as_slice, contiguous, for_each_row_scratch, h_pass, plane_from_vec, row_border,
-    with_window_rows,
+    PAR_MIN_SAMPLES, as_slice, contiguous, for_each_row_scratch, pad_row, plane_from_vec,
+    row_border, with_window_rows,
 };
 use crate::lanes::{LANES, Taps};
 use crate::{Border, Kernel2d, PyramidError};
@@ -227,21 +228,36 @@ impl GaborPlan {
         }
         let src = contiguous(src);
         let s = as_slice(&src);
-        let x_planes: Vec<Vec<f32>> = self.x.iter().map(|t| h_pass(s, h, w, t, border)).collect();
+        // Internal rows have a pitch rounded up to whole blocks, so every pass runs in full
+        // vectorised blocks; the samples past `w` are finite filler that no output reads.
+        let pitch = w.next_multiple_of(LANES);
+        let x_planes: Vec<Vec<f32>> = self
+            .x
+            .iter()
+            .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
+            .collect();
         let x_borders: Vec<Border> = self.x.iter().map(|t| row_border(border, t)).collect();
         let const_rows: Vec<Vec<f32>> = x_borders
             .iter()
-            .map(|b| vec![crate::convolve::constant_of(*b); w])
+            .map(|b| vec![crate::convolve::constant_of(*b); pitch])
             .collect();
         let n_products = self.products.len();
-        let row_w = n_pairs * w;
-        let mut out = vec![0.0f32; h * row_w];
-        for_each_row_scratch(&mut out, row_w, n_products * w, |y, drow, prods| {
-            for ((xi, ytaps), prow) in self.products.iter().zip(prods.chunks_exact_mut(w)) {
+        let mut planes: Vec<Vec<f32>> = (0..n_pairs).map(|_| vec![0.0f32; h * w]).collect();
+        // Row y of every output plane, so rows can be processed independently.
+        let mut rows_by_y: Vec<Vec<&mut [f32]>> =
+            (0..h).map(|_| Vec::with_capacity(n_pairs)).collect();
+        for plane in planes.iter_mut() {
+            for (y, row) in plane.chunks_exact_mut(w).enumerate() {
+                rows_by_y[y].push(row);
+            }
+        }
+        let row_job = |y: usize, out_rows: &mut [&mut [f32]], scratch: &mut [f32]| {
+            let (prods, tmp) = scratch.split_at_mut(n_products * pitch);
+            for ((xi, ytaps), prow) in self.products.iter().zip(prods.chunks_exact_mut(pitch)) {
                 with_window_rows(
                     &x_planes[*xi],
                     h,
-                    w,
+                    pitch,
                     y,
                     ytaps.len(),
                     x_borders[*xi],
@@ -249,24 +265,58 @@ impl GaborPlan {
                     |rows| ytaps.dot_rows(rows, prow),
                 );
             }
-            let prods = &*prods;
-            for (combo, orow) in self.combos.iter().zip(drow.chunks_exact_mut(w)) {
-                combine(prods, w, combo, orow);
+            for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
+                combine(prods, pitch, combo, tmp);
+                orow.copy_from_slice(&tmp[..w]);
             }
-        });
-        (0..n_pairs)
-            .map(|k| {
-                let mut plane = Vec::with_capacity(h * w);
-                for row in out.chunks_exact(row_w) {
-                    plane.extend_from_slice(&row[k * w..(k + 1) * w]);
-                }
-                plane_from_vec(h, w, plane)
-            })
+        };
+        let scratch = (n_products + 1) * pitch;
+        if h * w * n_pairs >= PAR_MIN_SAMPLES {
+            rows_by_y.par_iter_mut().enumerate().for_each_init(
+                || vec![0.0f32; scratch],
+                |prods, (y, out_rows)| row_job(y, out_rows, prods),
+            );
+        } else {
+            let mut prods = vec![0.0f32; scratch];
+            for (y, out_rows) in rows_by_y.iter_mut().enumerate() {
+                row_job(y, out_rows, &mut prods);
+            }
+        }
+        drop(rows_by_y);
+        planes
+            .into_iter()
+            .map(|p| plane_from_vec(h, w, p))
             .collect()
     }
 }
 
 // ---------------------------------------------------------------------------------------------
+
+/// [`h_pass`](crate::convolve::h_pass) into rows of `pitch ≥ w` samples (a multiple of
+/// [`LANES`]); samples `w..pitch` of each row are filler.
+fn h_pass_pitched(
+    src: &[f32],
+    h: usize,
+    w: usize,
+    pitch: usize,
+    taps: &Taps,
+    border: Border,
+) -> Vec<f32> {
+    let r = taps.len() / 2;
+    let mut out = vec![0.0f32; h * pitch];
+    for_each_row_scratch(&mut out, pitch, pitch + 2 * r, |y, drow, padded| {
+        pad_row(
+            &src[y * w..(y + 1) * w],
+            r,
+            border,
+            &mut padded[..w + 2 * r],
+        );
+        // The filler past the padded row must be finite; it only feeds filler outputs.
+        padded[w + 2 * r..].fill(0.0);
+        taps.correlate_valid(padded, drow);
+    });
+    out
+}
 
 /// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` over the product rows `prods`
 /// (`w` samples each), each sum accumulated from 0 in list order, in blocks of [`LANES`].
