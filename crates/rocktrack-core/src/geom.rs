@@ -116,9 +116,13 @@ impl BBox {
     }
 
     /// Intersection over union (paper eq. 11), in `[0, 1]`; 0 when the union is empty.
+    ///
+    /// Areas are computed from the edges (`(right − x)·(bottom − y)`), the same arithmetic as
+    /// the intersection, so a box's IoU with itself is exactly 1 even for fractional boxes.
     pub fn iou(&self, other: &BBox) -> f64 {
         let inter = self.intersection_area(other);
-        let union = self.area() + other.area() - inter;
+        let edge_area = |b: &BBox| (b.right() - b.x) * (b.bottom() - b.y);
+        let union = edge_area(self) + edge_area(other) - inter;
         if union <= 0.0 { 0.0 } else { inter / union }
     }
 
@@ -153,6 +157,12 @@ mod tests {
         // Touching edges share no area under the half-open rule.
         let touching = BBox::new(4.0, 0.0, 4.0, 4.0).unwrap();
         assert_eq!(a.iou(&touching), 0.0);
+    }
+
+    #[test]
+    fn fractional_box_has_unit_self_iou() {
+        let b = BBox::new(399.1, 182.7, 121.3, 229.9).unwrap();
+        assert_eq!(b.iou(&b), 1.0);
     }
 
     #[test]

@@ -287,8 +287,10 @@ fn draw_gt(c: &mut Canvas, gt: &[FrameLabels], idx: usize) {
     }
 }
 
+/// `c` resized (nearest neighbour) to `width`, keeping the aspect ratio: coarse maps are
+/// enlarged so their pixels stay visible, frames are shrunk to fit the sheet.
 fn scaled(c: Canvas, width: usize) -> Canvas {
-    if c.width() <= width || c.width() == 0 {
+    if c.width() == width || c.width() == 0 {
         return c;
     }
     let height = (c.height() * width).div_ceil(c.width());
