@@ -237,18 +237,22 @@ fn morph(src: ArrayView2<'_, f32>, size: usize, op: fn(f32, f32) -> f32, id: f32
         .iter()
         .map(|&d| {
             let mut out = Array2::from_elem((h, w), id);
+            let mut row = vec![id; w];
+            let mut scratch = (Vec::new(), Vec::new());
             for y in 0..h {
-                let row = src.row(y);
-                let mut orow = out.row_mut(y);
-                for x in 0..w {
-                    let lo = x.saturating_sub(d);
-                    let hi = (x + d).min(w - 1);
-                    let mut acc = id;
-                    for xx in lo..=hi {
-                        acc = op(acc, row[xx]);
-                    }
-                    orow[x] = acc;
+                for (r, &v) in row.iter_mut().zip(src.row(y).iter()) {
+                    *r = v;
                 }
+                let mut orow = out.row_mut(y);
+                // Invariant: rows of a freshly allocated plane are contiguous.
+                running_extremum(
+                    &row,
+                    d,
+                    op,
+                    id,
+                    orow.as_slice_mut().expect("contiguous row"),
+                    &mut scratch,
+                );
             }
             out
         })
@@ -273,9 +277,64 @@ fn morph(src: ArrayView2<'_, f32>, size: usize, op: fn(f32, f32) -> f32, id: f32
     out
 }
 
+/// `out[x] = op` over `row[x − d ..= x + d]` (clipped to the row) in O(1) per pixel (van Herk
+/// 1992 / Gil & Werman 1993): prefix and suffix extrema over blocks of `2d + 1`.
+fn running_extremum(
+    row: &[f32],
+    d: usize,
+    op: fn(f32, f32) -> f32,
+    id: f32,
+    out: &mut [f32],
+    (prefix, suffix): &mut (Vec<f32>, Vec<f32>),
+) {
+    let w = row.len();
+    let k = 2 * d + 1;
+    // Pad by d identity elements each side so every window is a full block span.
+    let n = w + 2 * d;
+    let padded = |i: usize| if i < d || i >= d + w { id } else { row[i - d] };
+    prefix.clear();
+    suffix.clear();
+    prefix.resize(n, id);
+    suffix.resize(n, id);
+    for i in 0..n {
+        let v = padded(i);
+        prefix[i] = if i % k == 0 { v } else { op(prefix[i - 1], v) };
+    }
+    for i in (0..n).rev() {
+        let v = padded(i);
+        suffix[i] = if i % k == k - 1 || i == n - 1 {
+            v
+        } else {
+            op(suffix[i + 1], v)
+        };
+    }
+    // The window of output x covers padded[x ..= x + 2d].
+    for (x, o) in out.iter_mut().enumerate() {
+        *o = op(suffix[x], prefix[x + 2 * d]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn running_extremum_matches_brute_force() {
+        let row: Vec<f32> = (0..23).map(|i| ((i * 7919) % 31) as f32).collect();
+        let mut scratch = (Vec::new(), Vec::new());
+        for d in [0usize, 1, 3, 9, 30] {
+            let mut out = vec![0.0; row.len()];
+            running_extremum(&row, d, f32::max, f32::NEG_INFINITY, &mut out, &mut scratch);
+            for (x, &o) in out.iter().enumerate() {
+                let lo = x.saturating_sub(d);
+                let hi = (x + d).min(row.len() - 1);
+                let want = row[lo..=hi]
+                    .iter()
+                    .fold(f32::NEG_INFINITY, |m, &v| m.max(v));
+                assert_eq!(o, want, "d={d} x={x}");
+            }
+        }
+    }
 
     #[test]
     fn ellipse_matches_opencv_19() {
