@@ -210,13 +210,15 @@ impl OrientationBank {
                     .map(|lev| plan.energies(gauss.level(lev), Border::Reflect101))
                     .collect(),
                 BankKind::Greenspan { k } => {
-                    let lap = laplacian_levels(gauss, last + 1);
+                    let lp = Kernel1d::binomial9();
+                    let d = Pyramid::with_kernel(gauss.level(0), last + 1, &lp, gauss.size_rule());
                     (first..=last)
                         .into_par_iter()
                         .map(|lev| {
+                            let lap = laplacian(d.level(lev), &lp);
                             self.thetas_deg
                                 .iter()
-                                .map(|&theta| greenspan_energy(lap[lev].view(), *k, theta))
+                                .map(|&theta| greenspan_energy(lap.view(), *k, theta))
                                 .collect()
                         })
                         .collect()
@@ -285,18 +287,11 @@ pub fn greenspan_energy(lap: ArrayView2<'_, f32>, k: f32, theta_deg: f32) -> Pla
     out
 }
 
-/// Laplacian levels `D(σ) − LPF9(D(σ))` for σ = 0..n of the 9-tap binomial pyramid of
-/// `gauss`'s level 0 (with `gauss`'s size rule, so level shapes match `gauss`).
-fn laplacian_levels(gauss: &Pyramid, n: usize) -> Vec<Plane> {
-    let lp = Kernel1d::binomial9();
-    let d = Pyramid::with_kernel(gauss.level(0), n, &lp, gauss.size_rule());
-    d.levels()
-        .iter()
-        .map(|lev| {
-            let blur = convolve_separable(lev.view(), &lp, &lp, Border::Reflect101);
-            lev - &blur
-        })
-        .collect()
+/// The Laplacian level `D(σ) − LPF9(D(σ))` of one level of the 9-tap binomial pyramid D
+/// (built from `gauss`'s level 0 with `gauss`'s size rule, so shapes match `gauss`).
+fn laplacian(level: ArrayView2<'_, f32>, lp: &Kernel1d) -> Plane {
+    let blur = convolve_separable(level, lp, lp, Border::Reflect101);
+    &level - &blur
 }
 
 /// iNVT `inplaceAttenuateBorders(a, size)`: the `i`-th row and column from each edge
