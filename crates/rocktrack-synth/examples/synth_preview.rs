@@ -86,7 +86,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             max,
             empty
         );
-        let sheet = contact_sheet(&seq, 9, 320);
+        let sheet = contact_sheet(&seq, 9, 256);
         write_frame(
             &out.join(format!("{}.jpg", preset.name())),
             &sheet,

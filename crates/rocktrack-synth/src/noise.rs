@@ -13,12 +13,6 @@ pub(crate) fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Hash of a seed and two signed lattice coordinates.
-#[inline]
-pub(crate) fn hash2(seed: u64, x: i64, y: i64) -> u64 {
-    mix64(seed ^ mix64((x as u64).wrapping_mul(0x8CB9_2BA7_2F3D_8DD7) ^ (y as u64)))
-}
-
 /// Uniform `[0, 1)` from the top 24 bits of a hash.
 #[inline]
 pub(crate) fn unit_f32(h: u64) -> f32 {

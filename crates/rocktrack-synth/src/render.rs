@@ -11,7 +11,7 @@ use ndarray::Array2;
 use rayon::prelude::*;
 use rocktrack_core::{BBox, FrameLabels, FrameNumber, LabelledBox, Plane, RgbFrame, TrackId};
 
-use crate::noise::{fbm2, hash2, mix64, value2, value3};
+use crate::noise::{fbm2, mix64, value2, value3};
 use crate::params::Reflectance;
 use crate::scene::{Body, Scene, V3, add_scaled, dot, normalize, sub};
 
@@ -331,15 +331,21 @@ impl Scene {
             .map(|(c, pl)| {
                 let mut o = pl;
                 let seed_c = mix64(frame_seed ^ (c as u64 + 1));
-                for ((y, x), v) in o.indexed_iter_mut() {
-                    let (dx, dy) = (x as f32 - cx, y as f32 - cy);
-                    let r2 = (dx * dx + dy * dy) / r2max;
-                    let fall = 1.0 - vig * r2 * (1.0 - 0.3 * r2);
-                    let e = (*v * exposure * fall).max(0.0) * full;
-                    let g = approx_gauss(hash2(seed_c, x as i64, y as i64));
-                    let e = e + (e + read * read).sqrt() * g;
-                    let sig = (e / full).clamp(0.0, 1.0);
-                    *v = lut[(sig * (LUT_SIZE - 1) as f32) as usize] as f32;
+                let read2 = read * read;
+                let scale = exposure * full;
+                for (y, mut row) in o.rows_mut().into_iter().enumerate() {
+                    let dy = y as f32 - cy;
+                    let row_seed = mix64(seed_c ^ (y as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                    for (x, v) in row.iter_mut().enumerate() {
+                        let dx = x as f32 - cx;
+                        let r2 = (dx * dx + dy * dy) / r2max;
+                        let fall = 1.0 - vig * r2 * (1.0 - 0.3 * r2);
+                        let e = (*v * scale * fall).max(0.0);
+                        let g = approx_gauss(mix64(row_seed ^ x as u64));
+                        let e = e + (e + read2).sqrt() * g;
+                        let sig = (e / full).clamp(0.0, 1.0);
+                        *v = lut[(sig * (LUT_SIZE - 1) as f32) as usize] as f32;
+                    }
                 }
                 o
             })
@@ -482,9 +488,9 @@ impl Ctx<'_> {
         let foot = (t * self.pixel_angle / (-dot(n, d)).max(0.2)) as f32;
         let (x, y) = (q[0] as f32, q[1] as f32);
         let s = sc.seed;
-        let big = fbm2(s ^ 11, x, y, tp.albedo_scale_m as f32, 0.55, foot, 5);
+        let big = fbm2(s ^ 11, x, y, tp.albedo_scale_m as f32, 0.55, foot, 4);
         let grain = fbm2(s ^ 12, x, y, tp.grain_scale_m as f32 * 4.0, 0.7, foot, 3);
-        let tint = fbm2(s ^ 13, x, y, tp.albedo_scale_m as f32 * 2.7, 0.5, foot, 2);
+        let tint = fbm2(s ^ 13, x, y, tp.albedo_scale_m as f32 * 2.7, 0.5, foot, 1);
         // Speckles: darker and lighter grains at the grain scale, band-limited.
         let cell = tp.grain_scale_m as f32;
         let speck = if foot < cell * 2.0 {
@@ -512,6 +518,10 @@ impl Ctx<'_> {
         if k_ao > 0.0 {
             for &k in sc.shadow_grid.at(q[0], q[1]) {
                 let b = &sc.bodies[k as usize];
+                if b.pebble {
+                    // A pebble's contact darkening is below a pixel.
+                    continue;
+                }
                 let rf = b.foot_r;
                 let (ex, ey) = (q[0] - b.centre[0], q[1] - b.centre[1]);
                 let dist = (ex * ex + ey * ey).sqrt();
@@ -631,34 +641,49 @@ fn truncation(
 
 /// Separable Gaussian blur with edge clamping.
 pub(crate) fn gaussian_blur(src: &Plane, sigma: f32) -> Plane {
-    let radius = (3.0 * sigma).ceil() as isize;
-    let kernel: Vec<f32> = (-radius..=radius)
-        .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
+    let radius = (3.0 * sigma).ceil() as usize;
+    let kernel: Vec<f32> = (0..=2 * radius)
+        .map(|i| {
+            let d = i as f32 - radius as f32;
+            (-(d * d) / (2.0 * sigma * sigma)).exp()
+        })
         .collect();
     let sum: f32 = kernel.iter().sum();
     let kernel: Vec<f32> = kernel.iter().map(|k| k / sum).collect();
     let (h, w) = src.dim();
-    let mut tmp = Plane::zeros((h, w));
+    // Invariant: planes built by this crate are in standard (row-major, contiguous) layout.
+    let data = src.as_standard_layout();
+    let data = data.as_slice().expect("contiguous plane");
+    let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
+    let mut tmp = vec![0f32; h * w];
     for y in 0..h {
-        for x in 0..w {
+        let row = &data[y * w..(y + 1) * w];
+        let out = &mut tmp[y * w..(y + 1) * w];
+        for (x, o) in out.iter_mut().enumerate() {
             let mut acc = 0.0;
-            for (i, k) in kernel.iter().enumerate() {
-                let xx = (x as isize + i as isize - radius).clamp(0, w as isize - 1) as usize;
-                acc += k * src[[y, xx]];
+            if x >= radius && x + radius < w {
+                for (k, v) in kernel.iter().zip(&row[x - radius..=x + radius]) {
+                    acc += k * v;
+                }
+            } else {
+                for (i, k) in kernel.iter().enumerate() {
+                    acc += k * row[clamp(x as isize + i as isize - radius as isize, w)];
+                }
             }
-            tmp[[y, x]] = acc;
+            *o = acc;
         }
     }
-    let mut out = Plane::zeros((h, w));
+    let mut out = vec![0f32; h * w];
     for y in 0..h {
-        for x in 0..w {
-            let mut acc = 0.0;
-            for (i, k) in kernel.iter().enumerate() {
-                let yy = (y as isize + i as isize - radius).clamp(0, h as isize - 1) as usize;
-                acc += k * tmp[[yy, x]];
+        let dst = &mut out[y * w..(y + 1) * w];
+        for (i, k) in kernel.iter().enumerate() {
+            let yy = clamp(y as isize + i as isize - radius as isize, h);
+            let src_row = &tmp[yy * w..(yy + 1) * w];
+            for (d, v) in dst.iter_mut().zip(src_row) {
+                *d += k * v;
             }
-            out[[y, x]] = acc;
         }
     }
-    out
+    // Invariant: `out` has exactly h * w elements.
+    Plane::from_shape_vec((h, w), out).expect("shape matches")
 }

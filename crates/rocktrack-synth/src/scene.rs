@@ -560,6 +560,8 @@ pub(crate) struct Body {
     /// Columns: local axes in world coordinates.
     pub(crate) axes: [V3; 3],
     pub(crate) radii: V3,
+    /// `1 / radii`.
+    pub(crate) inv_radii: V3,
     /// Planes `n · q <= d` in the unit-sphere space.
     pub(crate) planes: Vec<(V3, f64)>,
     pub(crate) bound_r: f64,
@@ -607,7 +609,7 @@ impl Body {
             (p.rocks.albedo_rgb, p.rocks.albedo_spread)
         };
         let level = 1.0 + spread * rng.range(-1.0, 1.0);
-        let warm = rng.range(-1.0, 1.0);
+        let warm = rng.range(-0.4, 1.0);
         let tint = [
             0.12 * warm + rng.range(-0.03, 0.03),
             0.03 * warm,
@@ -622,6 +624,7 @@ impl Body {
             centre,
             axes: [ax0, ax1, ax2],
             radii: [a, b, c],
+            inv_radii: [1.0 / a, 1.0 / b, 1.0 / c],
             planes,
             bound_r: a.max(b).max(c),
             albedo,
@@ -645,11 +648,7 @@ impl Body {
         if b * b - c * dot(d, d) < 0.0 {
             return None;
         }
-        let inv = [
-            1.0 / self.radii[0],
-            1.0 / self.radii[1],
-            1.0 / self.radii[2],
-        ];
+        let inv = self.inv_radii;
         let ol = [
             dot(oc, self.axes[0]) * inv[0],
             dot(oc, self.axes[1]) * inv[1],
