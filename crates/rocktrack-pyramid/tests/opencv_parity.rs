@@ -55,6 +55,18 @@ fn max_abs(p: &Plane) -> f32 {
     p.iter().fold(1.0f32, |m, v| m.max(v.abs()))
 }
 
+/// The largest absolute difference seen by any [`check`] (reported with `--nocapture`).
+static MAX_ABS_BITS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+fn note_abs(err: f32) {
+    // Non-negative floats order like their bit patterns.
+    MAX_ABS_BITS.fetch_max(err.to_bits(), std::sync::atomic::Ordering::Relaxed);
+}
+
+fn max_abs_seen() -> f32 {
+    f32::from_bits(MAX_ABS_BITS.load(std::sync::atomic::Ordering::Relaxed))
+}
+
 /// Asserts `|a − b| ≤ tol(b)` everywhere; returns the worst error / tolerance ratio.
 #[track_caller]
 fn check(what: &str, got: &Plane, want: &Plane, tol: impl Fn(f32) -> f32) -> f32 {
@@ -63,6 +75,7 @@ fn check(what: &str, got: &Plane, want: &Plane, tol: impl Fn(f32) -> f32) -> f32
     for ((idx, &a), &b) in got.indexed_iter().zip(want) {
         let t = tol(b);
         let err = (a - b).abs();
+        note_abs(err);
         assert!(
             err <= t,
             "{what} at {idx:?}: got {a}, OpenCV {b}, |diff| {err} > tol {t}"
@@ -110,7 +123,10 @@ fn pyr_down_matches_opencv() {
         n_records += 1;
     }
     assert_eq!(n_records, 19);
-    println!("pyrDown: worst error/tolerance {worst:.3}");
+    println!(
+        "pyrDown: worst error/tolerance {worst:.3}; largest |diff| of any test so far {:e}",
+        max_abs_seen()
+    );
 }
 
 #[test]
@@ -154,7 +170,10 @@ fn resize_matches_opencv() {
         }
     }
     assert_eq!((n_linear, n_nearest), (15, 14));
-    println!("resize INTER_LINEAR: worst error/tolerance {worst:.3}");
+    println!(
+        "resize INTER_LINEAR: worst error/tolerance {worst:.3}; largest |diff| of any test so far {:e}",
+        max_abs_seen()
+    );
 }
 
 /// The Gabor kernels of `meta.gabor` as `(theta_deg, phase_deg, l1_norm, f64 taps)`.
@@ -268,6 +287,7 @@ fn filters_match_opencv() {
     }
     assert_eq!(n_records, 10);
     println!(
-        "sepFilter2D worst {worst_sep:.3}, filter2D worst {worst_2d:.3}, Gabor energy worst {worst_energy:.3} (error/tolerance)"
+        "sepFilter2D worst {worst_sep:.3}, filter2D worst {worst_2d:.3}, Gabor energy worst {worst_energy:.3} (error/tolerance); largest |diff| of any test so far {:e}",
+        max_abs_seen()
     );
 }
