@@ -49,7 +49,7 @@ pub use model::{FeatureKind, FeatureMap, NormRecord, NormTarget, SaliencyResult,
 pub use normalize::{NormStats, normalize, normalize_in_place};
 pub use params::{
     AcrossScaleInterpolation, CentroidRule, ColourMask, NORM_RANGE, Normalization,
-    NormalizationOrder, Opponency, OrientationFilter, Quantization, Rescale, RoiConnectivity,
-    RoiParams, SaliencyParams,
+    NormalizationOrder, Opponency, OrientationFilter, PyramidSize, Quantization, Rescale,
+    RoiConnectivity, RoiParams, SaliencyParams,
 };
 pub use roi::{Rois, ellipse_half_widths, extract_rois, grey_closing, grey_dilate, grey_erode};

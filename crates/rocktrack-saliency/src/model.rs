@@ -13,8 +13,8 @@ use crate::error::SaliencyError;
 use crate::normalize::{NormStats, normalize_in_place};
 use crate::ops::{self, GaborBank};
 use crate::params::{
-    AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, Rescale,
-    SaliencyParams,
+    AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, PyramidSize,
+    Rescale, SaliencyParams,
 };
 
 /// The feature a centre–surround map measures.
@@ -211,7 +211,16 @@ impl Model {
                     Frame::Grey(p) => CowArray::from(p.view()),
                     Frame::Rgb(f) => CowArray::from(channels::intensity(f.r(), f.g(), f.b())),
                 };
-                let gauss = rocktrack_pyramid::Pyramid::gaussian(i0.view(), top + 1);
+                let rule = match self.params.pyramid_size {
+                    PyramidSize::Ceil => rocktrack_pyramid::SizeRule::Ceil,
+                    PyramidSize::Floor => rocktrack_pyramid::SizeRule::Floor,
+                };
+                let gauss = rocktrack_pyramid::Pyramid::with_kernel(
+                    i0.view(),
+                    top + 1,
+                    &rocktrack_pyramid::Kernel1d::binomial5(),
+                    rule,
+                );
                 let (lo, hi) = (levels[0], levels[levels.len() - 1]);
                 // Invariant: `hi ≤ top` is a level of `gauss`.
                 let per_theta = bank
@@ -239,26 +248,33 @@ impl Model {
 
         // Level 0 is only needed when a centre level or the map level is 0; otherwise the
         // colour planes go straight to level 1 without being stored whole.
-        let needs_level0 = p.map_level == 0 || p.centre_levels.contains(&0);
+        let needs_level0 =
+            p.map_level == 0 || p.centre_levels.contains(&0) || p.pyramid_size != PyramidSize::Ceil;
+        let rule = p.pyramid_size;
         let (pyr_i, pyr_c) = match frame {
-            Frame::Grey(plane) => (Pyr::build(CowArray::from(plane.view()), top), None),
+            Frame::Grey(plane) => (Pyr::build(CowArray::from(plane.view()), top, rule), None),
             Frame::Rgb(rgb) if !needs_level0 => {
                 let [i1, rg1, by1] =
                     channels::level1_opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
                 let (pi, pc) = join(
-                    || Pyr::from_level1(i1, top),
-                    || join(|| Pyr::from_level1(rg1, top), || Pyr::from_level1(by1, top)),
+                    || Pyr::from_level1(i1, top, rule),
+                    || {
+                        join(
+                            || Pyr::from_level1(rg1, top, rule),
+                            || Pyr::from_level1(by1, top, rule),
+                        )
+                    },
                 );
                 (pi, Some(pc))
             }
             Frame::Rgb(rgb) => {
                 let o = channels::opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
                 let (pi, pc) = join(
-                    || Pyr::build(CowArray::from(o.intensity), top),
+                    || Pyr::build(CowArray::from(o.intensity), top, rule),
                     || {
                         join(
-                            || Pyr::build(CowArray::from(o.red_green), top),
-                            || Pyr::build(CowArray::from(o.blue_yellow), top),
+                            || Pyr::build(CowArray::from(o.red_green), top, rule),
+                            || Pyr::build(CowArray::from(o.blue_yellow), top, rule),
                         )
                     },
                 );
@@ -411,20 +427,20 @@ struct Pyr<'a> {
 
 impl<'a> Pyr<'a> {
     /// Levels `0 ..= top` by repeated REDUCE (spec §1.2); `top ≥ 1`.
-    fn build(base: CowArray<'a, f32, Ix2>, top: usize) -> Self {
-        let level1 = ops::pyr_down(base.view());
-        let mut p = Self::from_level1(level1, top);
+    fn build(base: CowArray<'a, f32, Ix2>, top: usize, rule: PyramidSize) -> Self {
+        let level1 = ops::reduce_step(base.view(), rule);
+        let mut p = Self::from_level1(level1, top, rule);
         p.base = Some(base);
         p
     }
 
     /// Levels `1 ..= top` from level 1; level 0 is absent.
-    fn from_level1(level1: Plane, top: usize) -> Self {
+    fn from_level1(level1: Plane, top: usize, rule: PyramidSize) -> Self {
         let mut levels: Vec<Plane> = Vec::with_capacity(top);
         levels.push(level1);
         while levels.len() < top {
             // Invariant: `levels` starts non-empty.
-            let next = ops::pyr_down(levels.last().expect("non-empty").view());
+            let next = ops::reduce_step(levels.last().expect("non-empty").view(), rule);
             levels.push(next);
         }
         Self { base: None, levels }
@@ -509,7 +525,7 @@ impl<'a> Group<'a> {
                 }
             }
             NormalizationOrder::ReduceThenN => {
-                let mut m = rescale(map, c, p.map_level, self.ctx.level_dims, p.rescale);
+                let mut m = rescale(map, c, p.map_level, self.ctx.level_dims, p);
                 let stats = normalize_in_place(&mut m, &p.normalization);
                 self.log.push(NormRecord { target, stats });
                 self.at_map += &m;
@@ -528,7 +544,7 @@ impl<'a> Group<'a> {
             if level < p.map_level && p.rescale == Rescale::Reduce {
                 let merged = match carry.take() {
                     Some((cl, cp)) => {
-                        let mut down = rescale(cp, cl, level, self.ctx.level_dims, p.rescale);
+                        let mut down = rescale(cp, cl, level, self.ctx.level_dims, p);
                         down += &plane;
                         down
                     }
@@ -536,11 +552,11 @@ impl<'a> Group<'a> {
                 };
                 carry = Some((level, merged));
             } else {
-                sum += &rescale(plane, level, p.map_level, self.ctx.level_dims, p.rescale);
+                sum += &rescale(plane, level, p.map_level, self.ctx.level_dims, p);
             }
         }
         if let Some((cl, cp)) = carry {
-            sum += &rescale(cp, cl, p.map_level, self.ctx.level_dims, p.rescale);
+            sum += &rescale(cp, cl, p.map_level, self.ctx.level_dims, p);
         }
         GroupOut {
             sum,
@@ -575,15 +591,15 @@ fn rescale(
     from: usize,
     to: usize,
     level_dims: &[(usize, usize)],
-    method: Rescale,
+    p: &SaliencyParams,
 ) -> Plane {
     if from == to {
         return map;
     }
-    if from < to && method == Rescale::Reduce {
+    if from < to && p.rescale == Rescale::Reduce {
         let mut m = map;
         for _ in from..to {
-            m = ops::pyr_down(m.view());
+            m = ops::reduce_step(m.view(), p.pyramid_size);
         }
         m
     } else {

@@ -7,7 +7,7 @@
 use ndarray::{Array2, ArrayView2};
 use rocktrack_core::Plane;
 
-use crate::params::AcrossScaleInterpolation;
+use crate::params::{AcrossScaleInterpolation, PyramidSize};
 
 /// Reflect-101 index (`… 2 1 | 0 1 2 … n−1 | n−2 …`), repeated as often as needed; a
 /// 1-pixel axis reflects onto itself.
@@ -36,6 +36,19 @@ pub(crate) fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
         }
     });
     out
+}
+
+/// One REDUCE step with the size rule `rule`: [`pyr_down`] for `⌈n/2⌉`,
+/// `rocktrack_pyramid::reduce` with the same kernel for `⌊n/2⌋`.
+pub(crate) fn reduce_step(src: ArrayView2<'_, f32>, rule: PyramidSize) -> Plane {
+    match rule {
+        PyramidSize::Ceil => pyr_down(src),
+        PyramidSize::Floor => rocktrack_pyramid::reduce(
+            src,
+            &rocktrack_pyramid::Kernel1d::binomial5(),
+            rocktrack_pyramid::SizeRule::Floor,
+        ),
+    }
 }
 
 /// REDUCE of `N` planes of shape `(h, w)` whose rows are produced on demand by

@@ -17,6 +17,8 @@ pub const NORM_RANGE: f32 = 10.0;
 pub struct SaliencyParams {
     /// Number of pyramid levels, levels `0 ..= n_levels - 1`. DEFAULT 9 (Itti 1998).
     pub n_levels: usize,
+    /// Size rule of one REDUCE step (spec §1.2, §6.9). DEFAULT `⌈n/2⌉` (OpenCV).
+    pub pyramid_size: PyramidSize,
     /// Centre levels `c`. DEFAULT `[2, 3, 4]`.
     pub centre_levels: Vec<usize>,
     /// Centre–surround deltas `δ` (surround `s = c + δ`). DEFAULT `[3, 4]`.
@@ -46,6 +48,17 @@ pub struct SaliencyParams {
     pub keep_feature_maps: bool,
     /// ROI extraction from S (spec §1.7).
     pub roi: RoiParams,
+}
+
+/// Size of a reduced axis of `n` samples (spec §1.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PyramidSize {
+    /// `⌈n/2⌉`, OpenCV `pyrDown`. DEFAULT.
+    Ceil,
+    /// `max(1, ⌊n/2⌋)`, iNVT (`rocktrack_pyramid::SizeRule::Floor`); same kernel and
+    /// reflect-101 borders (iNVT's border renormalisation is not reproduced).
+    Floor,
 }
 
 /// Where the colour planes are normalised by intensity; elsewhere `r = g = b = 0`.
@@ -238,6 +251,7 @@ impl Default for SaliencyParams {
     fn default() -> Self {
         Self {
             n_levels: 9,
+            pyramid_size: PyramidSize::Ceil,
             centre_levels: vec![2, 3, 4],
             deltas: vec![3, 4],
             map_level: 4,

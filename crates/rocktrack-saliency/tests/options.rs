@@ -7,7 +7,7 @@ use rocktrack_core::{Frame, Plane, RgbFrame};
 use rocktrack_io::{ReadOptions, read_frame};
 use rocktrack_saliency::{
     AcrossScaleInterpolation, ColourMask, NormTarget, Normalization, NormalizationOrder, Opponency,
-    OrientationFilter, Rescale, SaliencyDetector, SaliencyError, SaliencyParams,
+    OrientationFilter, PyramidSize, Rescale, SaliencyDetector, SaliencyError, SaliencyParams,
 };
 
 const FRAME: &str = concat!(
@@ -185,6 +185,11 @@ fn every_option_runs_finite_and_non_negative() {
             map_level: 0,
             ..base.clone()
         },
+        SaliencyParams {
+            pyramid_size: PyramidSize::Floor,
+            orientation: OrientationFilter::Greenspan { k: 2.6 },
+            ..base.clone()
+        },
         SaliencyParams::authors_port(),
     ];
     for p in variants {
@@ -254,6 +259,27 @@ fn output_does_not_depend_on_the_thread_count() {
     };
     let (one, three) = (run(1), run(3));
     assert_eq!(one, three);
+}
+
+#[test]
+fn pyramid_size_rule_is_selectable() {
+    let frame = Frame::Grey(Plane::from_shape_fn((100, 130), |(y, x)| {
+        ((x * y) % 97) as f32
+    }));
+    let dims = |rule| {
+        SaliencyDetector::new(SaliencyParams {
+            pyramid_size: rule,
+            ..SaliencyParams::default()
+        })
+        .expect("valid")
+        .saliency(&frame)
+        .level_dims
+    };
+    let ceil = dims(PyramidSize::Ceil);
+    let floor = dims(PyramidSize::Floor);
+    assert_eq!(ceil[5], (4, 5));
+    assert_eq!(floor[5], (3, 4));
+    assert_eq!((ceil[8], floor[8]), ((1, 1), (1, 1)));
 }
 
 #[test]
