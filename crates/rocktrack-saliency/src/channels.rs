@@ -243,9 +243,19 @@ mod tests {
         let b = Plane::from_shape_fn((h, w), |(y, x)| ((x * 13 + y * 3 + 40) % 256) as f32);
         let o = opponents(r.view(), g.view(), b.view(), ColourMask::Relative);
         let fused = level1_opponents(r.view(), g.view(), b.view(), ColourMask::Relative);
-        assert_eq!(fused[0], ops::pyr_down(o.intensity.view()));
-        assert_eq!(fused[1], ops::pyr_down(o.red_green.view()));
-        assert_eq!(fused[2], ops::pyr_down(o.blue_yellow.view()));
+        // Same REDUCE up to float rounding (the planes are not integer-valued).
+        for (f, level0) in fused
+            .iter()
+            .zip([&o.intensity, &o.red_green, &o.blue_yellow])
+        {
+            let reference = rocktrack_pyramid::pyr_down(level0.view());
+            let scale = reference.iter().fold(1.0f32, |m, v| m.max(v.abs()));
+            let d = f
+                .iter()
+                .zip(reference.iter())
+                .fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));
+            assert!(d <= 1e-6 * scale, "{d}");
+        }
         // The mask agrees with the public helper.
         let m = colour_mask(r.view(), g.view(), b.view(), ColourMask::Relative);
         let zero = m

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::channels;
 use crate::error::SaliencyError;
 use crate::normalize::{NormStats, normalize_in_place};
-use crate::ops::{self, GaborBank};
+use crate::ops;
 use crate::params::{
     AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, PyramidSize,
     Rescale, SaliencyParams,
@@ -155,7 +155,7 @@ pub(crate) struct Model {
 /// The orientation filters, built once per parameter set.
 #[derive(Debug, Clone)]
 enum Orient {
-    Gabor(GaborBank),
+    Gabor(Vec<rocktrack_pyramid::GaborPair>),
     Greenspan(rocktrack_pyramid::OrientationBank),
 }
 
@@ -170,12 +170,25 @@ impl Model {
                 period,
                 sigma,
                 size,
-            } => Orient::Gabor(GaborBank::new(
-                period,
-                sigma,
-                size,
-                &params.orientations_deg,
-            )),
+            } => {
+                let pairs = params
+                    .orientations_deg
+                    .iter()
+                    .map(|&theta_deg| {
+                        rocktrack_pyramid::GaborPair::new(&rocktrack_pyramid::GaborParams {
+                            period,
+                            sigma,
+                            theta_deg,
+                            size,
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| SaliencyError::Filter {
+                        what: "gabor pair",
+                        detail: e.to_string(),
+                    })?;
+                Orient::Gabor(pairs)
+            }
             OrientationFilter::Greenspan { k } => {
                 let bank = rocktrack_pyramid::OrientationBank::new(
                     &rocktrack_pyramid::OrientationFilter::Greenspan { k },
@@ -204,7 +217,13 @@ impl Model {
         top: usize,
     ) -> Vec<Vec<Plane>> {
         match &self.orient {
-            Orient::Gabor(bank) => rayon_map(levels, |&l| bank.energies(pyr_i.level(l))),
+            Orient::Gabor(pairs) => rayon_map(levels, |&l| {
+                rocktrack_pyramid::gabor_energies(
+                    pyr_i.level(l),
+                    pairs,
+                    rocktrack_pyramid::Border::Reflect101,
+                )
+            }),
             Orient::Greenspan(bank) => {
                 // The steerable filters start from the 9-tap pyramid of level 0.
                 let i0 = match frame {

@@ -24,25 +24,11 @@ pub(crate) fn reflect101(i: isize, n: usize) -> usize {
     }
 }
 
-/// One REDUCE step (OpenCV `pyrDown`): `[1 4 6 4 1]/16` in y then x, reflect-101, even
-/// samples kept, output `⌈h/2⌉ × ⌈w/2⌉`.
-pub(crate) fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
-    let (h, w) = src.dim();
-    let [out] = pyr_down_fused(h, w, |y, [dst]: [&mut [f32]; 1]| {
-        let row = src.row(y);
-        match row.as_slice() {
-            Some(r) => dst.copy_from_slice(r),
-            None => dst.iter_mut().zip(row.iter()).for_each(|(d, &v)| *d = v),
-        }
-    });
-    out
-}
-
-/// One REDUCE step with the size rule `rule`: [`pyr_down`] for `⌈n/2⌉`,
-/// `rocktrack_pyramid::reduce` with the same kernel for `⌊n/2⌋`.
+/// One REDUCE step with the size rule `rule`: `rocktrack_pyramid::pyr_down` (OpenCV
+/// `pyrDown`) for `⌈n/2⌉`, `rocktrack_pyramid::reduce` with the same kernel for `⌊n/2⌋`.
 pub(crate) fn reduce_step(src: ArrayView2<'_, f32>, rule: PyramidSize) -> Plane {
     match rule {
-        PyramidSize::Ceil => pyr_down(src),
+        PyramidSize::Ceil => rocktrack_pyramid::pyr_down(src),
         PyramidSize::Floor => rocktrack_pyramid::reduce(
             src,
             &rocktrack_pyramid::Kernel1d::binomial5(),
@@ -313,251 +299,6 @@ impl RowResizer {
     }
 }
 
-/// A bank of quadrature Gabor pairs (spec §1.3 realisation 2), one per orientation, applied
-/// separably.
-///
-/// The 2-D kernel `E(x, y)·cos(2πu/T + φ)`, `u = y cosθ − x sinθ`, is the real (φ = 0) or
-/// negated imaginary (φ = 90°) part of `g(y)e^{iαy cosθ} · g(x)e^{−iαx sinθ}` with `α = 2π/T`:
-/// a separable complex kernel. Zero-meaning the even kernel subtracts `μ·box(src)`; the odd
-/// kernel has zero mean exactly. Both are then divided by their L2 norms, so the responses
-/// equal a direct 2-D correlation with the normalised kernels up to float rounding, at a
-/// quarter to a third of the cost.
-#[derive(Debug, Clone)]
-pub(crate) struct GaborBank {
-    half: usize,
-    /// Real envelope `g(d)`, `d = −half ..= half` (the box filter shares its support).
-    orients: Vec<GaborOrient>,
-}
-
-#[derive(Debug, Clone)]
-struct GaborOrient {
-    /// Horizontal complex kernel `b(dx)`; `im` is `None` when it is real.
-    hx_re: Vec<f32>,
-    hx_im: Option<Vec<f32>>,
-    /// Vertical complex kernel `a(dy)`.
-    vy_re: Vec<f32>,
-    vy_im: Option<Vec<f32>>,
-    /// Mean of the un-normalised even kernel.
-    even_mean: f32,
-    /// 1 / L2 norm of the zero-mean even and odd kernels.
-    even_inv_norm: f32,
-    odd_inv_norm: f32,
-}
-
-impl GaborBank {
-    /// Builds the bank; `size` is odd, `period` and `sigma` positive (checked by
-    /// [`crate::SaliencyParams::validate`]).
-    pub(crate) fn new(period: f32, sigma: f32, size: usize, thetas_deg: &[f32]) -> Self {
-        let half = size / 2;
-        let n = size;
-        let sigma = f64::from(sigma);
-        let alpha = 2.0 * std::f64::consts::PI / f64::from(period);
-        let g: Vec<f64> = (0..n)
-            .map(|k| {
-                let d = k as f64 - half as f64;
-                (-(d * d) / (2.0 * sigma * sigma)).exp()
-            })
-            .collect();
-        let orients = thetas_deg
-            .iter()
-            .map(|&theta| {
-                let t = f64::from(theta).to_radians();
-                let (s, c) = t.sin_cos();
-                // Exact 2-D kernel statistics in f64, as the reference builds them.
-                let mut sum_e = 0.0;
-                let mut sum_o = 0.0;
-                let mut sq_e = 0.0;
-                let mut sq_o = 0.0;
-                for i in 0..n {
-                    for j in 0..n {
-                        let (y, x) = (i as f64 - half as f64, j as f64 - half as f64);
-                        let u = y * c - x * s;
-                        let env = g[i] * g[j];
-                        let e = env * (alpha * u).cos();
-                        let o = -env * (alpha * u).sin();
-                        sum_e += e;
-                        sum_o += o;
-                        sq_e += e * e;
-                        sq_o += o * o;
-                    }
-                }
-                let nn = (n * n) as f64;
-                let mean_e = sum_e / nn;
-                let mean_o = sum_o / nn;
-                let norm_e = (sq_e - nn * mean_e * mean_e).max(0.0).sqrt();
-                let norm_o = (sq_o - nn * mean_o * mean_o).max(0.0).sqrt();
-                let is_zero = |v: &[f64]| v.iter().all(|x| x.abs() < 1e-12);
-                let hx_re: Vec<f64> = (0..n)
-                    .map(|j| g[j] * (-alpha * (j as f64 - half as f64) * s).cos())
-                    .collect();
-                let hx_im: Vec<f64> = (0..n)
-                    .map(|j| g[j] * (-alpha * (j as f64 - half as f64) * s).sin())
-                    .collect();
-                let vy_re: Vec<f64> = (0..n)
-                    .map(|i| g[i] * (alpha * (i as f64 - half as f64) * c).cos())
-                    .collect();
-                let vy_im: Vec<f64> = (0..n)
-                    .map(|i| g[i] * (alpha * (i as f64 - half as f64) * c).sin())
-                    .collect();
-                let to32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
-                GaborOrient {
-                    hx_im: (!is_zero(&hx_im)).then(|| to32(&hx_im)),
-                    hx_re: to32(&hx_re),
-                    vy_im: (!is_zero(&vy_im)).then(|| to32(&vy_im)),
-                    vy_re: to32(&vy_re),
-                    even_mean: mean_e as f32,
-                    even_inv_norm: if norm_e > 0.0 {
-                        (1.0 / norm_e) as f32
-                    } else {
-                        0.0
-                    },
-                    odd_inv_norm: if norm_o > 0.0 {
-                        (1.0 / norm_o) as f32
-                    } else {
-                        0.0
-                    },
-                }
-            })
-            .collect();
-        Self { half, orients }
-    }
-
-    /// Orientation energy `|even| + |odd|` of `src` for every orientation of the bank,
-    /// reflect-101 borders.
-    pub(crate) fn energies(&self, src: ArrayView2<'_, f32>) -> Vec<Plane> {
-        let (h, w) = src.dim();
-        let r = self.half;
-        let n = 2 * r + 1;
-        let (ph, pw) = (h + 2 * r, w + 2 * r);
-        // Reflect-101 padded copy, row-major.
-        let mut pad = vec![0.0f32; ph * pw];
-        for py in 0..ph {
-            let sy = reflect101(py as isize - r as isize, h);
-            let srow = src.row(sy);
-            for px in 0..pw {
-                pad[py * pw + px] = srow[reflect101(px as isize - r as isize, w)];
-            }
-        }
-        // 9×9 (n×n) box sums for the even kernel's mean term: horizontal then vertical.
-        let mut box_h = vec![0.0f32; ph * w];
-        for py in 0..ph {
-            let prow = &pad[py * pw..(py + 1) * pw];
-            let brow = &mut box_h[py * w..(py + 1) * w];
-            for k in 0..n {
-                let seg = &prow[k..k + w];
-                for (b, &v) in brow.iter_mut().zip(seg) {
-                    *b += v;
-                }
-            }
-        }
-        let mut boxs = vec![0.0f32; h * w];
-        for y in 0..h {
-            let orow = &mut boxs[y * w..(y + 1) * w];
-            for k in 0..n {
-                let seg = &box_h[(y + k) * w..(y + k + 1) * w];
-                for (o, &v) in orow.iter_mut().zip(seg) {
-                    *o += v;
-                }
-            }
-        }
-        let mut hre = vec![0.0f32; ph * w];
-        let mut him = vec![0.0f32; ph * w];
-        let mut zre = vec![0.0f32; w];
-        let mut zim = vec![0.0f32; w];
-        let mut out = Vec::with_capacity(self.orients.len());
-        for (idx, o) in self.orients.iter().enumerate() {
-            // Orientations with the same horizontal kernel (θ and 180° − θ share sin θ) reuse
-            // the horizontal pass of the previous one.
-            let shared = idx > 0 && {
-                let p = &self.orients[idx - 1];
-                p.hx_re == o.hx_re && p.hx_im == o.hx_im
-            };
-            if !shared {
-                horizontal(o, &pad, pw, w, &mut hre, &mut him);
-            }
-            let mut plane = Array2::<f32>::zeros((h, w));
-            for y in 0..h {
-                zre.iter_mut().for_each(|v| *v = 0.0);
-                zim.iter_mut().for_each(|v| *v = 0.0);
-                for k in 0..n {
-                    let hr = &hre[(y + k) * w..(y + k + 1) * w];
-                    let hi = &him[(y + k) * w..(y + k + 1) * w];
-                    let ar = o.vy_re[k];
-                    // One fused pass per tap; the imaginary parts that are identically zero
-                    // (θ = 0 has a real horizontal kernel, θ = 90° a real vertical one) are
-                    // skipped.
-                    match (o.hx_im.is_some(), &o.vy_im) {
-                        (true, Some(vy_im)) => {
-                            let ai = vy_im[k];
-                            let it = zre.iter_mut().zip(zim.iter_mut()).zip(hr).zip(hi);
-                            for (((zr, zi), &r), &i) in it {
-                                *zr += ar * r - ai * i;
-                                *zi += ar * i + ai * r;
-                            }
-                        }
-                        (true, None) => {
-                            let it = zre.iter_mut().zip(zim.iter_mut()).zip(hr).zip(hi);
-                            for (((zr, zi), &r), &i) in it {
-                                *zr += ar * r;
-                                *zi += ar * i;
-                            }
-                        }
-                        (false, Some(vy_im)) => {
-                            let ai = vy_im[k];
-                            let it = zre.iter_mut().zip(zim.iter_mut()).zip(hr);
-                            for ((zr, zi), &r) in it {
-                                *zr += ar * r;
-                                *zi += ai * r;
-                            }
-                        }
-                        (false, None) => {
-                            for (zr, &r) in zre.iter_mut().zip(hr) {
-                                *zr += ar * r;
-                            }
-                        }
-                    }
-                }
-                let brow = &boxs[y * w..(y + 1) * w];
-                let mut orow = plane.row_mut(y);
-                // Invariant: rows of a freshly allocated plane are contiguous.
-                let orow = orow.as_slice_mut().expect("contiguous row");
-                let it = orow.iter_mut().zip(&zre).zip(&zim).zip(brow);
-                for (((out, &zr), &zi), &bx) in it {
-                    let even = (zr - o.even_mean * bx) * o.even_inv_norm;
-                    let odd = zi * o.odd_inv_norm;
-                    *out = even.abs() + odd.abs();
-                }
-            }
-            out.push(plane);
-        }
-        out
-    }
-}
-
-/// Horizontal complex pass of `o` over every padded row (`pw` wide) into `hre`, `him`
-/// (`w` wide).
-fn horizontal(o: &GaborOrient, pad: &[f32], pw: usize, w: usize, hre: &mut [f32], him: &mut [f32]) {
-    hre.iter_mut().for_each(|v| *v = 0.0);
-    him.iter_mut().for_each(|v| *v = 0.0);
-    for (prow, (rrow, irow)) in pad
-        .chunks_exact(pw)
-        .zip(hre.chunks_exact_mut(w).zip(him.chunks_exact_mut(w)))
-    {
-        for (k, &kr) in o.hx_re.iter().enumerate() {
-            for (a, &v) in rrow.iter_mut().zip(&prow[k..k + w]) {
-                *a += kr * v;
-            }
-        }
-        if let Some(hx_im) = &o.hx_im {
-            for (k, &ki) in hx_im.iter().enumerate() {
-                for (a, &v) in irow.iter_mut().zip(&prow[k..k + w]) {
-                    *a += ki * v;
-                }
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -583,11 +324,16 @@ mod tests {
     }
 
     #[test]
-    fn pyr_down_matches_rocktrack_pyramid() {
+    fn fused_reduce_matches_rocktrack_pyramid() {
         for (h, w) in [(1, 1), (1, 5), (2, 3), (7, 4), (13, 22), (48, 64)] {
             let s = sample(h, w);
-            let d = max_abs_diff(&pyr_down(s.view()), &pyr::pyr_down(s.view()));
-            assert!(d <= 1e-4, "{h}x{w}: {d}");
+            let [ours] = pyr_down_fused(h, w, |y, [dst]: [&mut [f32]; 1]| {
+                dst.iter_mut()
+                    .zip(s.row(y).iter())
+                    .for_each(|(d, &v)| *d = v);
+            });
+            // Integer inputs: both are exact.
+            assert_eq!(ours, pyr::pyr_down(s.view()), "{h}x{w}");
         }
     }
 
@@ -609,30 +355,6 @@ mod tests {
                 let b = pyr::resize(s.view(), (oh, ow), theirs);
                 let d = max_abs_diff(&a, &b);
                 assert!(d <= 1e-3, "{h}x{w} -> {oh}x{ow} {ours:?}: {d}");
-            }
-        }
-    }
-
-    #[test]
-    fn separable_gabor_bank_matches_direct_filters() {
-        let thetas = [0.0f32, 45.0, 90.0, 135.0, 30.0];
-        let bank = GaborBank::new(7.0, 7.0 / 3.0, 9, &thetas);
-        let pairs: Vec<pyr::GaborPair> = thetas
-            .iter()
-            .map(|&t| pyr::GaborPair::new(&pyr::GaborParams::with_theta(t)).expect("valid"))
-            .collect();
-        for (h, w) in [(1, 1), (2, 3), (4, 5), (15, 20), (40, 31)] {
-            let s = sample(h, w);
-            let ours = bank.energies(s.view());
-            let theirs = pyr::gabor_energies(s.view(), &pairs, pyr::Border::Reflect101);
-            for (k, (a, b)) in ours.iter().zip(&theirs).enumerate() {
-                // 2e-6 · L1 norm (≤ 9 for these kernels) · max |src| per kernel, two kernels.
-                let d = max_abs_diff(a, b);
-                assert!(
-                    d <= 2.0 * 2e-6 * 9.0 * 255.0,
-                    "{h}x{w} theta {}: {d}",
-                    thetas[k]
-                );
             }
         }
     }
