@@ -1,6 +1,6 @@
 //! Render time of one frame of each preset (full size), and of scene generation.
 //!
-//! `cargo bench -p rocktrack-synth -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench -p rocktrack-synth --bench render -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rocktrack_synth::{Preset, Scene};

@@ -12,6 +12,12 @@
 //! human annotator) accepts it. Rendering is parallel over frames and rows and gives the same
 //! bytes on any thread count.
 //!
+//! The paper only describes its data (§5, Fig. 7; annotation in §5.4) and the algorithm
+//! spec has no section on data generation, so the models here are rocktrack's own: Golombek
+//! & Rapp (1997) rock sizes, bowl-and-rim craters, Lambert and Lommel–Seeliger reflectance,
+//! a shot/read-noise sensor. Preset box counts are calibrated to the paper's Tables 1–2
+//! (about 4.5, 2.5 and 3.3 annotated rocks per frame).
+//!
 //! It deliberately does no file IO (writing MOTChallenge folders is `rocktrack-io`'s job and
 //! composing the two is the pipeline's) and implements no detection or tracking.
 //!
