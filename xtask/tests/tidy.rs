@@ -232,6 +232,44 @@ fn segment_match(pattern: &str, text: &str) -> bool {
     }
 }
 
+/// `a/{b,c}.txt` → `a/b.txt`, `a/c.txt` (one level of braces).
+fn expand_braces(pattern: &str) -> Vec<String> {
+    match (pattern.find('{'), pattern.find('}')) {
+        (Some(open), Some(close)) if open < close => pattern[open + 1..close]
+            .split(',')
+            .map(|alt| format!("{}{alt}{}", &pattern[..open], &pattern[close + 1..]))
+            .collect(),
+        _ => vec![pattern.to_string()],
+    }
+}
+
+/// `cases/<case>/gt.txt` → `cases/*/gt.txt`.
+fn placeholders_to_globs(pattern: &str) -> String {
+    let mut out = String::new();
+    let mut rest = pattern;
+    while let Some(open) = rest.find('<') {
+        match rest[open..].find('>') {
+            Some(len) => {
+                out.push_str(&rest[..open]);
+                out.push('*');
+                rest = &rest[open + len + 1..];
+            }
+            None => break,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+#[test]
+fn pattern_expansion() {
+    assert_eq!(expand_braces("t/{gt,test}.txt"), ["t/gt.txt", "t/test.txt"]);
+    assert_eq!(
+        placeholders_to_globs("cases/<case>/gt.txt"),
+        "cases/*/gt.txt"
+    );
+}
+
 #[test]
 fn glob_matching_rules() {
     assert!(glob_match("a/*.json", "a/x.json"));
@@ -245,8 +283,16 @@ fn glob_matching_rules() {
 fn every_fixture_is_listed_in_fixtures_readme() {
     let dir = root().join("fixtures");
     let readme = read(&dir.join("README.md"));
-    // Listed names are written in backticks: exact paths, `*` globs or `dir/` prefixes.
-    let listed: Vec<&str> = readme.split('`').skip(1).step_by(2).collect();
+    // Listed names are written in backticks: exact paths, `*` globs, `<name>` placeholders,
+    // `{a,b}` alternatives or `dir/` prefixes; a name without a `/` continues the previous
+    // cell's folder and matches the file name.
+    let listed: Vec<String> = readme
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .flat_map(expand_braces)
+        .map(|p| placeholders_to_globs(&p))
+        .collect();
     for file in walk(&dir) {
         let rel = file
             .strip_prefix(&dir)
@@ -256,8 +302,11 @@ fn every_fixture_is_listed_in_fixtures_readme() {
         if rel == "README.md" {
             continue;
         }
+        let name = rel.rsplit('/').next().unwrap_or(&rel);
         assert!(
-            listed.iter().any(|p| *p == rel || glob_match(p, &rel)),
+            listed.iter().any(|p| *p == rel
+                || glob_match(p, &rel)
+                || (!p.contains('/') && glob_match(p, name))),
             "fixtures/{rel} is not listed in fixtures/README.md (with its source and license)"
         );
     }
