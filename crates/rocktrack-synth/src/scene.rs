@@ -736,6 +736,8 @@ pub(crate) struct Terrain {
     pub(crate) ntx: usize,
     /// Max height over each tile and its 8 neighbours.
     pub(crate) tile_max: Vec<f32>,
+    /// Bound on the surface slope over each tile and its 8 neighbours.
+    pub(crate) tile_slope: Vec<f32>,
     pub(crate) mean: f64,
     /// Largest gradient magnitude: rays descending more steeply cross the surface once.
     pub(crate) max_slope: f64,
@@ -833,6 +835,33 @@ impl Terrain {
                 tile_max[ty * ntx + tx] = m;
             }
         }
+        // Per-tile bound on the bilinear surface's slope (forward differences), maximised over
+        // the 3 × 3 tile neighbourhood like `tile_max`.
+        let mut own_slope = vec![0f32; ntx * nty];
+        for iy in 0..ny - 1 {
+            for ix in 0..nx - 1 {
+                let k = (iy / tile) * ntx + ix / tile;
+                let sx = (h[idx(ix + 1, iy)] - h[idx(ix, iy)])
+                    .abs()
+                    .max((h[idx(ix + 1, iy + 1)] - h[idx(ix, iy + 1)]).abs());
+                let sy = (h[idx(ix, iy + 1)] - h[idx(ix, iy)])
+                    .abs()
+                    .max((h[idx(ix + 1, iy + 1)] - h[idx(ix + 1, iy)]).abs());
+                own_slope[k] = own_slope[k].max(sx.hypot(sy) / cell as f32);
+            }
+        }
+        let mut tile_slope = vec![0f32; ntx * nty];
+        for ty in 0..nty {
+            for tx in 0..ntx {
+                let mut m = 0f32;
+                for dy in ty.saturating_sub(1)..=(ty + 1).min(nty - 1) {
+                    for dx in tx.saturating_sub(1)..=(tx + 1).min(ntx - 1) {
+                        m = m.max(own_slope[dy * ntx + dx]);
+                    }
+                }
+                tile_slope[ty * ntx + tx] = 1.2 * m;
+            }
+        }
         let max_slope = gx
             .iter()
             .zip(&gy)
@@ -853,6 +882,7 @@ impl Terrain {
             tile,
             ntx,
             tile_max,
+            tile_slope,
             mean,
             max_slope,
         }
@@ -945,10 +975,11 @@ impl Terrain {
 
     /// Max height within one tile width of `(x, y)`.
     #[inline]
-    fn local_max(&self, x: f64, y: f64) -> f64 {
+    fn local_max(&self, x: f64, y: f64) -> (f64, f64) {
         let fx = ((x - self.x0) / self.cell).clamp(0.0, (self.nx - 1) as f64) as usize;
         let fy = ((y - self.y0) / self.cell).clamp(0.0, (self.ny - 1) as f64) as usize;
-        self.tile_max[(fy / self.tile) * self.ntx + fx / self.tile] as f64
+        let k = (fy / self.tile) * self.ntx + fx / self.tile;
+        (self.tile_max[k] as f64, self.tile_slope[k] as f64)
     }
 
     /// First intersection of the ray `o + t d` (unit `d`) with the heightfield for
@@ -994,13 +1025,36 @@ impl Terrain {
             let (x, y, z) = (o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t);
             // Steps of about 1.5 pixel footprints; thinner occluders may be missed.
             let fine = (self.cell / dxy).max(1.5 * t * pixel_angle);
-            let gap = z - self.local_max(x, y);
+            let (local_max, local_slope) = self.local_max(x, y);
+            let gap = z - local_max;
             if gap > 0.0 {
                 let skip = (gap / dz).min(reach);
                 if skip > fine {
                     t += skip;
                     f_prev = f(t.min(t_exit));
                     continue;
+                }
+            }
+            // Within one tile of here the ray is steeper than the surface, so f is monotone
+            // and has at most one root in [t, t + reach]: find it by fixed-point iteration,
+            // falling back to marching if the iterate leaves the neighbourhood.
+            if local_slope * dxy / dz < 0.5 {
+                let limit = (t + reach).min(t_exit);
+                let mut tk = t;
+                let mut found = None;
+                for _ in 0..10 {
+                    let tn = (o[2] - self.height(o[0] + d[0] * tk, o[1] + d[1] * tk)) / dz;
+                    if tn > limit {
+                        break;
+                    }
+                    if (tn - tk).abs() < 1e-5 * tn.max(1e-3) {
+                        found = Some(tn);
+                        break;
+                    }
+                    tk = tn;
+                }
+                if let Some(th) = found {
+                    return (th < t_max).then_some(th);
                 }
             }
             let t_new = (t + fine).min(t_exit);
