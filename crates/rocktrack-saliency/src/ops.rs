@@ -297,6 +297,37 @@ impl RowResizer {
         }
         debug_assert_eq!(self.xm.idx0.len(), w);
     }
+
+    /// Minimum and maximum of output row `y` without storing it (NaN samples skipped).
+    pub(crate) fn row_extrema(&self, y: usize) -> (f32, f32) {
+        let w = self.w;
+        let (i0, i1) = (self.ym.idx0[y], self.ym.idx1[y]);
+        let (r0, r1) = (
+            &self.rows[i0 * w..(i0 + 1) * w],
+            &self.rows[i1 * w..(i1 + 1) * w],
+        );
+        let fy = self.ym.frac[y];
+        let mut lo = [f32::INFINITY; 8];
+        let mut hi = [f32::NEG_INFINITY; 8];
+        let (c0, c1) = (r0.chunks_exact(8), r1.chunks_exact(8));
+        let (t0, t1) = (c0.remainder(), c1.remainder());
+        for (a, b) in c0.zip(c1) {
+            for k in 0..8 {
+                let v = a[k] + (b[k] - a[k]) * fy;
+                lo[k] = lo[k].min(v);
+                hi[k] = hi[k].max(v);
+            }
+        }
+        for (&a, &b) in t0.iter().zip(t1) {
+            let v = a + (b - a) * fy;
+            lo[0] = lo[0].min(v);
+            hi[0] = hi[0].max(v);
+        }
+        (
+            lo.iter().fold(f32::INFINITY, |m, &v| m.min(v)),
+            hi.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v)),
+        )
+    }
 }
 
 #[cfg(test)]

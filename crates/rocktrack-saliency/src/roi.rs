@@ -144,8 +144,7 @@ fn quantize_streamed(
     let mut row = vec![0.0f32; w];
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     for y in 0..h {
-        rs.row(y, &mut row);
-        let (l, u) = crate::normalize::min_max(ndarray::aview1(&row).insert_axis(ndarray::Axis(0)));
+        let (l, u) = rs.row_extrema(y);
         lo = lo.min(l);
         hi = hi.max(u);
     }
@@ -158,29 +157,26 @@ fn quantize_streamed(
     const MAGIC: f32 = 12_582_912.0;
     let k = (255.0 / (f64::from(hi) - f64::from(lo))) as f32;
     let mut sub = [[0u64; 256]; 4];
-    for (y, mut out) in u8_map.rows_mut().into_iter().enumerate() {
+    // Invariant: a freshly allocated array is contiguous.
+    let data = u8_map.as_slice_mut().expect("contiguous");
+    for (y, out) in data.chunks_exact_mut(w).enumerate() {
         rs.row(y, &mut row);
         for (o, &v) in out.iter_mut().zip(&row) {
             let q = ((v - lo) * k).clamp(0.0, 255.0);
-            *o = ((q + MAGIC) - MAGIC) as u8;
+            // q + 1.5·2^23 holds round-half-even(q) in its low mantissa bits.
+            *o = ((q + MAGIC).to_bits() & 0xff) as u8;
         }
         // Four interleaved sub-histograms break the store-to-load chains on runs of equal
         // levels; summed in a fixed order, so the counts are exact.
-        if let Some(o) = out.as_slice() {
-            let mut chunks = o.chunks_exact(4);
-            for c in &mut chunks {
-                sub[0][c[0] as usize] += 1;
-                sub[1][c[1] as usize] += 1;
-                sub[2][c[2] as usize] += 1;
-                sub[3][c[3] as usize] += 1;
-            }
-            for &q in chunks.remainder() {
-                counts[q as usize] += 1;
-            }
-        } else {
-            for &q in out.iter() {
-                counts[q as usize] += 1;
-            }
+        let mut chunks = out.chunks_exact(4);
+        for c in &mut chunks {
+            sub[0][c[0] as usize] += 1;
+            sub[1][c[1] as usize] += 1;
+            sub[2][c[2] as usize] += 1;
+            sub[3][c[3] as usize] += 1;
+        }
+        for &q in chunks.remainder() {
+            counts[q as usize] += 1;
         }
     }
     for (i, c) in counts.iter_mut().enumerate() {
