@@ -2,18 +2,22 @@
 //!
 //! `cargo run --release -p rocktrack-synth --example synth_preview -- [OUT_DIR] [SEED] [PRESET...]`
 //!
-//! Writes `OUT_DIR/<preset>.jpg` (default `docs/synth`) and, with `--frames`, every 10th
-//! frame as `OUT_DIR/<preset>_NNNNNN.png`.
+//! Writes `OUT_DIR/<preset>.jpg` (default `docs/synth`); with `--frames`, also the sheet as
+//! PNG and every 10th rendered frame as `OUT_DIR/<preset>_NNNNNN.png`; with `--mot`, the
+//! whole sequence as a MOTChallenge folder `OUT_DIR/<preset>/` (`img1/`, `gt/gt.txt`,
+//! `seqinfo.ini`) with the generating parameters in `params.toml` beside it.
+//! `--every=N` renders only every N-th frame (for quick looks).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rocktrack_io::{BitDepth, write_frame};
+use rocktrack_io::{BitDepth, SeqInfo, write_atomic, write_frame, write_mot_sequence};
 use rocktrack_synth::{Preset, Scene, contact_sheet};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let frames = args.iter().any(|a| a == "--frames");
+    let mot = args.iter().any(|a| a == "--mot");
     let every: usize = args
         .iter()
         .find_map(|a| a.strip_prefix("--every="))
@@ -98,6 +102,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &sheet,
                 BitDepth::Eight,
             )?;
+        }
+        if mot {
+            let dir = out.join(preset.name());
+            let info = SeqInfo::new(&seq.name, seq.fps, seq.frames.len(), seq.dim());
+            write_mot_sequence(&dir, &info, &seq.frames, &seq.labels)?;
+            write_atomic(&dir.join("params.toml"), seq.params_toml.as_bytes())?;
         }
         if frames {
             for (i, f) in seq.frames.iter().enumerate().step_by(10) {

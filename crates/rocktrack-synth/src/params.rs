@@ -481,6 +481,28 @@ impl SceneParams {
         Self::from_toml_str(&text, "overrides")
     }
 
+    /// Parses the `params_toml` written beside a generated sequence (a `seed = N` line plus
+    /// the full parameter set, see [`crate::SyntheticSequence::params_toml`]) back into the
+    /// parameters and seed that reproduce it.
+    ///
+    /// # Errors
+    /// [`SynthError::Toml`] when the text is not TOML or has no integer `seed`; otherwise as
+    /// [`SceneParams::from_toml_str`].
+    pub fn from_sequence_toml(text: &str) -> Result<(Self, u64), SynthError> {
+        let toml_err = |message: String| SynthError::Toml {
+            source_name: "params.toml".to_owned(),
+            message,
+        };
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| toml_err(e.to_string().trim().replace('\n', " ")))?;
+        let seed = match table.remove("seed") {
+            Some(toml::Value::Integer(s)) => s as u64,
+            _ => return Err(toml_err("missing integer key `seed`".to_owned())),
+        };
+        let rest = toml::to_string(&table).map_err(|e| toml_err(e.to_string()))?;
+        Ok((Self::from_toml_str(&rest, "params.toml")?, seed))
+    }
+
     /// The full parameter set as TOML (what is written beside a generated sequence).
     pub fn to_toml_string(&self) -> String {
         // Invariant: every field is a plain number, string, array or table, which TOML

@@ -63,7 +63,10 @@ pub struct SyntheticSequence {
     pub labels: Vec<FrameLabels>,
     /// Richer per-rock visibility per frame.
     pub visibility: Vec<Vec<RockVisibility>>,
-    /// The full generating parameter set (TOML), to be written beside the sequence.
+    /// The full generating parameter set (TOML), to be written beside the sequence. For a
+    /// scene it is `seed = N` followed by [`crate::SceneParams::to_toml_string`] (read it
+    /// back with [`crate::SceneParams::from_sequence_toml`]); for a pan, the
+    /// [`crate::PanParams`].
     pub params_toml: String,
 }
 

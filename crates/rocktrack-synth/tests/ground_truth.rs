@@ -87,6 +87,9 @@ fn same_seed_gives_identical_frames_on_one_and_two_threads() {
             .iter()
             .all(|v| v.fract() == 0.0 && (0.0..=255.0).contains(v))
     );
+    // The parameters written beside the sequence reproduce it.
+    let (back, seed) = SceneParams::from_sequence_toml(&one.params_toml).unwrap();
+    assert_eq!((back, seed), (params.clone(), 5));
     let other = render(2, 6);
     assert_ne!(other.frames[0], one.frames[0]);
 }
