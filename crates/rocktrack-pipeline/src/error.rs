@@ -52,10 +52,10 @@ impl PipelineError {
             .next()
             .unwrap_or("invalid TOML")
             .to_string();
-        if let Some(key) = err.span().and_then(|span| key_at(text, span.start)) {
-            if !message.contains(&key) {
-                message = format!("key `{key}`: {message}");
-            }
+        if let Some(key) = err.span().and_then(|span| key_at(text, span.start))
+            && !message.contains(&key)
+        {
+            message = format!("key `{key}`: {message}");
         }
         PipelineError::Config {
             path: path.to_path_buf(),

@@ -179,7 +179,7 @@ impl Pipeline {
                     .map_err(|e| PipelineError::invalid(source, format!("saliency: {e}")))?,
             )),
             DetectorKind::Shape => Detector::Shape(Box::new(
-                ShapeDetector::new(config.shape.clone())
+                ShapeDetector::new(config.shape)
                     .map_err(|e| PipelineError::invalid(source, format!("shape: {e}")))?,
             )),
         };

@@ -4,8 +4,11 @@ use std::fmt::Write as _;
 
 use crate::experiment::{Experiment, ExperimentResult, Scores};
 
+/// Reads one column's value from a row's scores.
+type Column = (&'static str, fn(&Scores) -> Option<f64>);
+
 /// Columns of the paper's tables, then the modern metrics.
-const COLUMNS: [(&str, fn(&Scores) -> Option<f64>); 11] = [
+const COLUMNS: [Column; 11] = [
     ("N-MODA", |s| s.n_moda),
     ("MOTA", |s| s.mota),
     ("Avg Tp/Img", |s| s.avg_tp),
