@@ -11,7 +11,11 @@ use std::ops::Range;
 use ndarray::ArrayView2;
 use rocktrack_core::Plane;
 
-use crate::convolve::{as_slice, contiguous, for_each_row_scratch, with_window_rows};
+use rayon::prelude::*;
+
+use crate::convolve::{
+    PAR_MIN_SAMPLES, as_slice, contiguous, for_each_row_scratch, plane_from_vec, with_window_rows,
+};
 use crate::lanes::Taps;
 use crate::{Border, Kernel1d};
 
@@ -64,44 +68,114 @@ pub fn pyr_down_into(src: ArrayView2<'_, f32>, dst: &mut Plane) {
     }
     let src = contiguous(src);
     let s = as_slice(&src);
+    for_each_row_scratch(out, dw, w + w % 2, |yo, drow, buf| {
+        pyr_down_row(s, (h, w), yo, drow, buf);
+    });
+}
+
+/// [`pyr_down`] of `src` as a new plane, and a copy of `src` if `copy` (level 0 of
+/// [`Pyramid::gaussian`]): each source row pair is copied while it is hot from the y pass, so
+/// the input is streamed once. On one thread both outputs are appended row by row, so no
+/// large buffer is zero-filled only to be overwritten.
+fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) {
+    let (h, w) = src.dim();
+    let (dh, dw) = (SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w));
+    if dh == 0 || dw == 0 {
+        return (copy.then(|| src.to_owned()), Plane::zeros((dh, dw)));
+    }
+    let src = contiguous(src);
+    let s = as_slice(&src);
+    let scratch = w + w % 2;
+    let pair = |yo: usize| &s[2 * yo * w..(2 * yo + 2).min(h) * w];
+    let (level0, out) = if dh * dw >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1 {
+        let mut out = vec![0.0f32; dh * dw];
+        let mut level0 = if copy {
+            vec![0.0f32; h * w]
+        } else {
+            Vec::new()
+        };
+        let job = |buf: &mut Vec<f32>, yo: usize, drow: &mut [f32], crow: Option<&mut [f32]>| {
+            if let Some(crow) = crow {
+                crow.copy_from_slice(pair(yo));
+            }
+            pyr_down_row(s, (h, w), yo, drow, buf);
+        };
+        if copy {
+            out.par_chunks_mut(dw)
+                .zip(level0.par_chunks_mut(2 * w))
+                .enumerate()
+                .for_each_init(
+                    || vec![0.0f32; scratch],
+                    |buf, (yo, (drow, crow))| job(buf, yo, drow, Some(crow)),
+                );
+        } else {
+            out.par_chunks_mut(dw).enumerate().for_each_init(
+                || vec![0.0f32; scratch],
+                |buf, (yo, drow)| job(buf, yo, drow, None),
+            );
+        }
+        (copy.then_some(level0), out)
+    } else {
+        let mut out = Vec::with_capacity(dh * dw);
+        let mut level0 = Vec::with_capacity(if copy { h * w } else { 0 });
+        let mut buf = vec![0.0f32; scratch];
+        for yo in 0..dh {
+            if copy {
+                level0.extend_from_slice(pair(yo));
+            }
+            // Zero-filling one row (hot in L1) is cheaper than zero-filling the whole plane.
+            out.resize((yo + 1) * dw, 0.0);
+            pyr_down_row(s, (h, w), yo, &mut out[yo * dw..], &mut buf);
+        }
+        (copy.then_some(level0), out)
+    };
+    (
+        level0.map(|v| plane_from_vec(h, w, v)),
+        plane_from_vec(dh, dw, out),
+    )
+}
+
+/// Output row `yo` of [`pyr_down`] of the `(h, w)` row-major `s` into `drow` (`buf`: at least
+/// `w + w % 2` samples of scratch).
+#[inline]
+fn pyr_down_row(s: &[f32], (h, w): (usize, usize), yo: usize, drow: &mut [f32], buf: &mut [f32]) {
+    let dw = drow.len();
     // The interior of the x pass: kept columns whose five taps all lie inside the row.
     let inner = interior(dw, w, 2);
     // The y-filtered row, padded to an even length so it splits into (even, odd) pairs.
     let padded_w = w + w % 2;
-    for_each_row_scratch(out, dw, padded_w, |yo, drow, buf| {
-        let row = |t: isize| {
-            // Invariant: reflect-101 always maps into 0..h.
-            let sy = Border::Reflect101
-                .index(2 * yo as isize + t, h)
-                .expect("reflect-101 maps inside");
-            &s[sy * w..(sy + 1) * w]
-        };
-        let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
-        let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
-        for (b, ((((a0, a1), a2), a3), a4)) in buf[..w].iter_mut().zip(rows) {
-            *b = (a0 + a4) + 4.0 * (a1 + a3) + 6.0 * a2;
+    let row = |t: isize| {
+        // Invariant: reflect-101 always maps into 0..h.
+        let sy = Border::Reflect101
+            .index(2 * yo as isize + t, h)
+            .expect("reflect-101 maps inside");
+        &s[sy * w..(sy + 1) * w]
+    };
+    let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
+    let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
+    for (b, ((((a0, a1), a2), a3), a4)) in buf[..w].iter_mut().zip(rows) {
+        *b = (a0 + a4) + 4.0 * (a1 + a3) + 6.0 * a2;
+    }
+    let buf = &mut buf[..padded_w];
+    if padded_w > w {
+        buf[w] = 0.0; // never read: only the even half of the last pair is used
+    }
+    let b = &buf[..w];
+    let tap = |p: isize| Border::Reflect101.sample(b, p);
+    for xo in (0..inner.start).chain(inner.end..dw) {
+        let c = 2 * xo as isize;
+        drow[xo] = ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
+            * (1.0 / 256.0);
+    }
+    if !inner.is_empty() {
+        // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1.
+        let (pairs, _) = buf.as_chunks::<2>();
+        let p = &pairs[inner.start - 1..inner.end + 1];
+        let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
+        for (d, ((l, m), r)) in drow[inner.clone()].iter_mut().zip(triples) {
+            *d = ((l[0] + r[0]) + 4.0 * (l[1] + m[1]) + 6.0 * m[0]) * (1.0 / 256.0);
         }
-        let buf = &mut buf[..padded_w];
-        if padded_w > w {
-            buf[w] = 0.0; // never read: only the even half of the last pair is used
-        }
-        let b = &buf[..w];
-        let tap = |p: isize| Border::Reflect101.sample(b, p);
-        for xo in (0..inner.start).chain(inner.end..dw) {
-            let c = 2 * xo as isize;
-            drow[xo] = ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
-                * (1.0 / 256.0);
-        }
-        if !inner.is_empty() {
-            // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1.
-            let (pairs, _) = buf.as_chunks::<2>();
-            let p = &pairs[inner.start - 1..inner.end + 1];
-            let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
-            for (d, ((l, m), r)) in drow[inner.clone()].iter_mut().zip(triples) {
-                *d = ((l[0] + r[0]) + 4.0 * (l[1] + m[1]) + 6.0 * m[0]) * (1.0 / 256.0);
-            }
-        }
-    });
+    }
 }
 
 /// One general REDUCE step: correlate with `kernel` in y and x ([`Border::Reflect101`]), keep
@@ -282,7 +356,16 @@ impl Pyramid {
         step: Step,
     ) -> Self {
         assert!(n_levels >= 1, "a pyramid needs at least one level");
-        Self::build_owned(src.to_owned(), n_levels, kernel, rule, step)
+        if step != Step::PyrDown || n_levels == 1 {
+            return Self::build_owned(src.to_owned(), n_levels, kernel, rule, step);
+        }
+        // Level 0 is copied during the first REDUCE, which streams the input once.
+        let (level0, level1) = pyr_down_new(src, true);
+        let mut levels = Vec::with_capacity(n_levels);
+        // Invariant: `pyr_down_new(_, true)` always returns the copy.
+        levels.push(level0.expect("level 0 copy requested"));
+        levels.push(level1);
+        Self::extend(levels, n_levels, kernel, rule, step)
     }
 
     fn build_owned(
@@ -295,10 +378,26 @@ impl Pyramid {
         assert!(n_levels >= 1, "a pyramid needs at least one level");
         let mut levels = Vec::with_capacity(n_levels);
         levels.push(src);
-        for k in 1..n_levels {
-            let (h, w) = levels[k - 1].dim();
-            let mut next = Plane::zeros((rule.reduced(h), rule.reduced(w)));
-            step.run(levels[k - 1].view(), &kernel, rule, &mut next);
+        Self::extend(levels, n_levels, kernel, rule, step)
+    }
+
+    /// Appends REDUCE steps to `levels` (at least level 0) until it has `n_levels` levels.
+    fn extend(
+        mut levels: Vec<Plane>,
+        n_levels: usize,
+        kernel: Kernel1d,
+        rule: SizeRule,
+        step: Step,
+    ) -> Self {
+        for k in levels.len()..n_levels {
+            let next = if step == Step::PyrDown {
+                pyr_down_new(levels[k - 1].view(), false).1
+            } else {
+                let (h, w) = levels[k - 1].dim();
+                let mut next = Plane::zeros((rule.reduced(h), rule.reduced(w)));
+                step.run(levels[k - 1].view(), &kernel, rule, &mut next);
+                next
+            };
             levels.push(next);
         }
         Self {
