@@ -160,6 +160,53 @@ pub(crate) struct GaborPlan {
     products: Vec<(usize, Taps)>,
     /// Per pair, per phase: `(product index, weight)`, summed in this order.
     combos: Vec<[Vec<(usize, f32)>; 2]>,
+    /// The y passes in run order: one product, or a symmetric and an antisymmetric product
+    /// on the same x plane swept together (bit-identical to two separate passes).
+    passes: Vec<Pass>,
+}
+
+/// One y pass of [`GaborPlan`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    Single(usize),
+    /// `(symmetric product, antisymmetric product)`, both 9 taps on one x plane.
+    Pair(usize, usize),
+}
+
+/// Pairs the products that [`crate::lanes::dot_rows_sym_anti`] can sweep together.
+fn plan_passes(products: &[(usize, Taps)]) -> Vec<Pass> {
+    let nine = |t: &Taps| t.len() == 9;
+    let mut used = vec![false; products.len()];
+    let mut passes = Vec::with_capacity(products.len());
+    for (i, (xi, ti)) in products.iter().enumerate() {
+        if used[i] {
+            continue;
+        }
+        used[i] = true;
+        let partner = products.iter().enumerate().position(|(j, (xj, tj))| {
+            !used[j]
+                && xj == xi
+                && nine(ti)
+                && nine(tj)
+                && matches!(
+                    (ti, tj),
+                    (Taps::Symmetric { .. }, Taps::Antisymmetric { .. })
+                        | (Taps::Antisymmetric { .. }, Taps::Symmetric { .. })
+                )
+        });
+        passes.push(match partner {
+            Some(j) => {
+                used[j] = true;
+                if matches!(ti, Taps::Symmetric { .. }) {
+                    Pass::Pair(i, j)
+                } else {
+                    Pass::Pair(j, i)
+                }
+            }
+            None => Pass::Single(i),
+        });
+    }
+    passes
 }
 
 impl GaborPlan {
@@ -212,9 +259,12 @@ impl GaborPlan {
             });
             combos.push(combo);
         }
+        let products: Vec<(usize, Taps)> =
+            products.iter().map(|(xi, y)| (*xi, Taps::new(y))).collect();
         Self {
             x: x_taps.iter().map(|t| Taps::new(t)).collect(),
-            products: products.iter().map(|(xi, y)| (*xi, Taps::new(y))).collect(),
+            passes: plan_passes(&products),
+            products,
             combos,
         }
     }
@@ -253,24 +303,45 @@ impl GaborPlan {
         }
         let row_job = |y: usize, out_rows: &mut [&mut [f32]], scratch: &mut [f32]| {
             let (prods, tmp) = scratch.split_at_mut(n_products * pitch);
-            for ((xi, ytaps), prow) in self.products.iter().zip(prods.chunks_exact_mut(pitch)) {
+            for pass in &self.passes {
+                let (first, second) = match *pass {
+                    Pass::Single(i) => (i, None),
+                    Pass::Pair(i, j) => (i, Some(j)),
+                };
+                let xi = self.products[first].0;
                 with_window_rows(
-                    &x_planes[*xi],
+                    &x_planes[xi],
                     h,
                     pitch,
                     y,
-                    ytaps.len(),
-                    x_borders[*xi],
-                    &const_rows[*xi],
-                    |rows| ytaps.dot_rows(rows, prow),
+                    self.products[first].1.len(),
+                    x_borders[xi],
+                    &const_rows[xi],
+                    |rows| match second {
+                        None => self.products[first]
+                            .1
+                            .dot_rows(rows, &mut prods[first * pitch..(first + 1) * pitch]),
+                        Some(second) => {
+                            let (lo, hi) = prods.split_at_mut(first.max(second) * pitch);
+                            let (a, b) = (
+                                &mut lo[first.min(second) * pitch..][..pitch],
+                                &mut hi[..pitch],
+                            );
+                            let (ds, da) = if first < second { (a, b) } else { (b, a) };
+                            let (ts, ta) = (&self.products[first].1, &self.products[second].1);
+                            if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
+                                ts.dot_rows(rows, ds);
+                                ta.dot_rows(rows, da);
+                            }
+                        }
+                    },
                 );
             }
             for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
-                combine(prods, pitch, combo, tmp);
-                orow.copy_from_slice(&tmp[..w]);
+                combine(prods, pitch, combo, tmp, orow);
             }
         };
-        let scratch = (n_products + 1) * pitch;
+        let scratch = (n_products + 2) * pitch;
         if h * w * n_pairs >= PAR_MIN_SAMPLES {
             rows_by_y.par_iter_mut().enumerate().for_each_init(
                 || vec![0.0f32; scratch],
@@ -319,38 +390,29 @@ fn h_pass_pitched(
 }
 
 /// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` over the product rows `prods`
-/// (`w` samples each), each sum accumulated from 0 in list order, in blocks of [`LANES`].
-fn combine(prods: &[f32], w: usize, combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
-    let row = |j: usize| &prods[j * w..(j + 1) * w];
-    let sum = |list: &[(usize, f32)], x: usize| {
-        let mut acc = [0.0f32; LANES];
+/// (`pitch` samples each), each sum accumulated from 0 in list order; `tmp` holds two rows.
+/// Whole-row loops (contiguous, no per-sample indexing), so they vectorise.
+fn combine(
+    prods: &[f32],
+    pitch: usize,
+    combo: &[Vec<(usize, f32)>; 2],
+    tmp: &mut [f32],
+    out: &mut [f32],
+) {
+    let w = out.len();
+    let (even, rest) = tmp.split_at_mut(pitch);
+    let odd = &mut rest[..pitch];
+    for (acc, list) in [(&mut *even, &combo[0]), (&mut *odd, &combo[1])] {
+        let acc = &mut acc[..w];
+        acc.fill(0.0);
         for &(j, c) in list {
-            // Invariant: x + LANES <= w in the block loop below.
-            let p = <&[f32; LANES]>::try_from(&row(j)[x..x + LANES]).expect("block of LANES");
-            for l in 0..LANES {
-                acc[l] += c * p[l];
+            for (a, &p) in acc.iter_mut().zip(&prods[j * pitch..j * pitch + w]) {
+                *a += c * p;
             }
         }
-        acc
-    };
-    let mut blocks = out.chunks_exact_mut(LANES);
-    let mut x = 0;
-    for block in &mut blocks {
-        let (e, o) = (sum(&combo[0], x), sum(&combo[1], x));
-        for l in 0..LANES {
-            block[l] = e[l].abs() + o[l].abs();
-        }
-        x += LANES;
     }
-    for (i, d) in blocks.into_remainder().iter_mut().enumerate() {
-        let one = |list: &[(usize, f32)]| {
-            let mut acc = 0.0f32;
-            for &(j, c) in list {
-                acc += c * row(j)[x + i];
-            }
-            acc
-        };
-        *d = one(&combo[0]).abs() + one(&combo[1]).abs();
+    for ((o, &e), &d) in out.iter_mut().zip(&even[..w]).zip(&odd[..w]) {
+        *o = e.abs() + d.abs();
     }
 }
 

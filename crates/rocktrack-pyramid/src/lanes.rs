@@ -138,6 +138,16 @@ impl Taps {
     #[inline(always)]
     fn block<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]) {
         match self {
+            // The 5- and 9-tap kernels (binomials, Gabor factors) get fully unrolled loops.
+            Taps::Symmetric { centre, half } if half.len() == 2 => {
+                sym_block::<2>(*centre, half, acc, win);
+            }
+            Taps::Symmetric { centre, half } if half.len() == 4 => {
+                sym_block::<4>(*centre, half, acc, win);
+            }
+            Taps::Antisymmetric { half } if half.len() == 4 => {
+                antisym_block::<4>(half, acc, win);
+            }
             Taps::Symmetric { centre, half } => {
                 let n = 2 * half.len();
                 let c = win(half.len());
@@ -183,6 +193,118 @@ impl Taps {
     }
 }
 
+/// A symmetric and an antisymmetric kernel of `2R + 1` taps applied to the same rows in one
+/// sweep (each window loaded once): `dst_s` and `dst_a` get exactly the values of
+/// `sym.dot_rows(rows, dst_s)` and `anti.dot_rows(rows, dst_a)`. `None` when the pair is not
+/// of that shape (then the caller runs the two passes separately).
+pub(crate) fn dot_rows_sym_anti(
+    sym: &Taps,
+    anti: &Taps,
+    rows: &[&[f32]],
+    dst_s: &mut [f32],
+    dst_a: &mut [f32],
+) -> Option<()> {
+    match (sym, anti) {
+        (Taps::Symmetric { centre, half: hs }, Taps::Antisymmetric { half: ha })
+            if hs.len() == 4 && ha.len() == 4 && rows.len() == 9 =>
+        {
+            // Invariant: lengths checked by the guard.
+            let hs: &[f32; 4] = hs.as_slice().try_into().expect("4 half taps");
+            let ha: &[f32; 4] = ha.as_slice().try_into().expect("4 half taps");
+            let rows: &[&[f32]; 9] = rows.try_into().expect("9 rows");
+            dual_rows::<4, 9>(*centre, hs, ha, rows, dst_s, dst_a);
+            Some(())
+        }
+        _ => None,
+    }
+}
+
+/// The unrolled body of [`dot_rows_sym_anti`] (`N = 2R + 1`).
+fn dual_rows<const R: usize, const N: usize>(
+    centre: f32,
+    hs: &[f32; R],
+    ha: &[f32; R],
+    rows: &[&[f32]; N],
+    dst_s: &mut [f32],
+    dst_a: &mut [f32],
+) {
+    let m = dst_s.len().min(dst_a.len());
+    let rows: [&[f32]; N] = rows.map(|r| &r[..m]);
+    let full = m - m % LANES;
+    for x in (0..full).step_by(LANES) {
+        let win = |t: usize| -> &[f32; LANES] {
+            // Invariant: x + LANES <= m = every row's length.
+            (&rows[t][x..x + LANES]).try_into().expect("block of LANES")
+        };
+        let mut s_acc = [0.0f32; LANES];
+        let mut a_acc = [0.0f32; LANES];
+        let c = win(R);
+        for l in 0..LANES {
+            s_acc[l] = centre * c[l];
+        }
+        for t in 0..R {
+            let (a, b) = (win(t), win(2 * R - t));
+            for l in 0..LANES {
+                s_acc[l] += hs[t] * (a[l] + b[l]);
+                a_acc[l] += ha[t] * (a[l] - b[l]);
+            }
+        }
+        dst_s[x..x + LANES].copy_from_slice(&s_acc);
+        dst_a[x..x + LANES].copy_from_slice(&a_acc);
+    }
+    for x in full..m {
+        let mut s_acc = centre * rows[R][x];
+        let mut a_acc = 0.0f32;
+        for t in 0..R {
+            let (a, b) = (rows[t][x], rows[2 * R - t][x]);
+            s_acc += hs[t] * (a + b);
+            a_acc += ha[t] * (a - b);
+        }
+        dst_s[x] = s_acc;
+        dst_a[x] = a_acc;
+    }
+}
+
+/// [`Taps::block`] of a symmetric kernel with `2R + 1` taps (same formula, unrolled).
+#[inline(always)]
+fn sym_block<'a, const R: usize>(
+    centre: f32,
+    half: &[f32],
+    acc: &mut [f32; LANES],
+    win: impl Fn(usize) -> &'a [f32; LANES],
+) {
+    // Invariant: the caller matched `half.len() == R`.
+    let half: &[f32; R] = half.try_into().expect("R half taps");
+    let c = win(R);
+    for l in 0..LANES {
+        acc[l] = centre * c[l];
+    }
+    for (t, &k) in half.iter().enumerate() {
+        let (a, b) = (win(t), win(2 * R - t));
+        for l in 0..LANES {
+            acc[l] += k * (a[l] + b[l]);
+        }
+    }
+}
+
+/// [`Taps::block`] of an antisymmetric kernel with `2R + 1` taps (same formula, unrolled).
+#[inline(always)]
+fn antisym_block<'a, const R: usize>(
+    half: &[f32],
+    acc: &mut [f32; LANES],
+    win: impl Fn(usize) -> &'a [f32; LANES],
+) {
+    // Invariant: the caller matched `half.len() == R`.
+    let half: &[f32; R] = half.try_into().expect("R half taps");
+    *acc = [0.0; LANES];
+    for (t, &k) in half.iter().enumerate() {
+        let (a, b) = (win(t), win(2 * R - t));
+        for l in 0..LANES {
+            acc[l] += k * (a[l] - b[l]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,6 +335,7 @@ mod tests {
             vec![1.0, 1.0, 1.0, 1.0, 1.0],
             vec![0.3, -0.7, 0.0, 0.7, -0.3],
             vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
+            vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.4, 0.3, 0.2, 0.1],
             (0..11).map(|t| 0.1 + t as f32 * 0.013).collect(),
         ];
         for k in kernels {
@@ -227,6 +350,18 @@ mod tests {
             let mut via_rows = vec![0.0; m];
             taps.dot_rows(&rows, &mut via_rows);
             assert_eq!(via_rows, slow, "{k:?}");
+            if let Taps::Symmetric { half, .. } = &taps
+                && half.len() == 4
+            {
+                let anti = Taps::new(&[0.3, -0.7, 0.2, 0.9, 0.0, -0.9, -0.2, 0.7, -0.3]);
+                let mut want_a = vec![0.0; m];
+                anti.dot_rows(&rows, &mut want_a);
+                let (mut got_s, mut got_a) = (vec![0.0; m], vec![0.0; m]);
+                dot_rows_sym_anti(&taps, &anti, &rows, &mut got_s, &mut got_a)
+                    .expect("9-tap symmetric and antisymmetric pair");
+                assert_eq!(got_s, slow, "{k:?}");
+                assert_eq!(got_a, want_a, "{k:?}");
+            }
             // And the value is the correlation up to rounding.
             for (i, v) in slow.iter().enumerate() {
                 let exact: f64 = (0..n)
