@@ -138,6 +138,32 @@ where
     }
 }
 
+/// A new row-major `h × w` buffer whose row `y` is written by `f(y, row, scratch)` (as in
+/// [`for_each_row_scratch`]; `f` must write every sample of its row). On one thread, or for
+/// small outputs, rows are appended one by one, so the buffer is never zero-filled as a whole.
+pub(crate) fn collect_rows<F>(h: usize, w: usize, scratch_len: usize, f: F) -> Vec<f32>
+where
+    F: Fn(usize, &mut [f32], &mut [f32]) + Sync + Send,
+{
+    if w == 0 || h == 0 {
+        return vec![0.0; h * w];
+    }
+    if h * w >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1 {
+        let mut out = vec![0.0f32; h * w];
+        for_each_row_scratch(&mut out, w, scratch_len, f);
+        out
+    } else {
+        let mut out = Vec::with_capacity(h * w);
+        let mut buf = vec![0.0f32; scratch_len];
+        for y in 0..h {
+            // Zero-filling one row (hot in L1) is cheaper than zero-filling the whole buffer.
+            out.resize((y + 1) * w, 0.0);
+            f(y, &mut out[y * w..], &mut buf);
+        }
+        out
+    }
+}
+
 /// `dst += k · src` element-wise (equal lengths); the vectorised inner loop of every pass.
 #[inline]
 pub(crate) fn axpy(dst: &mut [f32], k: f32, src: &[f32]) {

@@ -23,8 +23,8 @@ use rayon::prelude::*;
 use rocktrack_core::Plane;
 
 use crate::convolve::{
-    PAR_MIN_SAMPLES, as_slice, contiguous, for_each_row_scratch, pad_row, plane_from_vec,
-    row_border, with_window_rows,
+    PAR_MIN_SAMPLES, as_slice, collect_rows, contiguous, pad_row, plane_from_vec, row_border,
+    with_window_rows,
 };
 use crate::lanes::{LANES, Taps};
 use crate::{Border, Kernel2d, PyramidError};
@@ -292,15 +292,7 @@ impl GaborPlan {
             .map(|b| vec![crate::convolve::constant_of(*b); pitch])
             .collect();
         let n_products = self.products.len();
-        let mut planes: Vec<Vec<f32>> = (0..n_pairs).map(|_| vec![0.0f32; h * w]).collect();
-        // Row y of every output plane, so rows can be processed independently.
-        let mut rows_by_y: Vec<Vec<&mut [f32]>> =
-            (0..h).map(|_| Vec::with_capacity(n_pairs)).collect();
-        for plane in planes.iter_mut() {
-            for (y, row) in plane.chunks_exact_mut(w).enumerate() {
-                rows_by_y[y].push(row);
-            }
-        }
+        let parallel = h * w * n_pairs >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
         let row_job = |y: usize, out_rows: &mut [&mut [f32]], scratch: &mut [f32]| {
             let (prods, tmp) = scratch.split_at_mut(n_products * pitch);
             for pass in &self.passes {
@@ -342,18 +334,39 @@ impl GaborPlan {
             }
         };
         let scratch = (n_products + 2) * pitch;
-        if h * w * n_pairs >= PAR_MIN_SAMPLES {
+        let planes: Vec<Vec<f32>> = if parallel {
+            let mut planes: Vec<Vec<f32>> = (0..n_pairs).map(|_| vec![0.0f32; h * w]).collect();
+            // Row y of every output plane, so rows can be processed independently.
+            let mut rows_by_y: Vec<Vec<&mut [f32]>> =
+                (0..h).map(|_| Vec::with_capacity(n_pairs)).collect();
+            for plane in planes.iter_mut() {
+                for (y, row) in plane.chunks_exact_mut(w).enumerate() {
+                    rows_by_y[y].push(row);
+                }
+            }
             rows_by_y.par_iter_mut().enumerate().for_each_init(
                 || vec![0.0f32; scratch],
                 |prods, (y, out_rows)| row_job(y, out_rows, prods),
             );
+            drop(rows_by_y);
+            planes
         } else {
+            // Rows appended one by one: no zero-fill of whole planes that are overwritten.
+            let mut planes: Vec<Vec<f32>> =
+                (0..n_pairs).map(|_| Vec::with_capacity(h * w)).collect();
             let mut prods = vec![0.0f32; scratch];
-            for (y, out_rows) in rows_by_y.iter_mut().enumerate() {
-                row_job(y, out_rows, &mut prods);
+            for y in 0..h {
+                let mut out_rows: Vec<&mut [f32]> = planes
+                    .iter_mut()
+                    .map(|p| {
+                        p.resize((y + 1) * w, 0.0);
+                        &mut p[y * w..]
+                    })
+                    .collect();
+                row_job(y, &mut out_rows, &mut prods);
             }
-        }
-        drop(rows_by_y);
+            planes
+        };
         planes
             .into_iter()
             .map(|p| plane_from_vec(h, w, p))
@@ -374,8 +387,7 @@ fn h_pass_pitched(
     border: Border,
 ) -> Vec<f32> {
     let r = taps.len() / 2;
-    let mut out = vec![0.0f32; h * pitch];
-    for_each_row_scratch(&mut out, pitch, pitch + 2 * r, |y, drow, padded| {
+    collect_rows(h, pitch, pitch + 2 * r, |y, drow, padded| {
         pad_row(
             &src[y * w..(y + 1) * w],
             r,
@@ -385,8 +397,7 @@ fn h_pass_pitched(
         // The filler past the padded row must be finite; it only feeds filler outputs.
         padded[w + 2 * r..].fill(0.0);
         taps.correlate_valid(padded, drow);
-    });
-    out
+    })
 }
 
 /// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` over the product rows `prods`
@@ -402,13 +413,22 @@ fn combine(
     let w = out.len();
     let (even, rest) = tmp.split_at_mut(pitch);
     let odd = &mut rest[..pitch];
+    let row = |j: usize| &prods[j * pitch..j * pitch + w];
     for (acc, list) in [(&mut *even, &combo[0]), (&mut *odd, &combo[1])] {
         let acc = &mut acc[..w];
-        acc.fill(0.0);
-        for &(j, c) in list {
-            for (a, &p) in acc.iter_mut().zip(&prods[j * pitch..j * pitch + w]) {
-                *a += c * p;
+        match list.split_first() {
+            // `0 + c·p` is `c·p` up to the sign of a zero, which the `abs` below removes.
+            Some((&(j, c), rest)) => {
+                for (a, &p) in acc.iter_mut().zip(row(j)) {
+                    *a = c * p;
+                }
+                for &(j, c) in rest {
+                    for (a, &p) in acc.iter_mut().zip(row(j)) {
+                        *a += c * p;
+                    }
+                }
             }
+            None => acc.fill(0.0),
         }
     }
     for ((o, &e), &d) in out.iter_mut().zip(&even[..w]).zip(&odd[..w]) {
