@@ -75,6 +75,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .iter()
             .flat_map(|l| l.boxes.iter().map(|b| b.id.0))
             .collect();
+        let mut areas: Vec<f64> = seq
+            .labels
+            .iter()
+            .flat_map(|l| l.boxes.iter().map(|b| b.bbox.area()))
+            .collect();
+        areas.sort_by(f64::total_cmp);
+        let q = |f: f64| {
+            areas
+                .get((f * (areas.len().max(1) - 1) as f64) as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        println!(
+            "{:>6}: box area px p10 {:.0} median {:.0} p90 {:.0} (n {})",
+            preset.name(),
+            q(0.1),
+            q(0.5),
+            q(0.9),
+            areas.len()
+        );
         println!(
             "{:>6}: {} frames {}x{}: generate {:.2} s, total {:.2} s ({:.1} ms/frame); rocks {}, distinct annotated {}, boxes/frame mean {:.2} max {} empty frames {}",
             preset.name(),

@@ -329,7 +329,8 @@ pub enum Reflectance {
     /// Lambert: radiance ∝ albedo · cos i.
     #[default]
     Lambert,
-    /// Lommel–Seeliger (lunar regolith): radiance ∝ albedo · 2 cos i / (cos i + cos e).
+    /// Lommel–Seeliger (lunar regolith): radiance ∝ albedo · 2 cos i / (cos i + cos e),
+    /// mixed with Lambert by `lighting.lunar_lambert_l` (McEwen 1991).
     LommelSeeliger,
 }
 
@@ -358,6 +359,11 @@ pub struct LightingParams {
     pub reflectance: Reflectance,
     /// Darkening of the ground around rock bases (contact occlusion), in [0, 1] (default 0.3).
     pub contact_occlusion: f64,
+    /// Weight `L` of the Lommel–Seeliger term when `reflectance = "lommel_seeliger"`:
+    /// McEwen's (1991) lunar-Lambert law `(1 − L)·cos i + L·2 cos i / (cos i + cos e)`, in
+    /// [0, 1]; 1 is pure Lommel–Seeliger, whose limb brightening at grazing view is much
+    /// stronger than the Moon's at moderate phase angles (L ≈ 0.5–0.7) (default 1).
+    pub lunar_lambert_l: f64,
 }
 
 impl Default for LightingParams {
@@ -372,6 +378,7 @@ impl Default for LightingParams {
             haze_distance_m: 0.0,
             reflectance: Reflectance::Lambert,
             contact_occlusion: 0.3,
+            lunar_lambert_l: 1.0,
         }
     }
 }
@@ -887,6 +894,12 @@ impl SceneParams {
             "lighting.contact_occlusion",
             l.contact_occlusion,
             (0.0..=1.0).contains(&l.contact_occlusion),
+            "must be in [0, 1]",
+        )?;
+        f(
+            "lighting.lunar_lambert_l",
+            l.lunar_lambert_l,
+            (0.0..=1.0).contains(&l.lunar_lambert_l),
             "must be in [0, 1]",
         )?;
         let s = &i.sensor;

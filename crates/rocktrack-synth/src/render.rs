@@ -467,7 +467,10 @@ impl Ctx<'_> {
                 let mu = (-dot(n, d)).max(0.05);
                 let brdf = match l.reflectance {
                     Reflectance::Lambert => mu0,
-                    Reflectance::LommelSeeliger => 2.0 * mu0 / (mu0 + mu) * (0.5 + 0.5 * mu0),
+                    Reflectance::LommelSeeliger => {
+                        let w = l.lunar_lambert_l;
+                        (1.0 - w) * mu0 + w * 2.0 * mu0 / (mu0 + mu) * (0.5 + 0.5 * mu0)
+                    }
                 };
                 direct = l.sun_irradiance * brdf * vis;
             }

@@ -144,8 +144,9 @@ fn ids_persist_while_a_rock_stays_visible() {
 
 #[test]
 fn a_fully_occluded_rock_is_not_annotated() {
+    // The lab annotator's minimum size is for 640×480 frames: relax it at 160×120.
     let params = small(Preset::Lab, 1)
-        .with_overrides("terrain.pebble_density_per_m2 = 0.0")
+        .with_overrides("terrain.pebble_density_per_m2 = 0.0\nannotation.min_visible_px = 20")
         .unwrap();
     let probe = Scene::with_rocks(&params, 2, &[]).unwrap();
     let cam = probe.camera(0);
