@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use ndarray::Array2;
 use rayon::prelude::*;
-use rocktrack_core::{FrameLabels, FrameNumber, LabelledBox, TrackId};
+use rocktrack_core::{BBox, FrameLabels, FrameNumber, LabelledBox, TrackId};
 
 use crate::iou::iou_with;
 use crate::{EvalError, IouArithmetic};
@@ -103,13 +103,63 @@ impl Prepared {
 
 impl PreparedFrame {
     /// IoU matrix `[gt, pred]` in the given arithmetic.
+    ///
+    /// Pairs separated by a clear gap along x or y are 0 without calling [`iou_with`]: every
+    /// arithmetic bounds the intersection width by `right(a) − left(b)` computed from the same
+    /// operands up to a few ulp of their magnitudes (the py-motmetrics shift included), and the
+    /// gap required, [`GAP_TOLERANCE`] times those magnitudes, is far larger, so each of them
+    /// returns exactly `0.0` for such a pair.
     pub fn iou_matrix(&self, arith: IouArithmetic) -> Array2<f64> {
+        let preds: Vec<Extent> = self.pred.iter().map(|p| Extent::of(&p.bbox)).collect();
         let mut data = Vec::with_capacity(self.gt.len() * self.pred.len());
         for g in &self.gt {
-            data.extend(self.pred.iter().map(|p| iou_with(&g.bbox, &p.bbox, arith)));
+            let ge = Extent::of(&g.bbox);
+            data.extend(self.pred.iter().zip(&preds).map(|(p, pe)| {
+                if ge.clearly_apart(pe) {
+                    0.0
+                } else {
+                    iou_with(&g.bbox, &p.bbox, arith)
+                }
+            }));
         }
         // Invariant: `data` has exactly `n_gt · n_pred` entries in row-major order.
         Array2::from_shape_vec((self.gt.len(), self.pred.len()), data).unwrap_or_default()
+    }
+}
+
+/// Relative gap beyond which two boxes are disjoint in every [`IouArithmetic`].
+const GAP_TOLERANCE: f64 = 1e-9;
+
+/// A box's edges along both axes, with the magnitudes that bound their rounding.
+struct Extent {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    mag_x: f64,
+    mag_y: f64,
+}
+
+impl Extent {
+    fn of(b: &BBox) -> Self {
+        Self {
+            x0: b.x,
+            x1: b.x + b.width,
+            y0: b.y,
+            y1: b.y + b.height,
+            mag_x: 1.0 + b.x.abs() + b.width.abs(),
+            mag_y: 1.0 + b.y.abs() + b.height.abs(),
+        }
+    }
+
+    /// Whether one box ends clearly before the other begins along x or y.
+    fn clearly_apart(&self, o: &Extent) -> bool {
+        let tol_x = GAP_TOLERANCE * (self.mag_x + o.mag_x);
+        let tol_y = GAP_TOLERANCE * (self.mag_y + o.mag_y);
+        o.x0 > self.x1 + tol_x
+            || self.x0 > o.x1 + tol_x
+            || o.y0 > self.y1 + tol_y
+            || self.y0 > o.y1 + tol_y
     }
 }
 
@@ -152,4 +202,43 @@ fn dense_indices(
         });
     }
     Ok(idx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Boxes on a coarse grid (so that edges often touch or nearly touch) at any scale.
+    fn bbox() -> impl Strategy<Value = BBox> {
+        (0i32..8, 0i32..8, 0u32..4, 0u32..4, -2i32..7, 0u32..3).prop_map(
+            |(x, y, w, h, scale, nudge)| {
+                let s = 10f64.powi(scale);
+                let n = f64::from(nudge) * 1e-12 * s;
+                BBox {
+                    x: f64::from(x) * s + n,
+                    y: f64::from(y) * s - n,
+                    width: f64::from(w) * s * 0.75,
+                    height: f64::from(h) * s * 0.75,
+                }
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        #[test]
+        fn clearly_apart_boxes_have_zero_iou_in_every_arithmetic(a in bbox(), b in bbox()) {
+            if Extent::of(&a).clearly_apart(&Extent::of(&b)) {
+                for arith in [
+                    IouArithmetic::Core,
+                    IouArithmetic::Corners,
+                    IouArithmetic::MotmetricsShifted,
+                ] {
+                    prop_assert_eq!(iou_with(&a, &b, arith).to_bits(), 0.0f64.to_bits());
+                }
+            }
+        }
+    }
 }
