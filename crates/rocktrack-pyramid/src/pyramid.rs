@@ -49,10 +49,7 @@ impl SizeRule {
 /// OpenCV filters x first and y second; this filters y first, so on non-integer inputs the two
 /// differ by rounding only (≤ 1e-6 relative, tested against OpenCV's vectors).
 pub fn pyr_down(src: ArrayView2<'_, f32>) -> Plane {
-    let (h, w) = src.dim();
-    let mut dst = Plane::zeros((SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w)));
-    pyr_down_into(src, &mut dst);
-    dst
+    pyr_down_new(src, false).1
 }
 
 /// [`pyr_down`] into an existing plane (saves the allocation when called per frame).
