@@ -181,9 +181,15 @@ fn mask_limit(
                 let bb = row_slice(b, y, &mut sb);
                 // Eight lanes with a plain compare-select vectorise; NaN samples are skipped.
                 let n8 = w / 8 * 8;
-                for x0 in (0..n8).step_by(8) {
+                // Fixed-size chunks: no per-sample bounds checks, so the loop vectorises.
+                let (rc, gc, bc) = (
+                    rr[..n8].as_chunks::<8>().0,
+                    gg[..n8].as_chunks::<8>().0,
+                    bb[..n8].as_chunks::<8>().0,
+                );
+                for ((r8, g8), b8) in rc.iter().zip(gc).zip(bc) {
                     for k in 0..8 {
-                        let s = rr[x0 + k] + gg[x0 + k] + bb[x0 + k];
+                        let s = r8[k] + g8[k] + b8[k];
                         max[k] = if s > max[k] { s } else { max[k] };
                     }
                 }

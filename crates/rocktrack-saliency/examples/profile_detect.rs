@@ -1,0 +1,23 @@
+//! A small driver for instruction counting (`valgrind --tool=callgrind`) of the benchmarked
+//! path: `profile_detect [iterations] [size]` runs the default detector on a parity frame.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use rocktrack_io::{ReadOptions, read_frame};
+use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let size = args.get(2).map_or("640x480", String::as_str);
+    let path = format!(
+        "{}/../../fixtures/opencv/saliency/frames/terrain_{size}_000.png",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let frame = read_frame(Path::new(&path), &ReadOptions::default()).expect("fixture frame");
+    let det = SaliencyDetector::new(SaliencyParams::default()).expect("defaults are valid");
+    for _ in 0..n {
+        black_box(det.detect(black_box(&frame)));
+    }
+}
