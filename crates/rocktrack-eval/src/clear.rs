@@ -431,15 +431,20 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
         }
         // Negated TrackEval score: 1000·[continues the previous timestep] + similarity, 0 for
         // pairs below the threshold.
-        let neg = Array2::from_shape_fn((ng, nt), |(i, j)| {
-            let s = sim[[i, j]];
-            if s < threshold - EPS {
-                -0.0
-            } else {
-                let cont = prev_timestep_tracker_id[f.gt_idx[i]] == Some(f.pred_idx[j]);
-                -(1000.0 * f64::from(u8::from(cont)) + s)
-            }
-        });
+        let mut data = Vec::with_capacity(ng * nt);
+        for (row, &g) in sim.rows().into_iter().zip(&f.gt_idx) {
+            let prev = prev_timestep_tracker_id[g];
+            data.extend(row.iter().zip(&f.pred_idx).map(|(&s, &t)| {
+                if s < threshold - EPS {
+                    -0.0
+                } else {
+                    let cont = prev == Some(t);
+                    -(1000.0 * f64::from(u8::from(cont)) + s)
+                }
+            }));
+        }
+        // Invariant: `data` has one entry per cell of `sim`, in row-major order.
+        let neg = Array2::from_shape_vec((ng, nt), data).unwrap_or_default();
         let matched: Vec<(usize, usize)> = negative_entry_pairs(&neg)
             .into_iter()
             .filter(|&(i, j)| -neg[[i, j]] > EPS)

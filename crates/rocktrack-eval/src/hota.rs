@@ -164,16 +164,20 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
                 return Vec::new();
             }
             let mut underflow = false;
-            let neg_score = Array2::from_shape_fn(sim.dim(), |(i, j)| {
-                let v = sim[[i, j]];
-                // 0·alignment is 0; skip the division.
-                if v == 0.0 {
-                    return -0.0;
-                }
-                let score = alignment(f.gt_idx[i], f.pred_idx[j]) * v;
-                underflow |= score == 0.0;
-                -score
-            });
+            let mut data = Vec::with_capacity(sim.len());
+            for (row, &g) in sim.rows().into_iter().zip(&f.gt_idx) {
+                data.extend(row.iter().zip(&f.pred_idx).map(|(&v, &t)| {
+                    // 0·alignment is 0; skip the division.
+                    if v == 0.0 {
+                        return -0.0;
+                    }
+                    let score = alignment(g, t) * v;
+                    underflow |= score == 0.0;
+                    -score
+                }));
+            }
+            // Invariant: `data` has one entry per cell of `sim`, in row-major order.
+            let neg_score = Array2::from_shape_vec(sim.dim(), data).unwrap_or_default();
             if underflow {
                 // A positive similarity with a zero score: TrackEval may still match it, so
                 // keep every pair of the full solution.
