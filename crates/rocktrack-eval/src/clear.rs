@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::assign::{finite_entry_pairs, negative_entry_pairs};
 use crate::iou::EPS;
-use crate::sequence::Prepared;
+use crate::sequence::{Prepared, row_slices};
 use crate::{Convention, IouArithmetic};
 
 /// Per-frame CLEAR counts.
@@ -432,7 +432,7 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
         // Negated TrackEval score: 1000·[continues the previous timestep] + similarity, 0 for
         // pairs below the threshold.
         let mut data = Vec::with_capacity(ng * nt);
-        for (row, &g) in sim.rows().into_iter().zip(&f.gt_idx) {
+        for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
             let prev = prev_timestep_tracker_id[g];
             data.extend(row.iter().zip(&f.pred_idx).map(|(&s, &t)| {
                 if s < threshold - EPS {

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::IouArithmetic;
 use crate::assign::negative_entry_pairs;
 use crate::iou::EPS;
-use crate::sequence::Prepared;
+use crate::sequence::{Prepared, row_slices};
 
 /// Number of localisation thresholds α = 0.05, 0.10, …, 0.95.
 pub const N_ALPHAS: usize = 19;
@@ -165,7 +165,7 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
             }
             let mut underflow = false;
             let mut data = Vec::with_capacity(sim.len());
-            for (row, &g) in sim.rows().into_iter().zip(&f.gt_idx) {
+            for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
                 data.extend(row.iter().zip(&f.pred_idx).map(|(&v, &t)| {
                     // 0·alignment is 0; skip the division.
                     if v == 0.0 {

@@ -11,7 +11,7 @@ use ndarray::Array2;
 use rocktrack_assign::linear_sum_assignment;
 use serde::{Deserialize, Serialize};
 
-use crate::sequence::Prepared;
+use crate::sequence::{Prepared, row_slices};
 use crate::{Convention, IouArithmetic};
 
 /// Identity metrics of one sequence or of combined sequences.
@@ -58,11 +58,11 @@ pub(crate) fn identity_metrics(
             if f.gt.is_empty() || f.pred.is_empty() {
                 continue;
             }
-            for (i, row) in iou.rows().into_iter().enumerate() {
-                let g = f.gt_idx[i];
-                for (j, &v) in row.iter().enumerate() {
+            for (row, &g) in row_slices(iou).zip(&f.gt_idx) {
+                let mut counts_g = counts.row_mut(g);
+                for (&v, &t) in row.iter().zip(&f.pred_idx) {
                     if passes(v) {
-                        counts[[g, f.pred_idx[j]]] += 1.0;
+                        counts_g[t] += 1.0;
                     }
                 }
             }

@@ -130,37 +130,38 @@ impl PreparedFrame {
 /// Relative gap beyond which two boxes are disjoint in every [`IouArithmetic`].
 const GAP_TOLERANCE: f64 = 1e-9;
 
-/// A box's edges along both axes, with the magnitudes that bound their rounding.
+/// A box's edges along both axes, each moved outwards by [`GAP_TOLERANCE`] times the
+/// magnitudes that bound its rounding (`1 + |x| + |width|`, and likewise along y).
 struct Extent {
     x0: f64,
     x1: f64,
     y0: f64,
     y1: f64,
-    mag_x: f64,
-    mag_y: f64,
 }
 
 impl Extent {
     fn of(b: &BBox) -> Self {
+        let tol_x = GAP_TOLERANCE * (1.0 + b.x.abs() + b.width.abs());
+        let tol_y = GAP_TOLERANCE * (1.0 + b.y.abs() + b.height.abs());
         Self {
-            x0: b.x,
-            x1: b.x + b.width,
-            y0: b.y,
-            y1: b.y + b.height,
-            mag_x: 1.0 + b.x.abs() + b.width.abs(),
-            mag_y: 1.0 + b.y.abs() + b.height.abs(),
+            x0: b.x - tol_x,
+            x1: b.x + b.width + tol_x,
+            y0: b.y - tol_y,
+            y1: b.y + b.height + tol_y,
         }
     }
 
-    /// Whether one box ends clearly before the other begins along x or y.
+    /// Whether one box ends clearly before the other begins along x or y (the widened
+    /// extents do not touch).
     fn clearly_apart(&self, o: &Extent) -> bool {
-        let tol_x = GAP_TOLERANCE * (self.mag_x + o.mag_x);
-        let tol_y = GAP_TOLERANCE * (self.mag_y + o.mag_y);
-        o.x0 > self.x1 + tol_x
-            || self.x0 > o.x1 + tol_x
-            || o.y0 > self.y1 + tol_y
-            || self.y0 > o.y1 + tol_y
+        o.x0 > self.x1 || self.x0 > o.x1 || o.y0 > self.y1 || self.y0 > o.y1
     }
+}
+
+/// The rows of a matrix as slices (every matrix of this crate is in standard layout; one
+/// that is not yields no rows).
+pub(crate) fn row_slices(m: &Array2<f64>) -> std::slice::ChunksExact<'_, f64> {
+    m.as_slice().unwrap_or(&[]).chunks_exact(m.ncols().max(1))
 }
 
 fn arith_slot(arith: IouArithmetic) -> usize {
