@@ -281,11 +281,15 @@ impl GaborPlan {
         // Internal rows have a pitch rounded up to whole blocks, so every pass runs in full
         // vectorised blocks; the samples past `w` are finite filler that no output reads.
         let pitch = w.next_multiple_of(LANES);
-        let x_planes: Vec<Vec<f32>> = self
-            .x
-            .iter()
-            .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
-            .collect();
+        let x_planes: Vec<Vec<f32>> =
+            if h * pitch >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1 {
+                self.x
+                    .iter()
+                    .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
+                    .collect()
+            } else {
+                h_passes_shared_pad(s, h, w, pitch, &self.x, border)
+            };
         let x_borders: Vec<Border> = self.x.iter().map(|t| row_border(border, t)).collect();
         let const_rows: Vec<Vec<f32>> = x_borders
             .iter()
@@ -398,6 +402,38 @@ fn h_pass_pitched(
         padded[w + 2 * r..].fill(0.0);
         taps.correlate_valid(padded, drow);
     })
+}
+
+/// [`h_pass_pitched`] for every kernel of `taps` in one sweep over the rows: each source row
+/// is padded once (for the largest radius) and filtered by every kernel while hot. Same
+/// samples as separate [`h_pass_pitched`] calls (the padded samples are identical).
+fn h_passes_shared_pad(
+    src: &[f32],
+    h: usize,
+    w: usize,
+    pitch: usize,
+    taps: &[Taps],
+    border: Border,
+) -> Vec<Vec<f32>> {
+    let r_max = taps.iter().map(|t| t.len() / 2).max().unwrap_or(0);
+    let mut planes: Vec<Vec<f32>> = taps.iter().map(|_| Vec::with_capacity(h * pitch)).collect();
+    let mut padded = vec![0.0f32; pitch + 2 * r_max];
+    for y in 0..h {
+        pad_row(
+            &src[y * w..(y + 1) * w],
+            r_max,
+            border,
+            &mut padded[..w + 2 * r_max],
+        );
+        // The filler past the padded row must be finite; it only feeds filler outputs.
+        padded[w + 2 * r_max..].fill(0.0);
+        for (t, plane) in taps.iter().zip(planes.iter_mut()) {
+            let r = t.len() / 2;
+            plane.resize((y + 1) * pitch, 0.0);
+            t.correlate_valid(&padded[r_max - r..], &mut plane[y * pitch..]);
+        }
+    }
+    planes
 }
 
 /// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` over the product rows `prods`
