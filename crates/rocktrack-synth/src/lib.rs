@@ -16,7 +16,10 @@
 //! spec has no section on data generation, so the models here are rocktrack's own: Golombek
 //! & Rapp (1997) rock sizes, bowl-and-rim craters, Lambert and Lommel–Seeliger reflectance,
 //! a shot/read-noise sensor. Preset box counts are calibrated to the paper's Tables 1–2
-//! (about 4.5, 2.5 and 3.3 annotated rocks per frame).
+//! (about 4.5, 2.5 and 3.3 annotated rocks per frame); the presets' annotator labels rocks
+//! with at least 300 visible pixels (navigation-relevant rocks, median boxes of roughly
+//! 700–1600 px), and their terrain keeps its texture fine and low in contrast so that rocks,
+//! their shading and their cast shadows are the main features, as in the paper's Fig. 7.
 //!
 //! It deliberately does no file IO (writing MOTChallenge folders is `rocktrack-io`'s job and
 //! composing the two is the pipeline's) and implements no detection or tracking.
