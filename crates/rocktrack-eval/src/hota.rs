@@ -11,7 +11,7 @@
 
 use std::collections::HashMap;
 
-use ndarray::Array2;
+use ndarray::{Array2, ArrayView1};
 use rayon::prelude::*;
 use rocktrack_assign::linear_sum_assignment;
 use serde::{Deserialize, Serialize};
@@ -123,18 +123,18 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
     let mut gt_count = vec![0usize; ng];
     let mut tr_count = vec![0usize; nt];
     for (f, sim) in seq.frames.iter().zip(sims) {
-        let col_sums: Vec<f64> = sim.columns().into_iter().map(|c| c.sum()).collect();
-        for (i, row) in sim.rows().into_iter().enumerate() {
-            let g = f.gt_idx[i];
-            let row_sum = row.sum();
-            for (j, &v) in row.iter().enumerate() {
+        let col_sums = column_sums(sim);
+        for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
+            // ndarray's (unrolled) sum, as before: the bits of the row sum must not move.
+            let row_sum = ArrayView1::from(row).sum();
+            for ((&v, &t), &col_sum) in row.iter().zip(&f.pred_idx).zip(&col_sums) {
                 if v == 0.0 {
                     continue;
                 }
                 // TrackEval: sim / (column sum + row sum − sim), 0 unless the denominator > ε.
-                let denom = col_sums[j] + row_sum - v;
+                let denom = col_sum + row_sum - v;
                 if denom > EPS {
-                    *potential.get_mut(g, f.pred_idx[j]) += v / denom;
+                    *potential.get_mut(g, t) += v / denom;
                 }
             }
         }
@@ -248,6 +248,22 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
         s.loc_a[a] = s.loc_a[a].max(1e-10) / (s.tp[a] as f64).max(1e-10);
     }
     finish(&s)
+}
+
+/// `sim.columns().map(|c| c.sum())`, bit for bit, in one pass over the rows. ndarray sums a
+/// strided column sequentially from 0 (the same additions in the same order as here) and a
+/// contiguous one (a single column) with its unrolled fold, which we then call as well.
+fn column_sums(sim: &Array2<f64>) -> Vec<f64> {
+    if sim.ncols() <= 1 {
+        return sim.columns().into_iter().map(|c| c.sum()).collect();
+    }
+    let mut sums = vec![0.0; sim.ncols()];
+    for row in row_slices(sim) {
+        for (s, &v) in sums.iter_mut().zip(row) {
+            *s += v;
+        }
+    }
+    sums
 }
 
 impl HotaReport {
@@ -381,6 +397,20 @@ impl PairMap<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn column_sums_match_ndarray_bit_for_bit() {
+        let mut x = 0.1f64;
+        for (r, c) in [(1, 1), (1, 5), (5, 1), (3, 4), (17, 3), (9, 12)] {
+            let m = Array2::from_shape_fn((r, c), |_| {
+                x = (x * 7.31 + 0.123).fract();
+                x
+            });
+            let reference: Vec<u64> = m.columns().into_iter().map(|c| c.sum().to_bits()).collect();
+            let ours: Vec<u64> = column_sums(&m).iter().map(|s| s.to_bits()).collect();
+            assert_eq!(ours, reference, "{r}x{c}");
+        }
+    }
 
     #[test]
     fn alphas_match_numpy_arange() {

@@ -48,24 +48,12 @@ pub(crate) fn identity_metrics(
             Convention::PyMotmetrics => IouArithmetic::MotmetricsShifted,
             Convention::TrackEval => IouArithmetic::Corners,
         };
-        let passes = |v: f64| match convention {
+        let ious = seq.ious(arith);
+        match convention {
             // py-motmetrics: a RAW event with a finite distance.
-            Convention::PyMotmetrics => 1.0 - v <= distth,
+            Convention::PyMotmetrics => count_passes(&mut counts, seq, ious, |v| 1.0 - v <= distth),
             // TrackEval Identity: no epsilon, unlike its CLEAR.
-            Convention::TrackEval => v >= threshold,
-        };
-        for (f, iou) in seq.frames.iter().zip(seq.ious(arith)) {
-            if f.gt.is_empty() || f.pred.is_empty() {
-                continue;
-            }
-            for (row, &g) in row_slices(iou).zip(&f.gt_idx) {
-                let mut counts_g = counts.row_mut(g);
-                for (&v, &t) in row.iter().zip(&f.pred_idx) {
-                    if passes(v) {
-                        counts_g[t] += 1.0;
-                    }
-                }
-            }
+            Convention::TrackEval => count_passes(&mut counts, seq, ious, |v| v >= threshold),
         }
     }
     let neg = counts.mapv(|v| -v);
@@ -76,6 +64,29 @@ pub(crate) fn identity_metrics(
     // Invariant: frame counts are small integers, exact in f64.
     let idtp = idtp_f as usize;
     finish(idtp, n_gt - idtp, n_pred - idtp, n_gt, n_pred, convention)
+}
+
+/// Adds 1 to `counts[[g, t]]` for every frame in which GT id `g` and tracker id `t` have an
+/// IoU that `passes`.
+fn count_passes(
+    counts: &mut Array2<f64>,
+    seq: &Prepared,
+    ious: &[Array2<f64>],
+    passes: impl Fn(f64) -> bool,
+) {
+    for (f, iou) in seq.frames.iter().zip(ious) {
+        if f.gt.is_empty() || f.pred.is_empty() {
+            continue;
+        }
+        for (row, &g) in row_slices(iou).zip(&f.gt_idx) {
+            let mut counts_g = counts.row_mut(g);
+            for (&v, &t) in row.iter().zip(&f.pred_idx) {
+                if passes(v) {
+                    counts_g[t] += 1.0;
+                }
+            }
+        }
+    }
 }
 
 impl IdentityReport {

@@ -230,6 +230,34 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(128))]
 
         #[test]
+        fn windowed_matrix_equals_every_pair(
+            gt in proptest::collection::vec(bbox(), 0..7),
+            pred in proptest::collection::vec(bbox(), 0..7),
+        ) {
+            let boxed = |b: &BBox, k: usize| LabelledBox { id: TrackId(k as u64), bbox: *b, confidence: 1.0 };
+            let f = PreparedFrame {
+                frame: FrameNumber::new(1).unwrap(),
+                gt: gt.iter().enumerate().map(|(k, b)| boxed(b, k)).collect(),
+                pred: pred.iter().enumerate().map(|(k, b)| boxed(b, k)).collect(),
+                gt_idx: (0..gt.len()).collect(),
+                pred_idx: (0..pred.len()).collect(),
+            };
+            for arith in [
+                IouArithmetic::Core,
+                IouArithmetic::Corners,
+                IouArithmetic::MotmetricsShifted,
+            ] {
+                let m = f.iou_matrix(arith);
+                prop_assert_eq!(m.dim(), (gt.len(), pred.len()));
+                for (i, a) in gt.iter().enumerate() {
+                    for (j, b) in pred.iter().enumerate() {
+                        prop_assert_eq!(m[[i, j]].to_bits(), iou_with(a, b, arith).to_bits());
+                    }
+                }
+            }
+        }
+
+        #[test]
         fn clearly_apart_boxes_have_zero_iou_in_every_arithmetic(a in bbox(), b in bbox()) {
             if Extent::of(&a).clearly_apart(&Extent::of(&b)) {
                 for arith in [
