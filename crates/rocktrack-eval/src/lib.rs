@@ -13,7 +13,8 @@
 //! ([`IouArithmetic`] selects the tools' bit-exact formulas); undefined ratios are 0 except
 //! under [`Convention::PyMotmetrics`], which reports py-motmetrics' `NaN`/`±inf`. Each
 //! sequence's per-frame IoU matrices are computed once per arithmetic (in parallel) and kept
-//! while it is evaluated (8 bytes per GT×prediction pair and frame). Results do not depend on
+//! while it is evaluated (8 bytes per GT×prediction pair and frame), except those that only
+//! the paper metrics read, which are computed frame by frame and dropped. Results do not depend on
 //! the number of threads: parallel work is per frame or per metric family, and every
 //! reduction runs in frame order.
 //!

@@ -165,10 +165,19 @@ pub(crate) fn paper_metrics(seq: &Prepared, config: &EvalConfig) -> PaperReport 
     let mut last_pos: Vec<usize> = vec![usize::MAX; n_gt_ids];
     let mut per_frame = Vec::with_capacity(seq.frames.len());
     // Frames are matched independently (in parallel); identities are then followed in order.
+    // Only this family reads `config.iou`'s matrices, and only once, so they are computed
+    // frame by frame instead of being kept for the whole sequence (the values are the same).
     let matched: Vec<Vec<FramePair>> = seq
-        .ious(config.iou)
+        .frames
         .par_iter()
-        .map(|iou| match_iou_matrix(iou, config.iou_threshold, config.matching))
+        .enumerate()
+        .map(|(k, f)| {
+            let (threshold, order) = (config.iou_threshold, config.matching);
+            match seq.cached_ious(config.iou) {
+                Some(all) => match_iou_matrix(&all[k], threshold, order),
+                None => match_iou_matrix(&f.iou_matrix(config.iou), threshold, order),
+            }
+        })
         .collect();
     for (pos, (f, pairs)) in seq.frames.iter().zip(matched).enumerate() {
         let (mut sw_prev, mut sw_last) = (0, 0);

@@ -90,6 +90,11 @@ impl Prepared {
         })
     }
 
+    /// The IoU matrices of `arith` if another family has already computed them.
+    pub fn cached_ious(&self, arith: IouArithmetic) -> Option<&[Array2<f64>]> {
+        self.ious[arith_slot(arith)].get().map(Vec::as_slice)
+    }
+
     /// Number of GT boxes.
     pub fn n_gt_boxes(&self) -> usize {
         self.frames.iter().map(|f| f.gt.len()).sum()
