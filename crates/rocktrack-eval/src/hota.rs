@@ -9,6 +9,7 @@
 // Per-α loops index several parallel arrays at once; an index reads clearer than zips.
 #![allow(clippy::needless_range_loop)]
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 use ndarray::{Array2, ArrayView1};
@@ -19,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::IouArithmetic;
 use crate::assign::negative_entry_pairs;
 use crate::iou::EPS;
-use crate::sequence::{Prepared, row_slices};
+use crate::sequence::{Prepared, PreparedFrame, row_slices};
 
 /// Number of localisation thresholds α = 0.05, 0.10, …, 0.95.
 pub const N_ALPHAS: usize = 19;
@@ -97,7 +98,7 @@ struct Sums {
 }
 
 /// HOTA of one prepared sequence.
-pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
+pub(crate) fn hota_metrics(seq: &Prepared, keep_ious: bool) -> HotaReport {
     let mut s = Sums {
         tp: [0; N_ALPHAS],
         fn_: [0; N_ALPHAS],
@@ -115,28 +116,55 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
         return finish(&s);
     }
     let (ng, nt) = (seq.gt_ids.len(), seq.pred_ids.len());
-    let sims = seq.ious(IouArithmetic::Corners);
+    // TrackEval's similarities; kept for the sequence only when other families share them,
+    // otherwise computed frame by frame in each pass (the same values either way).
+    let cached = if keep_ious {
+        Some(seq.ious(IouArithmetic::Corners))
+    } else {
+        seq.cached_ious(IouArithmetic::Corners)
+    };
+    let sim_of = |k: usize, f: &PreparedFrame| -> Cow<'_, Array2<f64>> {
+        match cached {
+            Some(all) => Cow::Borrowed(&all[k]),
+            None => Cow::Owned(f.iou_matrix(IouArithmetic::Corners)),
+        }
+    };
 
     // Pass 1: global alignment between ids from per-frame normalised similarities,
-    // accumulated in frame order. Zero similarities add nothing and are skipped.
+    // accumulated in frame order. Zero similarities add nothing and are skipped. Each
+    // frame's terms are computed in parallel, then added in frame, row and column order.
+    let terms: Vec<Vec<(usize, usize, f64)>> = seq
+        .frames
+        .par_iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let sim = sim_of(k, f);
+            let col_sums = column_sums(&sim);
+            let mut out = Vec::new();
+            for (row, &g) in row_slices(&sim).zip(&f.gt_idx) {
+                // ndarray's (unrolled) sum, as before: the bits of the row sum must not move.
+                let row_sum = ArrayView1::from(row).sum();
+                for ((&v, &t), &col_sum) in row.iter().zip(&f.pred_idx).zip(&col_sums) {
+                    if v == 0.0 {
+                        continue;
+                    }
+                    // TrackEval: sim / (column sum + row sum − sim), 0 unless the
+                    // denominator > ε.
+                    let denom = col_sum + row_sum - v;
+                    if denom > EPS {
+                        out.push((g, t, v / denom));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
     let mut potential = PairMap::<f64>::new(ng, nt);
     let mut gt_count = vec![0usize; ng];
     let mut tr_count = vec![0usize; nt];
-    for (f, sim) in seq.frames.iter().zip(sims) {
-        let col_sums = column_sums(sim);
-        for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
-            // ndarray's (unrolled) sum, as before: the bits of the row sum must not move.
-            let row_sum = ArrayView1::from(row).sum();
-            for ((&v, &t), &col_sum) in row.iter().zip(&f.pred_idx).zip(&col_sums) {
-                if v == 0.0 {
-                    continue;
-                }
-                // TrackEval: sim / (column sum + row sum − sim), 0 unless the denominator > ε.
-                let denom = col_sum + row_sum - v;
-                if denom > EPS {
-                    *potential.get_mut(g, t) += v / denom;
-                }
-            }
+    for (f, frame_terms) in seq.frames.iter().zip(terms) {
+        for (g, t, x) in frame_terms {
+            *potential.get_mut(g, t) += x;
         }
         for &g in &f.gt_idx {
             gt_count[g] += 1;
@@ -155,14 +183,16 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
     let thresholds: [f64; N_ALPHAS] = std::array::from_fn(|a| alphas[a] - EPS);
     let mut matches = PairMap::<[u32; N_ALPHAS]>::new(ng, nt);
     // The assignments are independent given the alignment: solve them in parallel.
-    let assignments: Vec<Vec<(usize, usize)>> = seq
+    let assignments: Vec<Vec<(usize, usize, f64)>> = seq
         .frames
         .par_iter()
-        .zip(sims.par_iter())
-        .map(|(f, sim)| {
+        .enumerate()
+        .map(|(k, f)| {
             if f.gt.is_empty() || f.pred.is_empty() {
                 return Vec::new();
             }
+            let sim = sim_of(k, f);
+            let sim: &Array2<f64> = &sim;
             let mut underflow = false;
             let mut data = Vec::with_capacity(sim.len());
             for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
@@ -178,17 +208,21 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
             }
             // Invariant: `data` has one entry per cell of `sim`, in row-major order.
             let neg_score = Array2::from_shape_vec(sim.dim(), data).unwrap_or_default();
-            if underflow {
+            let pairs = if underflow {
                 // A positive similarity with a zero score: TrackEval may still match it, so
                 // keep every pair of the full solution.
                 linear_sum_assignment(neg_score.view())
             } else {
                 // Pairs with zero score have zero similarity and never pass any α.
                 negative_entry_pairs(&neg_score)
-            }
+            };
+            pairs
+                .into_iter()
+                .map(|(i, j)| (i, j, sim[[i, j]]))
+                .collect()
         })
         .collect();
-    for ((f, sim), pairs) in seq.frames.iter().zip(sims).zip(assignments) {
+    for (f, pairs) in seq.frames.iter().zip(assignments) {
         let (n_g, n_t) = (f.gt.len(), f.pred.len());
         if n_g == 0 || n_t == 0 {
             for a in 0..N_ALPHAS {
@@ -201,8 +235,7 @@ pub(crate) fn hota_metrics(seq: &Prepared) -> HotaReport {
         // add its similarity to the first k per-α sums in pair order, as TrackEval sums them.
         let mut frame_tp = [0usize; N_ALPHAS];
         let mut frame_loc = [0.0f64; N_ALPHAS];
-        for &(i, j) in &pairs {
-            let v = sim[[i, j]];
+        for &(i, j, v) in &pairs {
             let k = thresholds.partition_point(|&th| v >= th);
             if k == 0 {
                 continue;

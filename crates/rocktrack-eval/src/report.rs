@@ -10,7 +10,7 @@ use crate::hota::{HotaReport, hota_metrics};
 use crate::identity::{IdentityReport, identity_metrics};
 use crate::paper::{PaperReport, paper_metrics};
 use crate::sequence::Prepared;
-use crate::{EvalConfig, EvalError};
+use crate::{Convention, EvalConfig, EvalError};
 
 /// Every metric family of one sequence (or of combined sequences).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -114,7 +114,8 @@ fn evaluate_prepared(name: &str, seq: &Prepared, config: &EvalConfig) -> Sequenc
         || {
             rayon::join(
                 || identity_metrics(seq, config.clear_threshold, config.convention),
-                || hota_metrics(seq),
+                // Under TrackEval, CLEAR and IDF1 read HOTA's similarities too: keep them.
+                || hota_metrics(seq, config.convention == Convention::TrackEval),
             )
         },
     );
