@@ -36,6 +36,8 @@ pub fn score(
         s.idf1 = Some(report.identity.idf1);
         s.hota = Some(report.hota.hota);
     } else {
+        // Stills carry no identities: MOTA's switch term would compare unrelated images.
+        s.mota = None;
         let strict = EvalConfig {
             iou_threshold: 0.5,
             ..*config
