@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
-use rocktrack_core::{Frame, FrameNumber, RgbFrame};
+use rocktrack_core::FrameNumber;
 use rocktrack_pipeline::{
     FileFrames, FrameSource, Pipeline, PipelineConfig, PipelineError, set_dotted,
 };
@@ -180,7 +180,7 @@ pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
         })?;
     let frame = rocktrack_io::read_frame(&args.image, &rocktrack_io::ReadOptions::default())?;
     let det = detector.detect(&frame);
-    let base = Canvas::from_rgb_frame(&rgb_of(&frame));
+    let base = Canvas::from_rgb_frame(&frame.to_rgb());
     let mut files: Vec<(&str, Canvas)> = Vec::new();
     let mut heat = base.clone();
     heat.overlay_heat(det.result.saliency.view(), 0.55);
@@ -225,14 +225,6 @@ pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The frame as RGB (grey repeated).
-pub(crate) fn rgb_of(frame: &Frame) -> RgbFrame {
-    match frame {
-        Frame::Rgb(f) => f.clone(),
-        Frame::Grey(p) => RgbFrame::from_grey(p),
-    }
-}
-
 /// `render`: boxes and track ids over every frame (the paper's Fig. 6).
 pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
     let pred = rocktrack_io::read_mot(&args.pred)?;
@@ -261,7 +253,7 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
         .try_for_each(|(i, path)| -> Result<(), Failure> {
             let n = FrameNumber::from_index(i);
             let frame = rocktrack_io::read_frame(path, &rocktrack_io::ReadOptions::default())?;
-            let mut canvas = Canvas::from_rgb_frame(&rgb_of(&frame));
+            let mut canvas = Canvas::from_rgb_frame(&frame.to_rgb());
             for b in boxes_of(&gt, n) {
                 canvas.draw_labelled_box(&b.bbox, "", Rgb(255, 255, 255));
             }

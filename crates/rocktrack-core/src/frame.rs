@@ -102,6 +102,14 @@ impl Frame {
     pub fn is_rgb(&self) -> bool {
         matches!(self, Frame::Rgb(_))
     }
+
+    /// The frame as colour planes (a grey frame repeated in all three), for drawing.
+    pub fn to_rgb(&self) -> RgbFrame {
+        match self {
+            Frame::Rgb(f) => f.clone(),
+            Frame::Grey(p) => RgbFrame::from_grey(p),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -133,5 +141,7 @@ mod tests {
         assert_eq!((f.height(), f.width()), (4, 7));
         assert!(f.is_rgb());
         assert!(!Frame::Grey(Plane::zeros((1, 1))).is_rgb());
+        let grey = Frame::Grey(Plane::from_elem((2, 2), 7.0));
+        assert_eq!(grey.to_rgb().b()[[1, 1]], 7.0);
     }
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use rocktrack_core::{Frame, FrameLabels, FrameNumber, LabelledBox, RgbFrame, TrackId};
+use rocktrack_core::{Frame, FrameLabels, FrameNumber, LabelledBox, TrackId};
 use rocktrack_synth::{PanParams, Preset, SceneParams};
 
 use crate::PipelineError;
@@ -303,10 +303,7 @@ fn load_pan(
     params: &PanParams,
 ) -> Result<Dataset, PipelineError> {
     let frame = rocktrack_io::read_frame(image, &rocktrack_io::ReadOptions::default())?;
-    let rgb = match frame {
-        Frame::Rgb(f) => f,
-        Frame::Grey(p) => RgbFrame::from_grey(&p),
-    };
+    let rgb = frame.to_rgb();
     let ids = rocktrack_io::read_label_mask(mask)?;
     let boxes = instance_boxes(&ids);
     let seq = rocktrack_synth::pan_sequence(&rgb, &boxes, params, n)

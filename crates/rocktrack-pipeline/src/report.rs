@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use rocktrack_core::{Frame, FrameLabels, RgbFrame};
+use rocktrack_core::{Frame, FrameLabels};
 use rocktrack_viz::{Canvas, Rgb, Series, id_colour, line_plot, tile};
 
 use crate::experiment::{Experiment, ExperimentResult, RunContext};
@@ -44,7 +44,7 @@ pub fn write_report(
             seen.push(res.dataset.clone());
             let idx = res.n_frames / 2;
             let frame = load_frame(exp, ctx, idx)?;
-            let mut c = Canvas::from_rgb_frame(&rgb(&frame));
+            let mut c = Canvas::from_rgb_frame(&frame.to_rgb());
             draw_gt(&mut c, &res.gt, idx);
             fig7.push(scaled(c, 320));
             fig7_captions.push(format!(
@@ -74,7 +74,7 @@ pub fn write_report(
             let out = det.detect(&frame);
             let r = &out.result;
             let w = 240;
-            let mut tiles = vec![scaled(Canvas::from_rgb_frame(&rgb(&frame)), w)];
+            let mut tiles = vec![scaled(Canvas::from_rgb_frame(&frame.to_rgb()), w)];
             let mut caps = vec!["input".to_string()];
             tiles.push(scaled(Canvas::from_plane_grey(r.intensity.view()), w));
             caps.push("intensity I".into());
@@ -92,7 +92,7 @@ pub fn write_report(
                 exp.name,
                 idx + 1
             ));
-            let base = Canvas::from_rgb_frame(&rgb(&frame));
+            let base = Canvas::from_rgb_frame(&frame.to_rgb());
             let mut heat = base.clone();
             heat.overlay_heat(r.saliency.view(), 0.55);
             let mut rois = base;
@@ -124,7 +124,7 @@ pub fn write_report(
         let pipeline = Pipeline::new(exp.spec.pipeline.clone(), &exp.path)?;
         if let Some(det) = pipeline.shape_detector() {
             let out = det.detect(&frame);
-            blobs.push(scaled(Canvas::from_rgb_frame(&rgb(&frame)), 280));
+            blobs.push(scaled(Canvas::from_rgb_frame(&frame.to_rgb()), 280));
             blob_caps.push(format!(
                 "{} frame {}",
                 exp.spec.row.clone().unwrap_or_default(),
@@ -160,7 +160,7 @@ pub fn write_report(
         for k in 0..4 {
             let idx = (k * step).min(res.n_frames - 1);
             let frame = load_frame(exp, ctx, idx)?;
-            let mut c = Canvas::from_rgb_frame(&rgb(&frame));
+            let mut c = Canvas::from_rgb_frame(&frame.to_rgb());
             for d in &res.frames[idx].detections {
                 let (label, colour) = match d.track_id {
                     Some(id) => (id.0.to_string(), id_colour(id)),
@@ -270,13 +270,6 @@ fn load_frame(exp: &Experiment, ctx: &RunContext, idx: usize) -> Result<Frame, P
         .dataset
         .load(&exp.base_dir(), &ctx.cache_dir, ctx.max_frames)?;
     data.source.frame(idx)
-}
-
-fn rgb(frame: &Frame) -> RgbFrame {
-    match frame {
-        Frame::Rgb(f) => f.clone(),
-        Frame::Grey(p) => RgbFrame::from_grey(p),
-    }
 }
 
 fn draw_gt(c: &mut Canvas, gt: &[FrameLabels], idx: usize) {

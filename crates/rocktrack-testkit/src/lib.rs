@@ -249,9 +249,60 @@ fn grid_to_ascii<T>(grid: ArrayView2<'_, T>, draw: impl Fn(&T) -> char) -> Strin
         .join("\n")
 }
 
+/// A deterministic rocky-looking grey plane of `h × w` for benchmarks, values in `[0, 255]`:
+/// smooth value noise (bilinear on a 32-px grid) plus 40 shaded discs, half dark and half
+/// bright, of radius 4–22 px; deterministic (xorshift with a fixed seed).
+pub fn rocky_plane(h: usize, w: usize) -> Plane {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let gw = w / 32 + 2;
+    let grid: Vec<f64> = (0..(h / 32 + 2) * gw).map(|_| rnd()).collect();
+    let discs: Vec<(f64, f64, f64, f64)> = (0..40)
+        .map(|i| {
+            let v = if i % 2 == 0 { -70.0 } else { 70.0 };
+            (rnd() * w as f64, rnd() * h as f64, 4.0 + rnd() * 18.0, v)
+        })
+        .collect();
+    Array2::from_shape_fn((h, w), |(y, x)| {
+        let (fx, fy) = (x as f64 / 32.0, y as f64 / 32.0);
+        let (ix, iy) = (fx as usize, fy as usize);
+        let (tx, ty) = (fx - ix as f64, fy - iy as f64);
+        let g = |a: usize, b: usize| grid[b * gw + a];
+        let n = g(ix, iy) * (1.0 - tx) * (1.0 - ty)
+            + g(ix + 1, iy) * tx * (1.0 - ty)
+            + g(ix, iy + 1) * (1.0 - tx) * ty
+            + g(ix + 1, iy + 1) * tx * ty;
+        let mut v = 100.0 + 40.0 * n;
+        for &(cx, cy, r, dv) in &discs {
+            let d2 = (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2);
+            if d2 < r * r {
+                // Shading across the disc keeps the tails from being single levels.
+                v += dv * (1.0 - 0.3 * d2 / (r * r));
+            }
+        }
+        v.clamp(0.0, 255.0) as f32
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rocky_plane_is_deterministic_and_has_both_tails() {
+        let a = rocky_plane(48, 64);
+        assert_eq!(a, rocky_plane(48, 64));
+        assert!(a.iter().all(|v| (0.0..=255.0).contains(v)));
+        let (lo, hi) = a
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        assert!(lo < 90.0 && hi > 150.0, "range {lo}..{hi}");
+    }
 
     #[test]
     fn mask_pictures_are_y_then_x() {
