@@ -205,10 +205,15 @@ impl OrientationBank {
         if first <= last {
             // [level][theta]; levels are independent, so they run in parallel.
             let by_level: Vec<Vec<Plane>> = match &self.kind {
-                BankKind::Gabor { plan, .. } => (first..=last)
-                    .into_par_iter()
-                    .map(|lev| plan.energies(gauss.level(lev), Border::Reflect101))
-                    .collect(),
+                BankKind::Gabor { plan, .. } => {
+                    let run = |lev: usize| plan.energies(gauss.level(lev), Border::Reflect101);
+                    // A one-thread pool would only add a cross-thread wake-up per call.
+                    if rayon::current_num_threads() > 1 {
+                        (first..=last).into_par_iter().map(run).collect()
+                    } else {
+                        (first..=last).map(run).collect()
+                    }
+                }
                 BankKind::Greenspan { k } => {
                     let lp = Kernel1d::binomial9();
                     let d = Pyramid::with_kernel(gauss.level(0), last + 1, &lp, gauss.size_rule());
