@@ -4,8 +4,8 @@
 use ndarray::{Array2, ArrayView2, Zip};
 use rocktrack_core::{Mask, Plane};
 
-use crate::ops;
 use crate::params::ColourMask;
+use crate::reduce;
 
 /// The broadly tuned colour channels `R, G, B, Y` of one pixel, each clamped at 0, from
 /// intensity-normalised `r, g, b` (Itti 1998 §2.1):
@@ -119,7 +119,7 @@ pub(crate) fn level1_opponents(
     let limit = mask_limit(r, g, b, mode);
     let (h, w) = r.dim();
     let (mut sr, mut sg, mut sb) = (Vec::new(), Vec::new(), Vec::new());
-    ops::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
+    reduce::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
         let rr = row_slice(r, y, &mut sr);
         let gg = row_slice(g, y, &mut sg);
         let bb = row_slice(b, y, &mut sb);

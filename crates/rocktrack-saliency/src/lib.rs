@@ -40,6 +40,7 @@ mod model;
 mod normalize;
 mod ops;
 mod params;
+mod reduce;
 mod roi;
 
 pub use channels::{broadly_tuned, colour_mask, intensity};

@@ -11,11 +11,11 @@ use serde::{Deserialize, Serialize};
 use crate::channels;
 use crate::error::SaliencyError;
 use crate::normalize::{NormStats, normalize_in_place};
-use crate::ops;
 use crate::params::{
     AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, PyramidSize,
     Rescale, SaliencyParams,
 };
+use crate::{ops, reduce};
 
 /// The feature a centre–surround map measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -447,7 +447,7 @@ struct Pyr<'a> {
 impl<'a> Pyr<'a> {
     /// Levels `0 ..= top` by repeated REDUCE (spec §1.2); `top ≥ 1`.
     fn build(base: CowArray<'a, f32, Ix2>, top: usize, rule: PyramidSize) -> Self {
-        let level1 = ops::reduce_step(base.view(), rule);
+        let level1 = reduce::reduce_step(base.view(), rule);
         let mut p = Self::from_level1(level1, top, rule);
         p.base = Some(base);
         p
@@ -459,7 +459,7 @@ impl<'a> Pyr<'a> {
         levels.push(level1);
         while levels.len() < top {
             // Invariant: `levels` starts non-empty.
-            let next = ops::reduce_step(levels.last().expect("non-empty").view(), rule);
+            let next = reduce::reduce_step(levels.last().expect("non-empty").view(), rule);
             levels.push(next);
         }
         Self { base: None, levels }
@@ -618,7 +618,7 @@ fn rescale(
     if from < to && p.rescale == Rescale::Reduce {
         let mut m = map;
         for _ in from..to {
-            m = ops::reduce_step(m.view(), p.pyramid_size);
+            m = reduce::reduce_step(m.view(), p.pyramid_size);
         }
         m
     } else {

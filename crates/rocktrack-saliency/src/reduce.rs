@@ -1,0 +1,177 @@
+//! Private REDUCE primitives tuned for the saliency hot path: one REDUCE step under either
+//! size rule, and a fused REDUCE of planes whose rows are produced on demand.
+//!
+//! Each reproduces OpenCV `pyrDown` to float32 rounding (spec §1.2); the parity tests against
+//! `rocktrack-pyramid` live below and in the test suite.
+
+use ndarray::{Array2, ArrayView2};
+use rocktrack_core::Plane;
+
+use crate::params::PyramidSize;
+
+/// Reflect-101 index (`… 2 1 | 0 1 2 … n−1 | n−2 …`), repeated as often as needed; a
+/// 1-pixel axis reflects onto itself.
+pub(crate) fn reflect101(i: isize, n: usize) -> usize {
+    if n == 1 {
+        return 0;
+    }
+    let period = 2 * (n as isize - 1);
+    let m = i.rem_euclid(period);
+    if m >= n as isize {
+        (period - m) as usize
+    } else {
+        m as usize
+    }
+}
+
+/// One REDUCE step with the size rule `rule`: `rocktrack_pyramid::pyr_down` (OpenCV
+/// `pyrDown`) for `⌈n/2⌉`, `rocktrack_pyramid::reduce` with the same kernel for `⌊n/2⌋`.
+pub(crate) fn reduce_step(src: ArrayView2<'_, f32>, rule: PyramidSize) -> Plane {
+    match rule {
+        PyramidSize::Ceil => rocktrack_pyramid::pyr_down(src),
+        PyramidSize::Floor => rocktrack_pyramid::reduce(
+            src,
+            &rocktrack_pyramid::Kernel1d::binomial5(),
+            rocktrack_pyramid::SizeRule::Floor,
+        ),
+    }
+}
+
+/// REDUCE of `N` planes of shape `(h, w)` whose rows are produced on demand by
+/// `fill(y, rows)`: each source row is produced once (a 5-row cache), so level-0 planes that
+/// are only needed for their reduction are never stored whole.
+pub(crate) fn pyr_down_fused<const N: usize>(
+    h: usize,
+    w: usize,
+    mut fill: impl FnMut(usize, [&mut [f32]; N]),
+) -> [Plane; N] {
+    let (oh, ow) = (h.div_ceil(2), w.div_ceil(2));
+    let mut outs: [Plane; N] = std::array::from_fn(|_| Array2::<f32>::zeros((oh, ow)));
+    // cache[slot][channel]: the source row `cached[slot]`; rows of one 5-row window are
+    // distinct modulo 5.
+    let mut cache: Vec<Vec<Vec<f32>>> = (0..5).map(|_| vec![vec![0.0f32; w]; N]).collect();
+    let mut cached = [usize::MAX; 5];
+    let mut tmp = vec![0.0f32; w];
+    let (mut even, mut odd) = (Vec::with_capacity(w / 2 + 1), Vec::with_capacity(w / 2 + 1));
+    for i in 0..oh {
+        let c = 2 * i as isize;
+        let rows = [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, h));
+        for &r in &rows {
+            let slot = r % 5;
+            if cached[slot] != r {
+                let bufs: [&mut [f32]; N] = {
+                    let mut it = cache[slot].iter_mut();
+                    // Invariant: the slot holds exactly N channel rows.
+                    std::array::from_fn(|_| it.next().expect("N rows").as_mut_slice())
+                };
+                fill(r, bufs);
+                cached[slot] = r;
+            }
+        }
+        let s = rows.map(|r| r % 5);
+        for (ch, out) in outs.iter_mut().enumerate() {
+            let (a, b, m, d, e) = (
+                &cache[s[0]][ch],
+                &cache[s[1]][ch],
+                &cache[s[2]][ch],
+                &cache[s[3]][ch],
+                &cache[s[4]][ch],
+            );
+            let it = tmp.iter_mut().zip(a).zip(b).zip(m).zip(d).zip(e);
+            for (((((t, &a), &b), &m), &d), &e) in it {
+                *t = ((a + e) + 4.0 * (b + d) + 6.0 * m) * (1.0 / 16.0);
+            }
+            let mut orow = out.row_mut(i);
+            // Invariant: rows of a freshly allocated plane are contiguous.
+            hpass_even(
+                &tmp,
+                orow.as_slice_mut().expect("contiguous row"),
+                &mut even,
+                &mut odd,
+            );
+        }
+    }
+    outs
+}
+
+/// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
+fn hpass_even(row: &[f32], out: &mut [f32], even: &mut Vec<f32>, odd: &mut Vec<f32>) {
+    let w = row.len();
+    let tap = |c: isize| row[reflect101(c, w)];
+    let at = |j: usize| {
+        let c = 2 * j as isize;
+        ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c)) * (1.0 / 16.0)
+    };
+    let ow = out.len();
+    // Interior columns 2j − 2 ≥ 0 and 2j + 2 ≤ w − 1 read the row directly.
+    let j_lo = 1.min(ow);
+    let j_hi = if w >= 3 {
+        ((w - 3) / 2 + 1).clamp(j_lo, ow)
+    } else {
+        j_lo
+    };
+    for (j, o) in out.iter_mut().enumerate().take(j_lo) {
+        *o = at(j);
+    }
+    if j_hi > j_lo {
+        // out[j] = (E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j] with E, O the even and odd
+        // samples: contiguous slices, so the loop vectorises.
+        let n = j_hi - j_lo;
+        even.resize(row.len().div_ceil(2), 0.0);
+        odd.resize(row.len() / 2, 0.0);
+        for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(row.chunks_exact(2)) {
+            *e = pair[0];
+            *o = pair[1];
+        }
+        if row.len() % 2 == 1 {
+            even[row.len() / 2] = row[row.len() - 1];
+        }
+        let (em, e0, ep) = (&even[j_lo - 1..], &even[j_lo..], &even[j_lo + 1..]);
+        let (om, o0) = (&odd[j_lo - 1..], &odd[j_lo..]);
+        let it = out[j_lo..j_hi]
+            .iter_mut()
+            .zip(em)
+            .zip(e0)
+            .zip(ep)
+            .zip(om)
+            .zip(o0)
+            .take(n);
+        for (((((o, &em), &e0), &ep), &om), &o0) in it {
+            *o = ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 16.0);
+        }
+    }
+    for (j, o) in out.iter_mut().enumerate().skip(j_hi) {
+        *o = at(j);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rocktrack_pyramid as pyr;
+
+    fn sample(h: usize, w: usize) -> Plane {
+        Plane::from_shape_fn((h, w), |(y, x)| ((x * 37 + y * 91 + x * y) % 256) as f32)
+    }
+
+    #[test]
+    fn reflect101_repeats() {
+        let got: Vec<usize> = (-5..8).map(|i| reflect101(i, 3)).collect();
+        assert_eq!(got, [1, 0, 1, 2, 1, 0, 1, 2, 1, 0, 1, 2, 1]);
+        assert_eq!(reflect101(-3, 1), 0);
+    }
+
+    #[test]
+    fn fused_reduce_matches_rocktrack_pyramid() {
+        for (h, w) in [(1, 1), (1, 5), (2, 3), (7, 4), (13, 22), (48, 64)] {
+            let s = sample(h, w);
+            let [ours] = pyr_down_fused(h, w, |y, [dst]: [&mut [f32]; 1]| {
+                dst.iter_mut()
+                    .zip(s.row(y).iter())
+                    .for_each(|(d, &v)| *d = v);
+            });
+            // Integer inputs: both are exact.
+            assert_eq!(ours, pyr::pyr_down(s.view()), "{h}x{w}");
+        }
+    }
+}
