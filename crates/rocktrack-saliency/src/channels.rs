@@ -110,21 +110,140 @@ pub(crate) fn opponents(
 
 /// Level 1 of the intensity, `R − G` and `B − Y` pyramids, computed row by row from the
 /// frame without storing the level-0 planes (identical to REDUCE of [`opponents`]).
+///
+/// The relative mask needs the frame's largest channel sum before any pixel can be decided,
+/// which would take a pass of its own over the whole frame (memory bound: the frame is
+/// 3.7 MB of `f32` at 640×480). Instead one pass computes every row as if no pixel were
+/// masked, while collecting the largest sum and each row's smallest; afterwards only the
+/// output rows whose 5-row window holds a masked pixel are computed again with the true
+/// limit. Unmasked pixels get bit-for-bit the same values either way, so the result equals
+/// the two-pass computation exactly; on natural terrain a few percent of rows are redone.
 pub(crate) fn level1_opponents(
     r: ArrayView2<'_, f32>,
     g: ArrayView2<'_, f32>,
     b: ArrayView2<'_, f32>,
     mode: ColourMask,
 ) -> [Plane; 3] {
-    let limit = mask_limit(r, g, b, mode);
     let (h, w) = r.dim();
     let (mut sr, mut sg, mut sb) = (Vec::new(), Vec::new(), Vec::new());
+    let limit = match mode {
+        ColourMask::Absolute => ABSOLUTE_LIMIT,
+        ColourMask::Relative => {
+            let mut stats = SumStats::new(h);
+            let mut sums = vec![0.0f32; w];
+            let mut planes = reduce::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
+                let rr = row_slice(r, y, &mut sr);
+                let gg = row_slice(g, y, &mut sg);
+                let bb = row_slice(b, y, &mut sb);
+                opponent_row_unmasked(rr, gg, bb, &mut sums, out);
+                stats.add_row(y, &sums);
+            });
+            let limit = stats.max();
+            // Output rows whose window holds a pixel with `10·Σ ≤ limit` (or a NaN sum).
+            let masked: Vec<bool> = stats
+                .row_min
+                .iter()
+                .map(|&lo| !(10.0 * lo > limit))
+                .collect();
+            if masked.iter().any(|&m| m) {
+                let mut fused = reduce::FusedReduce::<3>::new(h, w);
+                let mut fill = |y: usize, out: [&mut [f32]; 3]| {
+                    let rr = row_slice(r, y, &mut sr);
+                    let gg = row_slice(g, y, &mut sg);
+                    let bb = row_slice(b, y, &mut sb);
+                    opponent_row(rr, gg, bb, limit, out);
+                };
+                for i in 0..h.div_ceil(2) {
+                    if fused.window(i).iter().any(|&y| masked[y]) {
+                        let out = planes.each_mut().map(|p| {
+                            // Invariant: rows of the planes built above are contiguous.
+                            p.row_mut(i).into_slice().expect("contiguous row")
+                        });
+                        fused.row(i, out, &mut fill);
+                    }
+                }
+            }
+            return planes;
+        }
+    };
     reduce::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
         let rr = row_slice(r, y, &mut sr);
         let gg = row_slice(g, y, &mut sg);
         let bb = row_slice(b, y, &mut sb);
         opponent_row(rr, gg, bb, limit, out);
     })
+}
+
+/// Right-hand side of `10·Σ > limit` for [`ColourMask::Absolute`] (`I > 25.5`).
+const ABSOLUTE_LIMIT: f32 = 765.0;
+
+/// The largest channel sum of a frame (NaN skipped, exactly as [`mask_limit`]) and each
+/// row's smallest (NaN counted as −∞, so a row with a NaN sum counts as masked).
+struct SumStats {
+    max: [f32; 8],
+    row_min: Vec<f32>,
+}
+
+impl SumStats {
+    fn new(h: usize) -> Self {
+        Self {
+            max: [f32::NEG_INFINITY; 8],
+            row_min: vec![f32::INFINITY; h],
+        }
+    }
+
+    fn add_row(&mut self, y: usize, sums: &[f32]) {
+        let (chunks, tail) = sums.as_chunks::<8>();
+        let mut min = [f32::INFINITY; 8];
+        // Eight lanes with plain compare-selects vectorise (see `mask_limit`).
+        for s8 in chunks {
+            for k in 0..8 {
+                let s = s8[k];
+                self.max[k] = if s > self.max[k] { s } else { self.max[k] };
+                let v = if s == s { s } else { f32::NEG_INFINITY };
+                min[k] = if v < min[k] { v } else { min[k] };
+            }
+        }
+        for &s in tail {
+            self.max[0] = if s > self.max[0] { s } else { self.max[0] };
+            let v = if s == s { s } else { f32::NEG_INFINITY };
+            min[0] = if v < min[0] { v } else { min[0] };
+        }
+        self.row_min[y] = min.iter().fold(f32::INFINITY, |m, &v| m.min(v));
+    }
+
+    fn max(&self) -> f32 {
+        self.max.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v))
+    }
+}
+
+/// [`opponent_row`] with every pixel unmasked, also writing the channel sums to `sums`.
+/// Pixels with a zero or non-finite sum get non-finite chroma here: they are always masked
+/// (`10·Σ ≤ limit` or NaN), so their rows are recomputed.
+fn opponent_row_unmasked(
+    r: &[f32],
+    g: &[f32],
+    b: &[f32],
+    sums: &mut [f32],
+    [oi, org, oby]: [&mut [f32]; 3],
+) {
+    let it = r
+        .iter()
+        .zip(g)
+        .zip(b)
+        .zip(sums.iter_mut())
+        .zip(oi.iter_mut())
+        .zip(org.iter_mut())
+        .zip(oby.iter_mut());
+    for ((((((&rv, &gv), &bv), s), i), rg), by) in it {
+        let sum = rv + gv + bv;
+        *s = sum;
+        *i = sum * (1.0 / 3.0);
+        let inv = 3.0 / sum;
+        let [big_r, big_g, big_b, big_y] = broadly_tuned(rv * inv, gv * inv, bv * inv);
+        *rg = big_r - big_g;
+        *by = big_b - big_y;
+    }
 }
 
 /// One row of `I`, `R − G`, `B − Y`. Masked pixels (`10·Σ ≤ limit`) get zero chroma; the
@@ -170,7 +289,7 @@ fn mask_limit(
     mode: ColourMask,
 ) -> f32 {
     match mode {
-        ColourMask::Absolute => 765.0,
+        ColourMask::Absolute => ABSOLUTE_LIMIT,
         ColourMask::Relative => {
             let mut max = [f32::NEG_INFINITY; 8];
             let w = r.ncols();
@@ -206,6 +325,113 @@ fn mask_limit(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The plain two-pass definition: the frame's limit first, then every row masked.
+    fn level1_two_pass(
+        r: ArrayView2<'_, f32>,
+        g: ArrayView2<'_, f32>,
+        b: ArrayView2<'_, f32>,
+        mode: ColourMask,
+    ) -> [Plane; 3] {
+        let limit = mask_limit(r, g, b, mode);
+        reduce::pyr_down_fused(r.nrows(), r.ncols(), |y, out: [&mut [f32]; 3]| {
+            let row = |p: ArrayView2<'_, f32>| p.row(y).to_vec();
+            opponent_row(&row(r), &row(g), &row(b), limit, out);
+        })
+    }
+
+    fn assert_bits_equal(a: &[Plane; 3], b: &[Plane; 3]) {
+        for (pa, pb) in a.iter().zip(b) {
+            assert_eq!(pa.dim(), pb.dim());
+            for (x, y) in pa.iter().zip(pb.iter()) {
+                assert_eq!(x.to_bits(), y.to_bits(), "{x} vs {y}");
+            }
+        }
+    }
+
+    /// Sets pixel `(y, x)` to a dark orange `(v, v/2, 0)`: coloured, so masking it changes
+    /// its chroma.
+    fn darken(planes: &mut [Plane; 3], y: usize, x: usize, v: f32) {
+        for (p, k) in planes.iter_mut().zip([1.0, 0.5, 0.0]) {
+            p[[y, x]] = k * v;
+        }
+    }
+
+    /// A textured frame with dark pixels (masked under the relative rule) at `dark`.
+    fn frame_with_dark(h: usize, w: usize, dark: &[(usize, usize, f32)]) -> [Plane; 3] {
+        let mut planes = [17usize, 5, 13].map(|k| {
+            Plane::from_shape_fn((h, w), |(y, x)| {
+                (40 + (x * k + y * 31 + x * y) % 200) as f32
+            })
+        });
+        for &(y, x, v) in dark {
+            darken(&mut planes, y, x, v);
+        }
+        planes
+    }
+
+    #[test]
+    fn single_pass_level1_equals_the_two_pass_definition() {
+        let cases: Vec<(usize, usize, Vec<(usize, usize, f32)>)> = vec![
+            (1, 1, vec![]),
+            (1, 1, vec![(0, 0, 0.0)]),
+            (1, 9, vec![(0, 4, 8.0)]),
+            (9, 1, vec![(8, 0, 4.0)]),
+            (2, 2, vec![(1, 1, 0.0)]),
+            (48, 64, vec![]),
+            // Black pixels, a near-threshold one, at the borders and inside.
+            (
+                48,
+                64,
+                vec![(0, 0, 0.0), (47, 63, 6.0), (20, 30, 2.0), (21, 30, 20.0)],
+            ),
+            // A whole dark row and a NaN pixel.
+            (
+                37,
+                53,
+                (0..53)
+                    .map(|x| (12, x, 9.0))
+                    .chain([(30, 7, f32::NAN)])
+                    .collect(),
+            ),
+            // Every pixel black: everything masked.
+            (
+                7,
+                11,
+                (0..7)
+                    .flat_map(|y| (0..11).map(move |x| (y, x, 0.0)))
+                    .collect(),
+            ),
+        ];
+        for (h, w, dark) in cases {
+            let [r, g, b] = frame_with_dark(h, w, &dark);
+            for mode in [ColourMask::Relative, ColourMask::Absolute] {
+                let fast = level1_opponents(r.view(), g.view(), b.view(), mode);
+                let plain = level1_two_pass(r.view(), g.view(), b.view(), mode);
+                assert_bits_equal(&fast, &plain);
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn single_pass_level1_matches_on_random_frames(
+            frame in rocktrack_testkit::arb_rgb_frame(24, 24),
+            dark in proptest::collection::vec((0usize..24, 0usize..24, 0.0f32..30.0), 0..6),
+        ) {
+            let (h, w) = frame.dim();
+            let mut planes = [frame.r().to_owned(), frame.g().to_owned(), frame.b().to_owned()];
+            for (y, x, v) in dark {
+                darken(&mut planes, y % h, x % w, v);
+            }
+            let [r, g, b] = planes;
+            let fast = level1_opponents(r.view(), g.view(), b.view(), ColourMask::Relative);
+            let plain = level1_two_pass(r.view(), g.view(), b.view(), ColourMask::Relative);
+            assert_bits_equal(&fast, &plain);
+        }
+    }
 
     #[test]
     fn broadly_tuned_primaries() {

@@ -46,52 +46,87 @@ pub(crate) fn pyr_down_fused<const N: usize>(
     mut fill: impl FnMut(usize, [&mut [f32]; N]),
 ) -> [Plane; N] {
     let (oh, ow) = (h.div_ceil(2), w.div_ceil(2));
-    let mut outs: [Plane; N] = std::array::from_fn(|_| Array2::<f32>::zeros((oh, ow)));
-    // cache[slot][channel]: the source row `cached[slot]`; rows of one 5-row window are
-    // distinct modulo 5.
-    let mut cache: Vec<Vec<Vec<f32>>> = (0..5).map(|_| vec![vec![0.0f32; w]; N]).collect();
-    let mut cached = [usize::MAX; 5];
-    let mut tmp = vec![0.0f32; w];
-    let (mut even, mut odd) = (Vec::with_capacity(w / 2 + 1), Vec::with_capacity(w / 2 + 1));
+    let mut fused = FusedReduce::<N>::new(h, w);
+    let mut outs: [Vec<f32>; N] = std::array::from_fn(|_| Vec::with_capacity(oh * ow));
     for i in 0..oh {
+        // Rows are appended as they are produced: no zero-fill of whole planes.
+        let rows: [&mut [f32]; N] = outs.each_mut().map(|o| {
+            o.resize((i + 1) * ow, 0.0);
+            &mut o[i * ow..]
+        });
+        fused.row(i, rows, &mut fill);
+    }
+    outs.map(|o| {
+        // Invariant: exactly `oh · ow` samples were appended.
+        Array2::from_shape_vec((oh, ow), o).expect("oh x ow samples")
+    })
+}
+
+/// Row-by-row REDUCE of `N` planes of shape `(h, w)` with a 5-row cache of source rows
+/// (see [`pyr_down_fused`]); output rows can be computed in any increasing order, and again
+/// after [`FusedReduce::forget`] with a different `fill`.
+pub(crate) struct FusedReduce<const N: usize> {
+    h: usize,
+    /// `cache[slot][channel]`: the source row `cached[slot]`; the rows of one 5-row window
+    /// are distinct modulo 5.
+    cache: Vec<[Vec<f32>; N]>,
+    cached: [usize; 5],
+    tmp: Vec<f32>,
+    even: Vec<f32>,
+    odd: Vec<f32>,
+}
+
+impl<const N: usize> FusedReduce<N> {
+    pub(crate) fn new(h: usize, w: usize) -> Self {
+        Self {
+            h,
+            cache: (0..5)
+                .map(|_| std::array::from_fn(|_| vec![0.0f32; w]))
+                .collect(),
+            cached: [usize::MAX; 5],
+            tmp: vec![0.0f32; w],
+            even: Vec::with_capacity(w / 2 + 1),
+            odd: Vec::with_capacity(w / 2 + 1),
+        }
+    }
+
+    /// The source rows output row `i` reads (reflect-101), in kernel order.
+    pub(crate) fn window(&self, i: usize) -> [usize; 5] {
         let c = 2 * i as isize;
-        let rows = [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, h));
+        [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, self.h))
+    }
+
+    /// Output row `i` of every plane into `out` (each `⌈w/2⌉` samples).
+    pub(crate) fn row(
+        &mut self,
+        i: usize,
+        out: [&mut [f32]; N],
+        fill: &mut impl FnMut(usize, [&mut [f32]; N]),
+    ) {
+        let rows = self.window(i);
         for &r in &rows {
             let slot = r % 5;
-            if cached[slot] != r {
-                let bufs: [&mut [f32]; N] = {
-                    let mut it = cache[slot].iter_mut();
-                    // Invariant: the slot holds exactly N channel rows.
-                    std::array::from_fn(|_| it.next().expect("N rows").as_mut_slice())
-                };
-                fill(r, bufs);
-                cached[slot] = r;
+            if self.cached[slot] != r {
+                fill(r, self.cache[slot].each_mut().map(Vec::as_mut_slice));
+                self.cached[slot] = r;
             }
         }
         let s = rows.map(|r| r % 5);
-        for (ch, out) in outs.iter_mut().enumerate() {
+        for (ch, orow) in out.into_iter().enumerate() {
             let (a, b, m, d, e) = (
-                &cache[s[0]][ch],
-                &cache[s[1]][ch],
-                &cache[s[2]][ch],
-                &cache[s[3]][ch],
-                &cache[s[4]][ch],
+                &self.cache[s[0]][ch],
+                &self.cache[s[1]][ch],
+                &self.cache[s[2]][ch],
+                &self.cache[s[3]][ch],
+                &self.cache[s[4]][ch],
             );
-            let it = tmp.iter_mut().zip(a).zip(b).zip(m).zip(d).zip(e);
+            let it = self.tmp.iter_mut().zip(a).zip(b).zip(m).zip(d).zip(e);
             for (((((t, &a), &b), &m), &d), &e) in it {
                 *t = ((a + e) + 4.0 * (b + d) + 6.0 * m) * (1.0 / 16.0);
             }
-            let mut orow = out.row_mut(i);
-            // Invariant: rows of a freshly allocated plane are contiguous.
-            hpass_even(
-                &tmp,
-                orow.as_slice_mut().expect("contiguous row"),
-                &mut even,
-                &mut odd,
-            );
+            hpass_even(&self.tmp, orow, &mut self.even, &mut self.odd);
         }
     }
-    outs
 }
 
 /// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
