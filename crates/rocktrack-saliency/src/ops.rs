@@ -120,7 +120,6 @@ pub(crate) fn resize_apply(
 /// A resize that is never stored: calls `f(y, row)` with each output row in order, so a
 /// frame-size upsampling can be consumed row by row (spec §1.7) without a frame-size plane.
 pub(crate) struct RowResizer {
-    xm: AxisMap,
     ym: AxisMap,
     /// Horizontally resampled source rows, row-major `sh × w`.
     rows: Vec<f32>,
@@ -144,33 +143,33 @@ impl RowResizer {
                 *d = r[a] + (r[b] - r[a]) * fx;
             }
         }
-        Self { xm, ym, rows, w }
+        Self { ym, rows, w }
+    }
+
+    /// The two horizontally resampled source rows output row `y` interpolates and the weight
+    /// of the second: output row `y` is `a + (b − a)·fy` element by element.
+    pub(crate) fn pair(&self, y: usize) -> (&[f32], &[f32], f32) {
+        let w = self.w;
+        let (i0, i1) = (self.ym.idx0[y], self.ym.idx1[y]);
+        (
+            &self.rows[i0 * w..(i0 + 1) * w],
+            &self.rows[i1 * w..(i1 + 1) * w],
+            self.ym.frac[y],
+        )
     }
 
     /// Output row `y` into `out` (`w` long).
+    #[cfg(test)]
     pub(crate) fn row(&self, y: usize, out: &mut [f32]) {
-        let w = self.w;
-        let (i0, i1) = (self.ym.idx0[y], self.ym.idx1[y]);
-        let (r0, r1) = (
-            &self.rows[i0 * w..(i0 + 1) * w],
-            &self.rows[i1 * w..(i1 + 1) * w],
-        );
-        let fy = self.ym.frac[y];
+        let (r0, r1, fy) = self.pair(y);
         for ((o, &a), &b) in out.iter_mut().zip(r0).zip(r1) {
             *o = a + (b - a) * fy;
         }
-        debug_assert_eq!(self.xm.idx0.len(), w);
     }
 
     /// Minimum and maximum of output row `y` without storing it (NaN samples skipped).
-    pub(crate) fn row_extrema(&self, y: usize) -> (f32, f32) {
-        let w = self.w;
-        let (i0, i1) = (self.ym.idx0[y], self.ym.idx1[y]);
-        let (r0, r1) = (
-            &self.rows[i0 * w..(i0 + 1) * w],
-            &self.rows[i1 * w..(i1 + 1) * w],
-        );
-        let fy = self.ym.frac[y];
+    fn row_extrema(&self, y: usize) -> (f32, f32) {
+        let (r0, r1, fy) = self.pair(y);
         let mut lo = [f32::INFINITY; 8];
         let mut hi = [f32::NEG_INFINITY; 8];
         let (c0, c1) = (r0.chunks_exact(8), r1.chunks_exact(8));
@@ -192,6 +191,177 @@ impl RowResizer {
             hi.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v)),
         )
     }
+
+    /// Minimum and maximum over every output pixel, evaluating every pixel (NaN skipped;
+    /// `(∞, −∞)` if all are NaN). The reference for [`Self::extrema`].
+    pub(crate) fn extrema_brute_force(&self) -> (f32, f32) {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for y in 0..self.ym.idx0.len() {
+            let (l, u) = self.row_extrema(y);
+            lo = lo.min(l);
+            hi = hi.max(u);
+        }
+        (lo, hi)
+    }
+
+    /// The same minimum and maximum as [`Self::extrema_brute_force`], evaluating only the
+    /// pixels that can attain them.
+    ///
+    /// An output pixel is `v = a + (b − a)·fy` in f32 with `fy ∈ [0, 1]`: its exact value lies
+    /// between `a` and `b`, and three roundings move it by at most `6u·max(|a|, |b|)`
+    /// (`u = 2⁻²⁴`, plus an underflow term). So a column of a row pair whose bound
+    /// `max(a, b) + 6u·max(|a|, |b|)` is below a value already evaluated cannot hold the
+    /// maximum (likewise for the minimum), and only the few columns near the extreme
+    /// source samples are evaluated, with the very expression of the brute force, so the
+    /// result is bit-identical (the order of `min`/`max` does not matter for NaN-free data
+    /// up to the sign of a zero extremum, which the callers' quantisation ignores).
+    /// Non-finite or huge samples fall back to the brute force.
+    pub(crate) fn extrema(&self) -> (f32, f32) {
+        let w = self.w;
+        let h = self.ym.idx0.len();
+        if h == 0 || w == 0 {
+            return (f32::INFINITY, f32::NEG_INFINITY);
+        }
+        let src = |i: usize| &self.rows[i * w..(i + 1) * w];
+        // Per source row: minimum, maximum and whether it holds a NaN.
+        let n_src = self.rows.len() / w;
+        let mut row_lo = Vec::with_capacity(n_src);
+        let mut row_hi = Vec::with_capacity(n_src);
+        for i in 0..n_src {
+            let (l, u, nan) = plain_extrema(src(i));
+            // Huge values could overflow inside the lerp; NaN/∞ break the bounds.
+            if nan || !(l >= -HUGE && u <= HUGE) {
+                return self.extrema_brute_force();
+            }
+            row_lo.push(l);
+            row_hi.push(u);
+        }
+        // Row bands sharing one source pair: `(i0, i1, y_start, y_end)`, with the pair's
+        // bounds `(min, max, max |·|)`.
+        let mut bands: Vec<(usize, usize, usize, usize)> = Vec::new();
+        for y in 0..h {
+            let key = (self.ym.idx0[y], self.ym.idx1[y]);
+            match bands.last_mut() {
+                Some(b) if (b.0, b.1) == key => b.3 = y + 1,
+                _ => bands.push((key.0, key.1, y, y + 1)),
+            }
+        }
+        let band_hi = |b: &(usize, usize, usize, usize)| row_hi[b.0].max(row_hi[b.1]);
+        let band_lo = |b: &(usize, usize, usize, usize)| row_lo[b.0].min(row_lo[b.1]);
+        let band_slack = |b: &(usize, usize, usize, usize)| {
+            let abs = band_hi(b).abs().max(band_lo(b).abs());
+            f64::from(abs) * REL + ABS
+        };
+        let eval = |y: usize, x: usize| {
+            let (r0, r1, fy) = self.pair(y);
+            let (a, b) = (r0[x], r1[x]);
+            a + (b - a) * fy
+        };
+        // Seeds: the band with the largest (smallest) source value, at the column of its
+        // largest `max(a, b)` (smallest `min(a, b)`).
+        let mut hi_band = 0;
+        let mut lo_band = 0;
+        for (k, b) in bands.iter().enumerate() {
+            if band_hi(b) > band_hi(&bands[hi_band]) {
+                hi_band = k;
+            }
+            if band_lo(b) < band_lo(&bands[lo_band]) {
+                lo_band = k;
+            }
+        }
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        {
+            let (i0, i1, y0, y1) = bands[hi_band];
+            let x = argbest(src(i0), src(i1), |a, b| a.max(b), |v, m| v > m);
+            for y in y0..y1 {
+                hi = hi.max(eval(y, x));
+            }
+            let (i0, i1, y0, y1) = bands[lo_band];
+            let x = argbest(src(i0), src(i1), |a, b| a.min(b), |v, m| v < m);
+            for y in y0..y1 {
+                lo = lo.min(eval(y, x));
+            }
+        }
+        // Columns whose bounds reach the seeds' values are evaluated exactly; bands whose
+        // bounds cannot reach them are skipped whole.
+        let (hi_cut, lo_cut) = (f64::from(hi), f64::from(lo));
+        for b in &bands {
+            let &(i0, i1, y0, y1) = b;
+            let slack = band_slack(b);
+            if f64::from(band_hi(b)) + slack >= hi_cut {
+                for (x, (&p, &q)) in src(i0).iter().zip(src(i1)).enumerate() {
+                    if f64::from(p.max(q)) + slack >= hi_cut {
+                        for y in y0..y1 {
+                            hi = hi.max(eval(y, x));
+                        }
+                    }
+                }
+            }
+            if f64::from(band_lo(b)) - slack <= lo_cut {
+                for (x, (&p, &q)) in src(i0).iter().zip(src(i1)).enumerate() {
+                    if f64::from(p.min(q)) - slack <= lo_cut {
+                        for y in y0..y1 {
+                            lo = lo.min(eval(y, x));
+                        }
+                    }
+                }
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Samples above this magnitude send [`RowResizer::extrema`] to the brute force.
+const HUGE: f32 = 1.0e37;
+/// Relative rounding bound of `a + (b − a)·f` against its exact value: `6u`, `u = 2⁻²⁴`
+/// (the proven bound is `(5u + O(u²))·max(|a|, |b|)`).
+const REL: f64 = 6.0 / 16_777_216.0;
+/// Absolute bound of the underflow in the product (far above 2⁻¹⁴⁹).
+const ABS: f64 = 1.0e-40;
+
+/// Minimum, maximum (NaN skipped) and whether a NaN occurred, in vectorisable lanes.
+fn plain_extrema(s: &[f32]) -> (f32, f32, bool) {
+    let mut lo = [f32::INFINITY; 8];
+    let mut hi = [f32::NEG_INFINITY; 8];
+    let mut nan = [false; 8];
+    let mut chunks = s.chunks_exact(8);
+    for c in &mut chunks {
+        for k in 0..8 {
+            let v = c[k];
+            lo[k] = if v < lo[k] { v } else { lo[k] };
+            hi[k] = if v > hi[k] { v } else { hi[k] };
+            nan[k] |= v.is_nan();
+        }
+    }
+    for &v in chunks.remainder() {
+        lo[0] = if v < lo[0] { v } else { lo[0] };
+        hi[0] = if v > hi[0] { v } else { hi[0] };
+        nan[0] |= v.is_nan();
+    }
+    (
+        lo.iter().fold(f32::INFINITY, |m, &v| m.min(v)),
+        hi.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v)),
+        nan.iter().any(|&n| n),
+    )
+}
+
+/// The first column whose `pick(a, b)` is best under `better` (`a`, `b` non-empty).
+fn argbest(
+    a: &[f32],
+    b: &[f32],
+    pick: impl Fn(f32, f32) -> f32,
+    better: impl Fn(f32, f32) -> bool,
+) -> usize {
+    let mut best = 0;
+    let mut m = pick(a[0], b[0]);
+    for (x, (&p, &q)) in a.iter().zip(b).enumerate().skip(1) {
+        let v = pick(p, q);
+        if better(v, m) {
+            best = x;
+            m = v;
+        }
+    }
+    best
 }
 
 #[cfg(test)]
@@ -230,6 +400,104 @@ mod tests {
                 let d = max_abs_diff(&a, &b);
                 assert!(d <= 1e-3, "{h}x{w} -> {oh}x{ow} {ours:?}: {d}");
             }
+        }
+    }
+
+    /// A deterministic pseudo-random map; `spread` sets how far values are from `base`.
+    fn noisy(h: usize, w: usize, seed: u64, base: f32, spread: f32) -> Plane {
+        let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        Plane::from_shape_fn((h, w), |_| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let u = (state >> 40) as f32 / (1u64 << 24) as f32;
+            base + spread * (u - 0.5)
+        })
+    }
+
+    const INTERPS: [AcrossScaleInterpolation; 3] = [
+        AcrossScaleInterpolation::Bilinear,
+        AcrossScaleInterpolation::BilinearSampleGrid,
+        AcrossScaleInterpolation::Nearest,
+    ];
+
+    fn assert_extrema_agree(src: &Plane, out: (usize, usize)) {
+        for interp in INTERPS {
+            let rs = RowResizer::new(src.view(), out, interp);
+            let fast = rs.extrema();
+            let slow = rs.extrema_brute_force();
+            // `==` identifies ±0, the only freedom `extrema` takes.
+            assert!(
+                fast.0 == slow.0 && fast.1 == slow.1,
+                "{:?} -> {out:?} {interp:?}: {fast:?} vs {slow:?}",
+                src.dim()
+            );
+            // And both are the extrema of the stored resize.
+            let mut lo = f32::INFINITY;
+            let mut hi = f32::NEG_INFINITY;
+            let mut row = vec![0.0; out.1];
+            for y in 0..out.0 {
+                rs.row(y, &mut row);
+                for &v in &row {
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+            assert!(lo == fast.0 && hi == fast.1);
+        }
+    }
+
+    #[test]
+    fn upsample_extrema_match_brute_force() {
+        let shapes = [
+            ((1, 1), (1, 1)),
+            ((1, 1), (7, 9)),
+            ((1, 5), (3, 80)),
+            ((6, 1), (95, 2)),
+            ((2, 2), (32, 32)),
+            ((30, 40), (480, 640)),
+            ((24, 32), (384, 512)),
+            ((7, 9), (5, 4)),
+            ((13, 11), (13, 11)),
+            ((19, 15), (301, 239)),
+        ];
+        for (k, &(src, out)) in shapes.iter().enumerate() {
+            let seed = k as u64;
+            // Plain, large offset (rounding in every lerp), tiny spread, and negative values.
+            for (base, spread) in [(100.0, 200.0), (1.0e6, 3.0), (5.0, 1.0e-5), (-3.0, 4.0)] {
+                assert_extrema_agree(&noisy(src.0, src.1, seed, base, spread), out);
+            }
+            // Flat maps and a single spike.
+            assert_extrema_agree(&Plane::from_elem(src, 2.5), out);
+            assert_extrema_agree(&Plane::zeros(src), out);
+            let mut spike = Plane::zeros(src);
+            spike[[src.0 / 2, src.1 / 2]] = 1.0;
+            assert_extrema_agree(&spike, out);
+        }
+    }
+
+    #[test]
+    fn upsample_extrema_with_non_finite_samples_fall_back() {
+        let mut m = noisy(5, 6, 3, 10.0, 5.0);
+        m[[2, 3]] = f32::NAN;
+        let rs = RowResizer::new(m.view(), (40, 48), AcrossScaleInterpolation::Bilinear);
+        let (fast, slow) = (rs.extrema(), rs.extrema_brute_force());
+        assert!(fast.0 == slow.0 && fast.1 == slow.1);
+        m[[2, 3]] = f32::INFINITY;
+        let rs = RowResizer::new(m.view(), (40, 48), AcrossScaleInterpolation::Bilinear);
+        let (fast, slow) = (rs.extrema(), rs.extrema_brute_force());
+        assert_eq!(fast.1.to_bits(), slow.1.to_bits());
+        assert_eq!(fast.0.is_nan(), slow.0.is_nan());
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        #[test]
+        fn upsample_extrema_match_brute_force_prop(
+            sh in 1usize..8, sw in 1usize..8, oh in 1usize..32, ow in 1usize..32,
+            seed in 0u64..1000, base in -1.0e4f32..1.0e4, spread in 1.0e-4f32..1.0e3,
+        ) {
+            assert_extrema_agree(&noisy(sh, sw, seed, base, spread), (oh, ow));
         }
     }
 }

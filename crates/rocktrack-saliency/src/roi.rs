@@ -63,7 +63,14 @@ pub fn extract_rois(
     let mask = if flat {
         Mask::from_elem(frame_dim, false)
     } else {
-        u8_map.map(|&v| v > level)
+        match u8_map.as_slice() {
+            Some(levels) => {
+                let fg: Vec<bool> = levels.iter().map(|&v| v > level).collect();
+                // Invariant: one flag per level, in standard order.
+                Mask::from_shape_vec(frame_dim, fg).expect("one flag per level")
+            }
+            None => u8_map.map(|&v| v > level),
+        }
     };
     let conn = match params.connectivity {
         RoiConnectivity::Four => Connectivity::Four,
@@ -133,7 +140,9 @@ pub fn grey_closing(src: ArrayView2<'_, f32>, size: usize) -> Plane {
 }
 
 /// The upsampled map quantised as [`quantize_minmax`] and its histogram, without storing the
-/// frame-size float map.
+/// frame-size float map: its extrema come from the few pixels that can attain them
+/// ([`ops::RowResizer::extrema`]), then each row is interpolated, quantised and counted in
+/// one pass.
 fn quantize_streamed(
     saliency: ArrayView2<'_, f32>,
     frame_dim: (usize, usize),
@@ -141,33 +150,30 @@ fn quantize_streamed(
 ) -> (Array2<u8>, Histogram) {
     let (h, w) = frame_dim;
     let rs = ops::RowResizer::new(saliency, frame_dim, params.upsample);
-    let mut row = vec![0.0f32; w];
-    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for y in 0..h {
-        let (l, u) = rs.row_extrema(y);
-        lo = lo.min(l);
-        hi = hi.max(u);
-    }
-    let mut u8_map = Array2::<u8>::zeros(frame_dim);
+    let (lo, hi) = rs.extrema();
     let mut counts = [0u64; 256];
     if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) || !(hi - lo).is_finite() {
         counts[0] = (h * w) as u64;
-        return (u8_map, Histogram::from_counts(counts));
+        return (Array2::zeros(frame_dim), Histogram::from_counts(counts));
     }
     const MAGIC: f32 = 12_582_912.0;
     let k = (255.0 / (f64::from(hi) - f64::from(lo))) as f32;
-    let mut sub = [[0u64; 256]; 4];
-    // Invariant: a freshly allocated array is contiguous.
-    let data = u8_map.as_slice_mut().expect("contiguous");
-    for (y, out) in data.chunks_exact_mut(w).enumerate() {
-        rs.row(y, &mut row);
-        for (o, &v) in out.iter_mut().zip(&row) {
+    let mut sub = [[0u32; 256]; 4];
+    let mut data: Vec<u8> = Vec::with_capacity(h * w);
+    let mut pending = 0u64;
+    for y in 0..h {
+        let (r0, r1, fy) = rs.pair(y);
+        let start = data.len();
+        data.extend(r0.iter().zip(r1).map(|(&a, &b)| {
+            let v = a + (b - a) * fy;
             let q = ((v - lo) * k).clamp(0.0, 255.0);
             // q + 1.5·2^23 holds round-half-even(q) in its low mantissa bits.
-            *o = ((q + MAGIC).to_bits() & 0xff) as u8;
-        }
+            ((q + MAGIC).to_bits() & 0xff) as u8
+        }));
+        let out = &data[start..];
         // Four interleaved sub-histograms break the store-to-load chains on runs of equal
-        // levels; summed in a fixed order, so the counts are exact.
+        // levels; summed in a fixed order, so the counts are exact. They are flushed before
+        // any u32 counter could overflow.
         let mut chunks = out.chunks_exact(4);
         for c in &mut chunks {
             sub[0][c[0] as usize] += 1;
@@ -178,11 +184,27 @@ fn quantize_streamed(
         for &q in chunks.remainder() {
             counts[q as usize] += 1;
         }
+        pending += w as u64;
+        if pending + w as u64 > u64::from(u32::MAX) {
+            flush(&mut counts, &mut sub);
+            pending = 0;
+        }
     }
-    for (i, c) in counts.iter_mut().enumerate() {
-        *c += sub[0][i] + sub[1][i] + sub[2][i] + sub[3][i];
-    }
+    flush(&mut counts, &mut sub);
+    // Invariant: `data` holds exactly `h · w` levels.
+    let u8_map = Array2::from_shape_vec(frame_dim, data).expect("h · w levels");
     (u8_map, Histogram::from_counts(counts))
+}
+
+/// Adds the sub-histograms to `counts` and clears them.
+fn flush(counts: &mut [u64; 256], sub: &mut [[u32; 256]; 4]) {
+    for (i, c) in counts.iter_mut().enumerate() {
+        *c += u64::from(sub[0][i])
+            + u64::from(sub[1][i])
+            + u64::from(sub[2][i])
+            + u64::from(sub[3][i]);
+    }
+    *sub = [[0u32; 256]; 4];
 }
 
 /// Spec §1.7 step 2: `rint(255·(v − min)/(max − min))`, round half to even; a flat map gives
