@@ -296,48 +296,63 @@ impl GaborPlan {
             .map(|b| vec![crate::convolve::constant_of(*b); pitch])
             .collect();
         let n_products = self.products.len();
+        // Every window of the plan has the same number of rows (the kernel side): the row
+        // indices of a window are then computed once per output row for all passes.
+        let n_win = self.products.first().map_or(0, |(_, t)| t.len());
+        let common = self.products.iter().all(|(_, t)| t.len() == n_win) && n_win <= MAX_WIN;
         let parallel = h * w * n_pairs >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
-        let row_job = |y: usize, out_rows: &mut [&mut [f32]], scratch: &mut [f32]| {
-            let (prods, tmp) = scratch.split_at_mut(n_products * pitch);
+        // Products of row `y` into `prods` (one buffer of `pitch` samples per product).
+        let products_of_row = |y: usize, prods: &mut [Vec<f32>]| {
+            let r = (n_win / 2) as isize;
+            let idx: [Option<usize>; MAX_WIN] = std::array::from_fn(|t| {
+                if t < n_win {
+                    border.index(y as isize + t as isize - r, h)
+                } else {
+                    None
+                }
+            });
             for pass in &self.passes {
                 let (first, second) = match *pass {
                     Pass::Single(i) => (i, None),
                     Pass::Pair(i, j) => (i, Some(j)),
                 };
                 let xi = self.products[first].0;
-                with_window_rows(
-                    &x_planes[xi],
-                    h,
-                    pitch,
-                    y,
-                    self.products[first].1.len(),
-                    x_borders[xi],
-                    &const_rows[xi],
-                    |rows| match second {
-                        None => self.products[first]
-                            .1
-                            .dot_rows(rows, &mut prods[first * pitch..(first + 1) * pitch]),
-                        Some(second) => {
-                            let (lo, hi) = prods.split_at_mut(first.max(second) * pitch);
-                            let (a, b) = (
-                                &mut lo[first.min(second) * pitch..][..pitch],
-                                &mut hi[..pitch],
-                            );
-                            let (ds, da) = if first < second { (a, b) } else { (b, a) };
-                            let (ts, ta) = (&self.products[first].1, &self.products[second].1);
-                            if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
-                                ts.dot_rows(rows, ds);
-                                ta.dot_rows(rows, da);
-                            }
+                let run = |rows: &[&[f32]], prods: &mut [Vec<f32>]| match second {
+                    None => self.products[first].1.dot_rows(rows, &mut prods[first]),
+                    Some(second) => {
+                        let (lo, hi) = prods.split_at_mut(first.max(second));
+                        let (a, b) = (&mut lo[first.min(second)], &mut hi[0]);
+                        let (ds, da) = if first < second { (a, b) } else { (b, a) };
+                        let (ts, ta) = (&self.products[first].1, &self.products[second].1);
+                        if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
+                            ts.dot_rows(rows, ds);
+                            ta.dot_rows(rows, da);
                         }
-                    },
-                );
-            }
-            for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
-                combine(prods, pitch, combo, tmp, orow);
+                    }
+                };
+                if common {
+                    let plane = &x_planes[xi];
+                    let rows: [&[f32]; MAX_WIN] = std::array::from_fn(|t| match idx[t] {
+                        Some(sy) => &plane[sy * pitch..(sy + 1) * pitch],
+                        None => &const_rows[xi][..],
+                    });
+                    run(&rows[..n_win], prods);
+                } else {
+                    with_window_rows(
+                        &x_planes[xi],
+                        h,
+                        pitch,
+                        y,
+                        self.products[first].1.len(),
+                        x_borders[xi],
+                        &const_rows[xi],
+                        |rows| run(rows, prods),
+                    );
+                }
             }
         };
-        let scratch = (n_products + 2) * pitch;
+        let new_prods =
+            || -> Vec<Vec<f32>> { (0..n_products).map(|_| vec![0.0f32; pitch]).collect() };
         let planes: Vec<Vec<f32>> = if parallel {
             let mut planes: Vec<Vec<f32>> = (0..n_pairs).map(|_| vec![0.0f32; h * w]).collect();
             // Row y of every output plane, so rows can be processed independently.
@@ -349,25 +364,26 @@ impl GaborPlan {
                 }
             }
             rows_by_y.par_iter_mut().enumerate().for_each_init(
-                || vec![0.0f32; scratch],
-                |prods, (y, out_rows)| row_job(y, out_rows, prods),
+                new_prods,
+                |prods, (y, out_rows)| {
+                    products_of_row(y, prods);
+                    combine(prods, w, &self.combos, |p, x, vals| {
+                        out_rows[p][x..x + vals.len()].copy_from_slice(vals);
+                    });
+                },
             );
             drop(rows_by_y);
             planes
         } else {
-            // Rows appended one by one: no zero-fill of whole planes that are overwritten.
+            // Rows appended block by block: no zero-fill of planes that are overwritten.
             let mut planes: Vec<Vec<f32>> =
                 (0..n_pairs).map(|_| Vec::with_capacity(h * w)).collect();
-            let mut prods = vec![0.0f32; scratch];
+            let mut prods = new_prods();
             for y in 0..h {
-                let mut out_rows: Vec<&mut [f32]> = planes
-                    .iter_mut()
-                    .map(|p| {
-                        p.resize((y + 1) * w, 0.0);
-                        &mut p[y * w..]
-                    })
-                    .collect();
-                row_job(y, &mut out_rows, &mut prods);
+                products_of_row(y, &mut prods);
+                combine(&prods, w, &self.combos, |p, _, vals| {
+                    planes[p].extend_from_slice(vals);
+                });
             }
             planes
         };
@@ -436,40 +452,63 @@ fn h_passes_shared_pad(
     planes
 }
 
-/// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` over the product rows `prods`
-/// (`pitch` samples each), each sum accumulated from 0 in list order; `tmp` holds two rows.
-/// Whole-row loops (contiguous, no per-sample indexing), so they vectorise.
+/// Most window rows the per-row shared window indices of [`GaborPlan::energies`] handle.
+const MAX_WIN: usize = 15;
+
+/// Output row of every pair from the product rows `prods` (each at least `w` rounded up to
+/// [`LANES`] samples, the samples past `w` finite filler): `out[x] = |Σ_even c_j P_j[x]| +
+/// |Σ_odd c_j P_j[x]|`, each sum accumulated from 0 in list order. Blocks of [`LANES`]
+/// columns keep both sums in registers; `sink(pair, x, values)` receives the samples
+/// `x .. x + values.len()` of each pair's row in increasing `x`.
+#[inline(always)]
 fn combine(
-    prods: &[f32],
-    pitch: usize,
-    combo: &[Vec<(usize, f32)>; 2],
-    tmp: &mut [f32],
-    out: &mut [f32],
+    prods: &[Vec<f32>],
+    w: usize,
+    combos: &[[Vec<(usize, f32)>; 2]],
+    mut sink: impl FnMut(usize, usize, &[f32]),
 ) {
-    let w = out.len();
-    let (even, rest) = tmp.split_at_mut(pitch);
-    let odd = &mut rest[..pitch];
-    let row = |j: usize| &prods[j * pitch..j * pitch + w];
-    for (acc, list) in [(&mut *even, &combo[0]), (&mut *odd, &combo[1])] {
-        let acc = &mut acc[..w];
-        match list.split_first() {
-            // `0 + c·p` is `c·p` up to the sign of a zero, which the `abs` below removes.
-            Some((&(j, c), rest)) => {
-                for (a, &p) in acc.iter_mut().zip(row(j)) {
-                    *a = c * p;
-                }
-                for &(j, c) in rest {
-                    for (a, &p) in acc.iter_mut().zip(row(j)) {
-                        *a += c * p;
-                    }
-                }
+    for x in (0..w).step_by(LANES) {
+        let n = LANES.min(w - x);
+        for (p, combo) in combos.iter().enumerate() {
+            let e = weighted_sum(prods, &combo[0], x);
+            let d = weighted_sum(prods, &combo[1], x);
+            let mut o = [0.0f32; LANES];
+            for l in 0..LANES {
+                o[l] = e[l].abs() + d[l].abs();
             }
-            None => acc.fill(0.0),
+            if n == LANES {
+                sink(p, x, &o);
+            } else {
+                sink(p, x, &o[..n]);
+            }
         }
     }
-    for ((o, &e), &d) in out.iter_mut().zip(&even[..w]).zip(&odd[..w]) {
-        *o = e.abs() + d.abs();
+}
+
+/// `Σ c_j P_j[x + l]` for the [`LANES`] columns from `x`, accumulated from 0 in list order.
+#[inline(always)]
+fn weighted_sum(prods: &[Vec<f32>], list: &[(usize, f32)], x: usize) -> [f32; LANES] {
+    let p = |j: usize| -> &[f32; LANES] {
+        // Invariant: x < w and every product row holds w rounded up to LANES samples.
+        (&prods[j][x..x + LANES])
+            .try_into()
+            .expect("block of LANES")
+    };
+    let mut acc = [0.0f32; LANES];
+    // `0 + c·p` is `c·p` up to the sign of a zero, which the caller's `abs` removes.
+    if let Some((&(j, c), rest)) = list.split_first() {
+        let pj = p(j);
+        for l in 0..LANES {
+            acc[l] = c * pj[l];
+        }
+        for &(j, c) in rest {
+            let pj = p(j);
+            for l in 0..LANES {
+                acc[l] += c * pj[l];
+            }
+        }
     }
+    acc
 }
 
 /// The 1-D factors of the raw (not yet normalised) kernels, in `f64`.

@@ -134,39 +134,46 @@ impl Taps {
         }
     }
 
-    /// [`Self::eval`] on `LANES` outputs at once; `win(t)` is sample `t` of every lane.
+    /// [`Self::eval`] on `B` outputs at once; `win(t)` is sample `t` of every lane. Each lane
+    /// is computed by the formula of [`Self::eval`], so the width does not change any bit.
     #[inline(always)]
-    fn block<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]) {
+    pub(crate) fn block<'a, const B: usize>(
+        &self,
+        acc: &mut [f32; B],
+        win: impl Fn(usize) -> &'a [f32; B],
+    ) {
         match self {
             // The 5- and 9-tap kernels (binomials, Gabor factors) get fully unrolled loops.
             Taps::Symmetric { centre, half } if half.len() == 2 => {
-                sym_block::<2>(*centre, half, acc, win);
+                sym_block::<2, B>(*centre, half, acc, win);
             }
             Taps::Symmetric { centre, half } if half.len() == 4 => {
-                sym_block::<4>(*centre, half, acc, win);
+                sym_block::<4, B>(*centre, half, acc, win);
             }
             Taps::Antisymmetric { half } if half.len() == 4 => {
-                antisym_block::<4>(half, acc, win);
+                antisym_block::<4, B>(half, acc, win);
             }
+            // The 9-tap box (the mean term of the Gabor kernels).
+            Taps::Ones { n: 9 } => ones_block::<9, B>(acc, win),
             Taps::Symmetric { centre, half } => {
                 let n = 2 * half.len();
                 let c = win(half.len());
-                for l in 0..LANES {
+                for l in 0..B {
                     acc[l] = centre * c[l];
                 }
                 for (t, &k) in half.iter().enumerate() {
                     let (a, b) = (win(t), win(n - t));
-                    for l in 0..LANES {
+                    for l in 0..B {
                         acc[l] += k * (a[l] + b[l]);
                     }
                 }
             }
             Taps::Antisymmetric { half } => {
                 let n = 2 * half.len();
-                *acc = [0.0; LANES];
+                *acc = [0.0; B];
                 for (t, &k) in half.iter().enumerate() {
                     let (a, b) = (win(t), win(n - t));
-                    for l in 0..LANES {
+                    for l in 0..B {
                         acc[l] += k * (a[l] - b[l]);
                     }
                 }
@@ -175,16 +182,16 @@ impl Taps {
                 *acc = *win(0);
                 for t in 1..*n {
                     let a = win(t);
-                    for l in 0..LANES {
+                    for l in 0..B {
                         acc[l] += a[l];
                     }
                 }
             }
             Taps::General { taps } => {
-                *acc = [0.0; LANES];
+                *acc = [0.0; B];
                 for (t, &k) in taps.iter().enumerate() {
                     let a = win(t);
-                    for l in 0..LANES {
+                    for l in 0..B {
                         acc[l] += k * a[l];
                     }
                 }
@@ -267,21 +274,21 @@ fn dual_rows<const R: usize, const N: usize>(
 
 /// [`Taps::block`] of a symmetric kernel with `2R + 1` taps (same formula, unrolled).
 #[inline(always)]
-fn sym_block<'a, const R: usize>(
+fn sym_block<'a, const R: usize, const B: usize>(
     centre: f32,
     half: &[f32],
-    acc: &mut [f32; LANES],
-    win: impl Fn(usize) -> &'a [f32; LANES],
+    acc: &mut [f32; B],
+    win: impl Fn(usize) -> &'a [f32; B],
 ) {
     // Invariant: the caller matched `half.len() == R`.
     let half: &[f32; R] = half.try_into().expect("R half taps");
     let c = win(R);
-    for l in 0..LANES {
+    for l in 0..B {
         acc[l] = centre * c[l];
     }
     for (t, &k) in half.iter().enumerate() {
         let (a, b) = (win(t), win(2 * R - t));
-        for l in 0..LANES {
+        for l in 0..B {
             acc[l] += k * (a[l] + b[l]);
         }
     }
@@ -289,20 +296,36 @@ fn sym_block<'a, const R: usize>(
 
 /// [`Taps::block`] of an antisymmetric kernel with `2R + 1` taps (same formula, unrolled).
 #[inline(always)]
-fn antisym_block<'a, const R: usize>(
+fn antisym_block<'a, const R: usize, const B: usize>(
     half: &[f32],
-    acc: &mut [f32; LANES],
-    win: impl Fn(usize) -> &'a [f32; LANES],
+    acc: &mut [f32; B],
+    win: impl Fn(usize) -> &'a [f32; B],
 ) {
     // Invariant: the caller matched `half.len() == R`.
     let half: &[f32; R] = half.try_into().expect("R half taps");
-    *acc = [0.0; LANES];
+    *acc = [0.0; B];
     for (t, &k) in half.iter().enumerate() {
         let (a, b) = (win(t), win(2 * R - t));
-        for l in 0..LANES {
+        for l in 0..B {
             acc[l] += k * (a[l] - b[l]);
         }
     }
+}
+
+/// [`Taps::block`] of the all-ones kernel with `N` taps (same formula, unrolled).
+#[inline(always)]
+fn ones_block<'a, const N: usize, const B: usize>(
+    acc: &mut [f32; B],
+    win: impl Fn(usize) -> &'a [f32; B],
+) {
+    let mut sum = *win(0);
+    for t in 1..N {
+        let a = win(t);
+        for l in 0..B {
+            sum[l] += a[l];
+        }
+    }
+    *acc = sum;
 }
 
 #[cfg(test)]
