@@ -17,6 +17,9 @@
 //!   `y ..= y + height - 1`, so its area is `width · height` pixels. This is the MOTChallenge
 //!   `x,y,w,h` convention without the old "+1" rule.
 //! * **Frames are numbered from 1** ([`FrameNumber`]), as in MOTChallenge files.
+//! * **Outputs never depend on the machine.** Hot loops may run through [`simd::dispatch`]
+//!   (AVX2 when available); it performs the same IEEE-754 operations in the same order, so
+//!   results are bit-identical to the baseline build.
 //!
 //! # Example
 //!
@@ -35,6 +38,7 @@ mod detection;
 mod error;
 mod frame;
 mod geom;
+pub mod simd;
 
 pub use detection::{Detection, FrameLabels, FrameNumber, LabelledBox, ShapeDescriptor, TrackId};
 pub use error::CoreError;

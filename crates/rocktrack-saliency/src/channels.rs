@@ -10,6 +10,7 @@ use crate::reduce;
 /// The broadly tuned colour channels `R, G, B, Y` of one pixel, each clamped at 0, from
 /// intensity-normalised `r, g, b` (Itti 1998 §2.1):
 /// `R = r − (g+b)/2`, `G = g − (r+b)/2`, `B = b − (r+g)/2`, `Y = (r+g)/2 − |r−g|/2 − b`.
+#[inline(always)]
 pub fn broadly_tuned(r: f32, g: f32, b: f32) -> [f32; 4] {
     let big_r = r - (g + b) * 0.5;
     let big_g = g - (r + b) * 0.5;
@@ -124,34 +125,59 @@ pub(crate) fn level1_opponents(
     b: ArrayView2<'_, f32>,
     mode: ColourMask,
 ) -> [Plane; 3] {
+    rocktrack_core::simd::dispatch(Level1 { r, g, b, mode })
+}
+
+/// [`level1_opponents`] as a [`Kernel`](rocktrack_core::simd::Kernel), so its loops are also
+/// compiled for AVX2.
+struct Level1<'a> {
+    r: ArrayView2<'a, f32>,
+    g: ArrayView2<'a, f32>,
+    b: ArrayView2<'a, f32>,
+    mode: ColourMask,
+}
+
+impl rocktrack_core::simd::Kernel for Level1<'_> {
+    type Output = [Plane; 3];
+
+    #[inline(always)]
+    fn run(self) -> [Plane; 3] {
+        level1_opponents_inline(self.r, self.g, self.b, self.mode)
+    }
+}
+
+/// The body of [`level1_opponents`].
+#[inline(always)]
+fn level1_opponents_inline(
+    r: ArrayView2<'_, f32>,
+    g: ArrayView2<'_, f32>,
+    b: ArrayView2<'_, f32>,
+    mode: ColourMask,
+) -> [Plane; 3] {
     let (h, w) = r.dim();
-    let (mut sr, mut sg, mut sb) = (Vec::new(), Vec::new(), Vec::new());
+    let rows = RgbRows::new(r, g, b);
     let limit = match mode {
         ColourMask::Absolute => ABSOLUTE_LIMIT,
         ColourMask::Relative => {
-            let mut stats = SumStats::new(h);
-            let mut sums = vec![0.0f32; w];
-            let mut planes = reduce::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
-                let rr = row_slice(r, y, &mut sr);
-                let gg = row_slice(g, y, &mut sg);
-                let bb = row_slice(b, y, &mut sb);
-                opponent_row_unmasked(rr, gg, bb, &mut sums, out);
-                stats.add_row(y, &sums);
-            });
-            let limit = stats.max();
+            let mut pass = Unmasked {
+                rows,
+                sums: vec![0.0f32; w],
+                stats: SumStats::new(h),
+            };
+            let mut planes = reduce::pyr_down_fused(h, w, &mut pass);
+            let limit = pass.stats.max();
             // Output rows whose window holds a pixel with `10·Σ ≤ limit` (or a NaN sum).
-            let masked: Vec<bool> = stats
+            let masked: Vec<bool> = pass
+                .stats
                 .row_min
                 .iter()
-                .map(|&lo| !(10.0 * lo > limit))
+                .map(|&lo| (10.0 * lo).partial_cmp(&limit) != Some(std::cmp::Ordering::Greater))
                 .collect();
             if masked.iter().any(|&m| m) {
                 let mut fused = reduce::FusedReduce::<3>::new(h, w);
-                let mut fill = |y: usize, out: [&mut [f32]; 3]| {
-                    let rr = row_slice(r, y, &mut sr);
-                    let gg = row_slice(g, y, &mut sg);
-                    let bb = row_slice(b, y, &mut sb);
-                    opponent_row(rr, gg, bb, limit, out);
+                let mut fill = Masked {
+                    rows: pass.rows,
+                    limit,
                 };
                 for i in 0..h.div_ceil(2) {
                     if fused.window(i).iter().any(|&y| masked[y]) {
@@ -166,12 +192,63 @@ pub(crate) fn level1_opponents(
             return planes;
         }
     };
-    reduce::pyr_down_fused(h, w, |y, out: [&mut [f32]; 3]| {
-        let rr = row_slice(r, y, &mut sr);
-        let gg = row_slice(g, y, &mut sg);
-        let bb = row_slice(b, y, &mut sb);
-        opponent_row(rr, gg, bb, limit, out);
-    })
+    reduce::pyr_down_fused(h, w, Masked { rows, limit })
+}
+
+/// Rows of the three input planes as slices (copied to scratch rows when not contiguous).
+struct RgbRows<'a> {
+    planes: [ArrayView2<'a, f32>; 3],
+    scratch: [Vec<f32>; 3],
+}
+
+impl<'a> RgbRows<'a> {
+    fn new(r: ArrayView2<'a, f32>, g: ArrayView2<'a, f32>, b: ArrayView2<'a, f32>) -> Self {
+        Self {
+            planes: [r, g, b],
+            scratch: Default::default(),
+        }
+    }
+
+    #[inline(always)]
+    fn row(&mut self, y: usize) -> [&[f32]; 3] {
+        let [sr, sg, sb] = &mut self.scratch;
+        let [r, g, b] = self.planes;
+        [
+            row_slice(r, y, sr),
+            row_slice(g, y, sg),
+            row_slice(b, y, sb),
+        ]
+    }
+}
+
+/// Rows of `I`, `R − G`, `B − Y` under a known mask limit.
+struct Masked<'a> {
+    rows: RgbRows<'a>,
+    limit: f32,
+}
+
+impl reduce::RowFill<3> for Masked<'_> {
+    #[inline(always)]
+    fn fill(&mut self, y: usize, out: [&mut [f32]; 3]) {
+        let [r, g, b] = self.rows.row(y);
+        opponent_row(r, g, b, self.limit, out);
+    }
+}
+
+/// Rows computed as if unmasked, collecting the sum statistics on the way.
+struct Unmasked<'a> {
+    rows: RgbRows<'a>,
+    sums: Vec<f32>,
+    stats: SumStats,
+}
+
+impl reduce::RowFill<3> for &mut Unmasked<'_> {
+    #[inline(always)]
+    fn fill(&mut self, y: usize, out: [&mut [f32]; 3]) {
+        let [r, g, b] = self.rows.row(y);
+        opponent_row_unmasked(r, g, b, &mut self.sums, out);
+        self.stats.add_row(y, &self.sums);
+    }
 }
 
 /// Right-hand side of `10·Σ > limit` for [`ColourMask::Absolute`] (`I > 25.5`).
@@ -192,6 +269,7 @@ impl SumStats {
         }
     }
 
+    #[inline(always)]
     fn add_row(&mut self, y: usize, sums: &[f32]) {
         let (chunks, tail) = sums.as_chunks::<8>();
         let mut min = [f32::INFINITY; 8];
@@ -200,13 +278,13 @@ impl SumStats {
             for k in 0..8 {
                 let s = s8[k];
                 self.max[k] = if s > self.max[k] { s } else { self.max[k] };
-                let v = if s == s { s } else { f32::NEG_INFINITY };
+                let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
                 min[k] = if v < min[k] { v } else { min[k] };
             }
         }
         for &s in tail {
             self.max[0] = if s > self.max[0] { s } else { self.max[0] };
-            let v = if s == s { s } else { f32::NEG_INFINITY };
+            let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
             min[0] = if v < min[0] { v } else { min[0] };
         }
         self.row_min[y] = min.iter().fold(f32::INFINITY, |m, &v| m.min(v));
@@ -220,6 +298,7 @@ impl SumStats {
 /// [`opponent_row`] with every pixel unmasked, also writing the channel sums to `sums`.
 /// Pixels with a zero or non-finite sum get non-finite chroma here: they are always masked
 /// (`10·Σ ≤ limit` or NaN), so their rows are recomputed.
+#[inline(always)]
 fn opponent_row_unmasked(
     r: &[f32],
     g: &[f32],
@@ -249,6 +328,7 @@ fn opponent_row_unmasked(
 /// One row of `I`, `R − G`, `B − Y`. Masked pixels (`10·Σ ≤ limit`) get zero chroma; the
 /// reciprocal computed there (possibly infinite for black pixels) is discarded by the select,
 /// so no NaN can reach the output (the spec §1.1 guard).
+#[inline(always)]
 fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&mut [f32]; 3]) {
     let it = r
         .iter()
@@ -269,6 +349,7 @@ fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&m
 }
 
 /// Row `y` of `p` as a slice: borrowed when the row is contiguous, else copied to `scratch`.
+#[inline(always)]
 fn row_slice<'s>(p: ArrayView2<'s, f32>, y: usize, scratch: &'s mut Vec<f32>) -> &'s [f32] {
     let row = p.index_axis_move(ndarray::Axis(0), y);
     match row.to_slice() {
@@ -373,7 +454,9 @@ mod tests {
 
     #[test]
     fn single_pass_level1_equals_the_two_pass_definition() {
-        let cases: Vec<(usize, usize, Vec<(usize, usize, f32)>)> = vec![
+        // (height, width, dark pixels `(y, x, level)`).
+        type Case = (usize, usize, Vec<(usize, usize, f32)>);
+        let cases: Vec<Case> = vec![
             (1, 1, vec![]),
             (1, 1, vec![(0, 0, 0.0)]),
             (1, 9, vec![(0, 4, 8.0)]),

@@ -40,10 +40,11 @@ pub(crate) fn reduce_step(src: ArrayView2<'_, f32>, rule: PyramidSize) -> Plane 
 /// REDUCE of `N` planes of shape `(h, w)` whose rows are produced on demand by
 /// `fill(y, rows)`: each source row is produced once (a 5-row cache), so level-0 planes that
 /// are only needed for their reduction are never stored whole.
+#[inline(always)]
 pub(crate) fn pyr_down_fused<const N: usize>(
     h: usize,
     w: usize,
-    mut fill: impl FnMut(usize, [&mut [f32]; N]),
+    mut fill: impl RowFill<N>,
 ) -> [Plane; N] {
     let (oh, ow) = (h.div_ceil(2), w.div_ceil(2));
     let mut fused = FusedReduce::<N>::new(h, w);
@@ -60,6 +61,22 @@ pub(crate) fn pyr_down_fused<const N: usize>(
         // Invariant: exactly `oh · ow` samples were appended.
         Array2::from_shape_vec((oh, ow), o).expect("oh x ow samples")
     })
+}
+
+/// Produces source row `y` of `N` planes on demand (for [`pyr_down_fused`]).
+///
+/// A trait rather than only closures so that hot producers can mark `fill`
+/// `#[inline(always)]` and be compiled into the AVX2 copy of their caller
+/// (`rocktrack_core::simd`); closures implement it too.
+pub(crate) trait RowFill<const N: usize> {
+    /// Writes source row `y` of every plane into `out` (each `w` samples).
+    fn fill(&mut self, y: usize, out: [&mut [f32]; N]);
+}
+
+impl<const N: usize, F: FnMut(usize, [&mut [f32]; N])> RowFill<N> for F {
+    fn fill(&mut self, y: usize, out: [&mut [f32]; N]) {
+        self(y, out)
+    }
 }
 
 /// Row-by-row REDUCE of `N` planes of shape `(h, w)` with a 5-row cache of source rows
@@ -97,17 +114,13 @@ impl<const N: usize> FusedReduce<N> {
     }
 
     /// Output row `i` of every plane into `out` (each `⌈w/2⌉` samples).
-    pub(crate) fn row(
-        &mut self,
-        i: usize,
-        out: [&mut [f32]; N],
-        fill: &mut impl FnMut(usize, [&mut [f32]; N]),
-    ) {
+    #[inline(always)]
+    pub(crate) fn row(&mut self, i: usize, out: [&mut [f32]; N], fill: &mut impl RowFill<N>) {
         let rows = self.window(i);
         for &r in &rows {
             let slot = r % 5;
             if self.cached[slot] != r {
-                fill(r, self.cache[slot].each_mut().map(Vec::as_mut_slice));
+                fill.fill(r, self.cache[slot].each_mut().map(Vec::as_mut_slice));
                 self.cached[slot] = r;
             }
         }
@@ -130,6 +143,7 @@ impl<const N: usize> FusedReduce<N> {
 }
 
 /// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
+#[inline(always)]
 fn hpass_even(row: &[f32], out: &mut [f32], even: &mut Vec<f32>, odd: &mut Vec<f32>) {
     let w = row.len();
     let tap = |c: isize| row[reflect101(c, w)];

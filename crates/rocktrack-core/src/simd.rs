@@ -1,0 +1,125 @@
+//! Runtime dispatch of autovectorised loops to the widest instruction set the CPU has.
+//!
+//! The crates' hot loops are plain Rust written so that the compiler vectorises them. Built
+//! for baseline x86-64 that means SSE2 (4 `f32` lanes); [`dispatch`] compiles a [`Kernel`] a
+//! second time with AVX2 enabled and picks that copy at run time when the CPU has it (through
+//! [`pulp`], which keeps the dispatch safe: no `unsafe` in rocktrack, no `target-cpu` flag, and
+//! the binaries still run on any x86-64 or AArch64 machine).
+//!
+//! **Outputs do not depend on the path taken.** Vectorising never reorders floating-point
+//! operations (Rust forbids the compiler to reassociate or to fuse a multiply and an add), so
+//! each lane performs the same IEEE-754 operations on the same values in the same order as
+//! the scalar code: the results are identical bit for bit on every machine. Reductions that
+//! must be vectorised are written with explicit lanes and a fixed combining order.
+
+/// A loop to run through [`dispatch`]: its inputs as fields, the loop in [`Kernel::run`].
+///
+/// Mark `run` and every loop function it calls `#[inline(always)]`: only code inlined into
+/// `run` is compiled for AVX2 (an out-of-line call runs its baseline copy, which is correct,
+/// only slower). A struct rather than a closure, because a closure's body is a function of
+/// its own that the compiler may decline to inline into the AVX2 entry point.
+pub trait Kernel {
+    /// What the loop returns.
+    type Output;
+    /// The loop.
+    fn run(self) -> Self::Output;
+}
+
+/// Runs `kernel`, compiled for AVX2 when the CPU supports it and for the baseline otherwise.
+///
+/// ```
+/// use rocktrack_core::simd::{Kernel, dispatch};
+///
+/// struct Halve<'a>(&'a mut [f32]);
+///
+/// impl Kernel for Halve<'_> {
+///     type Output = ();
+///     #[inline(always)]
+///     fn run(self) {
+///         for x in self.0.iter_mut() {
+///             *x = *x * 0.5 + 1.0;
+///         }
+///     }
+/// }
+///
+/// let mut v: Vec<f32> = (0..1000).map(|i| i as f32).collect();
+/// dispatch(Halve(&mut v));
+/// assert_eq!(v[10], 6.0);
+/// ```
+#[inline(always)]
+pub fn dispatch<K: Kernel>(kernel: K) -> K::Output {
+    pulp::Arch::new().dispatch(Adapter(kernel))
+}
+
+/// Runs `kernel` compiled for the baseline instruction set only: the reference [`dispatch`]
+/// is tested against.
+#[inline(always)]
+pub fn dispatch_baseline<K: Kernel>(kernel: K) -> K::Output {
+    kernel.run()
+}
+
+/// A [`Kernel`] as a [`pulp::WithSimd`] operation; `with_simd` is inlined into pulp's
+/// feature-enabled entry points, and `run` into it.
+struct Adapter<K>(K);
+
+impl<K: Kernel> pulp::WithSimd for Adapter<K> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> K::Output {
+        self.0.run()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A loop with the operations the hot paths use (division, min/max, abs, select).
+    #[inline(always)]
+    fn kernel(src: &[f32], dst: &mut [f32]) {
+        for (d, &s) in dst.iter_mut().zip(src) {
+            let inv = 3.0 / (s + 1.0);
+            let a = (s * inv - 0.5 * s).max(0.0);
+            let b = (s - 100.0).abs() * 0.25;
+            *d = if s > 50.0 { a - b } else { a + b };
+        }
+    }
+
+    #[test]
+    fn dispatched_and_baseline_agree_bit_for_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let src: Vec<f32> = (0..4099)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state % 100_000) as f32 / 37.0 - 200.0
+            })
+            .chain([
+                0.0,
+                -0.0,
+                -1.0,
+                f32::NAN,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                1e-40,
+            ])
+            .collect();
+        struct Run<'a>(&'a [f32], &'a mut [f32]);
+        impl Kernel for Run<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run(self) {
+                kernel(self.0, self.1);
+            }
+        }
+        let mut fast = vec![0.0f32; src.len()];
+        let mut plain = vec![0.0f32; src.len()];
+        dispatch(Run(&src, &mut fast));
+        dispatch_baseline(Run(&src, &mut plain));
+        for (a, b) in fast.iter().zip(&plain) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+        }
+    }
+}
