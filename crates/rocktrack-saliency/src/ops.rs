@@ -4,6 +4,9 @@
 //! Each reproduces an OpenCV operation to float32 rounding (spec §1.2–§1.4); the parity
 //! tests against `rocktrack-pyramid` and the OpenCV references live in the test suite.
 
+use std::cell::RefCell;
+use std::rc::Rc;
+
 use ndarray::{Array2, ArrayView2};
 use rocktrack_core::Plane;
 
@@ -15,6 +18,8 @@ pub(crate) struct AxisMap {
     idx0: Vec<usize>,
     idx1: Vec<usize>,
     frac: Vec<f32>,
+    /// Maximal runs of outputs sharing one source pair: `(start, end, i0, i1)`.
+    runs: Vec<(usize, usize, usize, usize)>,
 }
 
 impl AxisMap {
@@ -32,7 +37,8 @@ impl AxisMap {
                     let (i0, f) = if s <= 0.0 {
                         (0, 0.0)
                     } else {
-                        let i0 = s.floor() as usize;
+                        // `s > 0`, so truncation is `floor` (without the libm call).
+                        let i0 = s as usize;
                         if i0 >= n_in - 1 {
                             (n_in - 1, 0.0)
                         } else {
@@ -45,21 +51,97 @@ impl AxisMap {
                 }
                 AcrossScaleInterpolation::BilinearSampleGrid => {
                     let s = (d as f64 * scale).min((n_in - 1) as f64);
-                    let i0 = s.floor() as usize;
+                    // `s ≥ 0`: truncation is `floor`.
+                    let i0 = s as usize;
                     idx0.push(i0);
                     idx1.push((i0 + 1).min(n_in - 1));
                     frac.push((s - i0 as f64) as f32);
                 }
                 AcrossScaleInterpolation::Nearest => {
-                    let i0 = ((d as f64 * scale).floor() as usize).min(n_in - 1);
+                    // `d·scale ≥ 0`: truncation is `floor`.
+                    let i0 = ((d as f64 * scale) as usize).min(n_in - 1);
                     idx0.push(i0);
                     idx1.push(i0);
                     frac.push(0.0);
                 }
             }
         }
-        Self { idx0, idx1, frac }
+        let mut runs: Vec<(usize, usize, usize, usize)> = Vec::new();
+        for (d, (&i0, &i1)) in idx0.iter().zip(&idx1).enumerate() {
+            match runs.last_mut() {
+                Some(r) if (r.2, r.3) == (i0, i1) => r.1 = d + 1,
+                _ => runs.push((d, d + 1, i0, i1)),
+            }
+        }
+        Self {
+            idx0,
+            idx1,
+            frac,
+            runs,
+        }
     }
+}
+
+/// How many axis tables [`axis_map`] keeps per thread (a frame needs about eight).
+const AXIS_CACHE_SIZE: usize = 32;
+
+/// One memoised axis table: `(n_in, n_out, interp, table)`.
+type AxisCacheEntry = (usize, usize, AcrossScaleInterpolation, Rc<AxisMap>);
+
+thread_local! {
+    /// Recently built axis tables by `(n_in, n_out, interp)`: the same few sizes recur in
+    /// every across-scale difference and every frame. Pure values, so caching cannot change
+    /// any result.
+    static AXIS_CACHE: RefCell<Vec<AxisCacheEntry>> =
+        const { RefCell::new(Vec::new()) };
+}
+
+/// [`AxisMap::new`], memoised per thread.
+pub(crate) fn axis_map(n_in: usize, n_out: usize, interp: AcrossScaleInterpolation) -> Rc<AxisMap> {
+    AXIS_CACHE.with(|cache| {
+        let mut cache = cache.borrow_mut();
+        if let Some(e) = cache
+            .iter()
+            .find(|e| e.0 == n_in && e.1 == n_out && e.2 == interp)
+        {
+            return Rc::clone(&e.3);
+        }
+        let map = Rc::new(AxisMap::new(n_in, n_out, interp));
+        if cache.len() >= AXIS_CACHE_SIZE {
+            cache.remove(0);
+        }
+        cache.push((n_in, n_out, interp, Rc::clone(&map)));
+        map
+    })
+}
+
+/// Every row of `src` resampled horizontally to `xm`'s output width `w`, row-major `sh × w`.
+fn resample_rows(src: ArrayView2<'_, f32>, xm: &AxisMap) -> Vec<f32> {
+    let w = xm.idx0.len();
+    let (sh, sw) = src.dim();
+    let mut rows = vec![0.0f32; sh * w];
+    let mut scratch = Vec::new();
+    for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
+        let row = src.row(sy);
+        let r: &[f32] = match row.as_slice() {
+            Some(r) => r,
+            None => {
+                scratch.clear();
+                scratch.extend(row.iter().copied());
+                &scratch
+            }
+        };
+        debug_assert_eq!(r.len(), sw);
+        // `r[a] + (r[b] − r[a])·fx` with the pair loaded once per run of outputs.
+        for &(start, end, a, b) in &xm.runs {
+            let (ra, rb) = (r[a], r[b]);
+            let diff = rb - ra;
+            for (d, &fx) in dst[start..end].iter_mut().zip(&xm.frac[start..end]) {
+                *d = ra + diff * fx;
+            }
+        }
+    }
+    rows
 }
 
 /// Resizes `src` to `(h, w)` with OpenCV's `INTER_LINEAR` or `INTER_NEAREST` rule.
@@ -86,17 +168,9 @@ pub(crate) fn resize_apply(
 ) {
     let (h, w) = out.dim();
     let (sh, sw) = src.dim();
-    let xm = AxisMap::new(sw, w, interp);
-    let ym = AxisMap::new(sh, h, interp);
-    // Horizontally resampled source rows, row-major `sh × w`.
-    let mut rows = vec![0.0f32; sh * w];
-    for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
-        let r = src.row(sy);
-        for (x, d) in dst.iter_mut().enumerate() {
-            let (a, b, fx) = (xm.idx0[x], xm.idx1[x], xm.frac[x]);
-            *d = r[a] + (r[b] - r[a]) * fx;
-        }
-    }
+    let xm = axis_map(sw, w, interp);
+    let ym = axis_map(sh, h, interp);
+    let rows = resample_rows(src, &xm);
     for y in 0..h {
         let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
         let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
@@ -120,7 +194,7 @@ pub(crate) fn resize_apply(
 /// A resize that is never stored: calls `f(y, row)` with each output row in order, so a
 /// frame-size upsampling can be consumed row by row (spec §1.7) without a frame-size plane.
 pub(crate) struct RowResizer {
-    ym: AxisMap,
+    ym: Rc<AxisMap>,
     /// Horizontally resampled source rows, row-major `sh × w`.
     rows: Vec<f32>,
     w: usize,
@@ -133,16 +207,9 @@ impl RowResizer {
         interp: AcrossScaleInterpolation,
     ) -> Self {
         let (sh, sw) = src.dim();
-        let xm = AxisMap::new(sw, w, interp);
-        let ym = AxisMap::new(sh, h, interp);
-        let mut rows = vec![0.0f32; sh * w];
-        for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
-            let r = src.row(sy);
-            for (x, d) in dst.iter_mut().enumerate() {
-                let (a, b, fx) = (xm.idx0[x], xm.idx1[x], xm.frac[x]);
-                *d = r[a] + (r[b] - r[a]) * fx;
-            }
-        }
+        let xm = axis_map(sw, w, interp);
+        let ym = axis_map(sh, h, interp);
+        let rows = resample_rows(src, &xm);
         Self { ym, rows, w }
     }
 
@@ -156,6 +223,17 @@ impl RowResizer {
             &self.rows[i1 * w..(i1 + 1) * w],
             self.ym.frac[y],
         )
+    }
+
+    /// The source rows output row `y` interpolates, `(i0, i1, fy)`: the row is
+    /// `a + (b − a)·fy` with `a`, `b` from [`Self::source_row`] `i0`, `i1`.
+    pub(crate) fn source_rows(&self, y: usize) -> (usize, usize, f32) {
+        (self.ym.idx0[y], self.ym.idx1[y], self.ym.frac[y])
+    }
+
+    /// Horizontally resampled source row `i` (`w` long).
+    pub(crate) fn source_row(&self, i: usize) -> &[f32] {
+        &self.rows[i * self.w..(i + 1) * self.w]
     }
 
     /// Output row `y` into `out` (`w` long).

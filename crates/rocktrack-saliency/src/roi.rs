@@ -158,53 +158,88 @@ fn quantize_streamed(
     }
     const MAGIC: f32 = 12_582_912.0;
     let k = (255.0 / (f64::from(hi) - f64::from(lo))) as f32;
-    let mut sub = [[0u32; 256]; 4];
     let mut data: Vec<u8> = Vec::with_capacity(h * w);
-    let mut pending = 0u64;
+    let mut hist = LaneHistogram::new();
+    // `b − a` of the current source row pair, shared by the rows of one band.
+    let mut diff = vec![0.0f32; w];
+    let mut diff_of = None;
     for y in 0..h {
-        let (r0, r1, fy) = rs.pair(y);
+        let (i0, i1, fy) = rs.source_rows(y);
+        let r0 = rs.source_row(i0);
+        if diff_of != Some((i0, i1)) {
+            for ((d, &a), &b) in diff.iter_mut().zip(r0).zip(rs.source_row(i1)) {
+                *d = b - a;
+            }
+            diff_of = Some((i0, i1));
+        }
         let start = data.len();
-        data.extend(r0.iter().zip(r1).map(|(&a, &b)| {
-            let v = a + (b - a) * fy;
-            let q = ((v - lo) * k).clamp(0.0, 255.0);
+        // `lo` and `hi` are the exact extrema of these very values, so `(v − lo)·k` lies in
+        // `[0, 255·(1 + 3u)]` (NaN aside, which stays NaN either way): the clamp to
+        // `[0, 255]` of `quantize_minmax` cannot change the rounded level and is left out.
+        data.extend(r0.iter().zip(&diff).map(|(&a, &d)| {
+            let v = a + d * fy;
+            let q = (v - lo) * k;
             // q + 1.5·2^23 holds round-half-even(q) in its low mantissa bits.
             ((q + MAGIC).to_bits() & 0xff) as u8
         }));
-        let out = &data[start..];
-        // Four interleaved sub-histograms break the store-to-load chains on runs of equal
-        // levels; summed in a fixed order, so the counts are exact. They are flushed before
-        // any u32 counter could overflow.
-        let mut chunks = out.chunks_exact(4);
-        for c in &mut chunks {
-            sub[0][c[0] as usize] += 1;
-            sub[1][c[1] as usize] += 1;
-            sub[2][c[2] as usize] += 1;
-            sub[3][c[3] as usize] += 1;
-        }
-        for &q in chunks.remainder() {
-            counts[q as usize] += 1;
-        }
-        pending += w as u64;
-        if pending + w as u64 > u64::from(u32::MAX) {
-            flush(&mut counts, &mut sub);
-            pending = 0;
-        }
+        hist.add(&data[start..]);
     }
-    flush(&mut counts, &mut sub);
     // Invariant: `data` holds exactly `h · w` levels.
     let u8_map = Array2::from_shape_vec(frame_dim, data).expect("h · w levels");
-    (u8_map, Histogram::from_counts(counts))
+    (u8_map, hist.finish())
 }
 
-/// Adds the sub-histograms to `counts` and clears them.
-fn flush(counts: &mut [u64; 256], sub: &mut [[u32; 256]; 4]) {
-    for (i, c) in counts.iter_mut().enumerate() {
-        *c += u64::from(sub[0][i])
-            + u64::from(sub[1][i])
-            + u64::from(sub[2][i])
-            + u64::from(sub[3][i]);
+/// Per-lane histograms of 8-bit levels, `LANES` interleaved tables so that runs of equal
+/// levels (the upsampled map is smooth) do not chain read–modify–writes of one counter.
+struct LaneHistogram {
+    sub: Vec<[u32; 256]>,
+    /// Pixels added since the last flush (a u32 counter cannot overflow before `u32::MAX`).
+    pending: u64,
+    counts: [u64; 256],
+}
+
+const LANES: usize = 8;
+
+impl LaneHistogram {
+    fn new() -> Self {
+        Self {
+            sub: vec![[0u32; 256]; LANES],
+            pending: 0,
+            counts: [0; 256],
+        }
     }
-    *sub = [[0u32; 256]; 4];
+
+    fn add(&mut self, row: &[u8]) {
+        if self.pending + row.len() as u64 > u64::from(u32::MAX) {
+            self.flush();
+        }
+        self.pending += row.len() as u64;
+        let mut chunks = row.chunks_exact(LANES);
+        let sub: &mut [[u32; 256]] = &mut self.sub;
+        for c in &mut chunks {
+            for (k, &q) in c.iter().enumerate() {
+                sub[k][q as usize] += 1;
+            }
+        }
+        for &q in chunks.remainder() {
+            self.counts[q as usize] += 1;
+        }
+    }
+
+    fn flush(&mut self) {
+        for (i, c) in self.counts.iter_mut().enumerate() {
+            *c += self.sub.iter().map(|s| u64::from(s[i])).sum::<u64>();
+        }
+        for s in &mut self.sub {
+            *s = [0; 256];
+        }
+        self.pending = 0;
+    }
+
+    fn finish(mut self) -> Histogram {
+        self.flush();
+        Histogram::from_counts(self.counts)
+    }
 }
 
 /// Spec §1.7 step 2: `rint(255·(v − min)/(max − min))`, round half to even; a flat map gives
@@ -413,13 +448,28 @@ mod tests {
 
     #[test]
     fn streamed_and_stored_quantisation_agree() {
-        let s = Plane::from_shape_fn((6, 8), |(y, x)| ((x * 13 + y * 7) % 11) as f32 + 0.25);
-        let params = RoiParams::default();
-        let (streamed, hist) = quantize_streamed(s.view(), (50, 70), &params);
-        let up = ops::resize(s.view(), (50, 70), params.upsample);
-        let stored = quantize_minmax(up.view());
-        assert_eq!(streamed, stored);
-        assert_eq!(hist, Histogram::from_u8(stored.view()));
+        use crate::params::AcrossScaleInterpolation as I;
+        let maps = [
+            Plane::from_shape_fn((6, 8), |(y, x)| ((x * 13 + y * 7) % 11) as f32 + 0.25),
+            Plane::from_shape_fn((1, 9), |(_, x)| (x as f32 * 0.7).sin() * 3.0),
+            Plane::from_shape_fn((7, 1), |(y, _)| 1.0e6 + y as f32 * 0.125),
+            Plane::from_shape_fn((30, 40), |(y, x)| ((x * x + 3 * y) % 17) as f32 * 0.01),
+        ];
+        for s in &maps {
+            for upsample in [I::Bilinear, I::BilinearSampleGrid, I::Nearest] {
+                for dim in [(50, 70), (1, 1), (3, 129), (480, 640)] {
+                    let params = RoiParams {
+                        upsample,
+                        ..RoiParams::default()
+                    };
+                    let (streamed, hist) = quantize_streamed(s.view(), dim, &params);
+                    let up = ops::resize(s.view(), dim, params.upsample);
+                    let stored = quantize_minmax(up.view());
+                    assert_eq!(streamed, stored, "{:?} -> {dim:?} {upsample:?}", s.dim());
+                    assert_eq!(hist, Histogram::from_u8(stored.view()));
+                }
+            }
+        }
     }
 
     #[test]
