@@ -367,9 +367,9 @@ impl GaborPlan {
                 new_prods,
                 |prods, (y, out_rows)| {
                     products_of_row(y, prods);
-                    combine(prods, w, &self.combos, |p, x, vals| {
-                        out_rows[p][x..x + vals.len()].copy_from_slice(vals);
-                    });
+                    for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
+                        combine(prods, combo, orow);
+                    }
                 },
             );
             drop(rows_by_y);
@@ -381,9 +381,11 @@ impl GaborPlan {
             let mut prods = new_prods();
             for y in 0..h {
                 products_of_row(y, &mut prods);
-                combine(&prods, w, &self.combos, |p, _, vals| {
-                    planes[p].extend_from_slice(vals);
-                });
+                for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
+                    // Zero-filling one row (hot in L1) is cheaper than the whole plane.
+                    plane.resize((y + 1) * w, 0.0);
+                    combine(&prods, combo, &mut plane[y * w..]);
+                }
             }
             planes
         };
@@ -455,32 +457,63 @@ fn h_passes_shared_pad(
 /// Most window rows the per-row shared window indices of [`GaborPlan::energies`] handle.
 const MAX_WIN: usize = 15;
 
-/// Output row of every pair from the product rows `prods` (each at least `w` rounded up to
-/// [`LANES`] samples, the samples past `w` finite filler): `out[x] = |Σ_even c_j P_j[x]| +
-/// |Σ_odd c_j P_j[x]|`, each sum accumulated from 0 in list order. Blocks of [`LANES`]
-/// columns keep both sums in registers; `sink(pair, x, values)` receives the samples
-/// `x .. x + values.len()` of each pair's row in increasing `x`.
+/// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` for one pair over the product rows
+/// `prods` (each at least `out.len()` rounded up to [`LANES`] samples, the samples past
+/// `out.len()` finite filler), each sum accumulated from 0 in list order.
+#[inline]
+fn combine(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
+    macro_rules! fixed {
+        ($($e:literal, $d:literal);*) => {
+            match (combo[0].len(), combo[1].len()) {
+                $(($e, $d) => combine_fixed::<$e, $d>(prods, combo, out),)*
+                _ => combine_blocks(prods, combo, out),
+            }
+        };
+    }
+    fixed!(1, 1; 1, 2; 1, 3; 2, 1; 2, 2; 2, 3; 3, 1; 3, 2; 3, 3)
+}
+
+/// [`combine`] for sums of `E` and `D` terms: a plain loop over `x` with the terms fixed,
+/// which the compiler vectorises along `x`.
 #[inline(always)]
-fn combine(
+fn combine_fixed<const E: usize, const D: usize>(
     prods: &[Vec<f32>],
-    w: usize,
-    combos: &[[Vec<(usize, f32)>; 2]],
-    mut sink: impl FnMut(usize, usize, &[f32]),
+    combo: &[Vec<(usize, f32)>; 2],
+    out: &mut [f32],
 ) {
+    let w = out.len();
+    let terms = |list: &[(usize, f32)]| -> [(&[f32], f32); 3] {
+        std::array::from_fn(|i| match list.get(i) {
+            Some(&(j, c)) => (&prods[j][..w], c),
+            None => (&[][..], 0.0),
+        })
+    };
+    let (te, td) = (terms(&combo[0]), terms(&combo[1]));
+    let te: [(&[f32], f32); E] = std::array::from_fn(|i| (&te[i].0[..w], te[i].1));
+    let td: [(&[f32], f32); D] = std::array::from_fn(|i| (&td[i].0[..w], td[i].1));
+    for x in 0..w {
+        let mut e = te[0].1 * te[0].0[x];
+        for &(p, c) in &te[1..] {
+            e += c * p[x];
+        }
+        let mut d = td[0].1 * td[0].0[x];
+        for &(p, c) in &td[1..] {
+            d += c * p[x];
+        }
+        out[x] = e.abs() + d.abs();
+    }
+}
+
+/// [`combine`] for any list lengths, in blocks of [`LANES`] columns with both sums in
+/// registers.
+fn combine_blocks(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
+    let w = out.len();
     for x in (0..w).step_by(LANES) {
         let n = LANES.min(w - x);
-        for (p, combo) in combos.iter().enumerate() {
-            let e = weighted_sum(prods, &combo[0], x);
-            let d = weighted_sum(prods, &combo[1], x);
-            let mut o = [0.0f32; LANES];
-            for l in 0..LANES {
-                o[l] = e[l].abs() + d[l].abs();
-            }
-            if n == LANES {
-                sink(p, x, &o);
-            } else {
-                sink(p, x, &o[..n]);
-            }
+        let e = weighted_sum(prods, &combo[0], x);
+        let d = weighted_sum(prods, &combo[1], x);
+        for l in 0..n {
+            out[x + l] = e[l].abs() + d[l].abs();
         }
     }
 }

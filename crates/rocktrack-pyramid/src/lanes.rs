@@ -97,6 +97,16 @@ impl Taps {
 
     /// `dst[i] = eval(|t| src[i + t])` for `i < dst.len()` (`src.len() ≥ dst.len() + n − 1`).
     pub(crate) fn correlate_valid(&self, src: &[f32], dst: &mut [f32]) {
+        match self.fixed() {
+            Some(Fixed::Sym2(k)) => correlate_fixed::<_, 5>(&k, self, src, dst),
+            Some(Fixed::Sym4(k)) => correlate_fixed::<_, 9>(&k, self, src, dst),
+            Some(Fixed::Anti4(k)) => correlate_fixed::<_, 9>(&k, self, src, dst),
+            Some(Fixed::Ones9) => correlate_fixed::<_, 9>(&Ones::<9>, self, src, dst),
+            None => self.correlate_generic(src, dst),
+        }
+    }
+
+    fn correlate_generic(&self, src: &[f32], dst: &mut [f32]) {
         let n = self.len();
         let src = &src[..dst.len() + n - 1];
         let mut blocks = dst.chunks_exact_mut(LANES);
@@ -118,6 +128,16 @@ impl Taps {
 
     /// `dst[x] = eval(|t| rows[t][x])` (every row at least `dst.len()` long, `n` rows).
     pub(crate) fn dot_rows(&self, rows: &[&[f32]], dst: &mut [f32]) {
+        match (self.fixed(), rows.len()) {
+            (Some(Fixed::Sym2(k)), 5) => dot_rows_fixed::<_, 5>(&k, self, rows, dst),
+            (Some(Fixed::Sym4(k)), 9) => dot_rows_fixed::<_, 9>(&k, self, rows, dst),
+            (Some(Fixed::Anti4(k)), 9) => dot_rows_fixed::<_, 9>(&k, self, rows, dst),
+            (Some(Fixed::Ones9), 9) => dot_rows_fixed::<_, 9>(&Ones::<9>, self, rows, dst),
+            _ => self.dot_rows_generic(rows, dst),
+        }
+    }
+
+    fn dot_rows_generic(&self, rows: &[&[f32]], dst: &mut [f32]) {
         let mut blocks = dst.chunks_exact_mut(LANES);
         let mut x = 0;
         for block in &mut blocks {
@@ -131,6 +151,30 @@ impl Taps {
         }
         for (i, d) in blocks.into_remainder().iter_mut().enumerate() {
             *d = self.eval(|t| rows[t][x + i]);
+        }
+    }
+
+    /// The kernel as one of the unrolled shapes, if it is one.
+    #[inline]
+    fn fixed(&self) -> Option<Fixed> {
+        match self {
+            Taps::Symmetric { centre, half } => match *half.as_slice() {
+                [a, b] => Some(Fixed::Sym2(Sym {
+                    centre: *centre,
+                    half: [a, b],
+                })),
+                [a, b, c, d] => Some(Fixed::Sym4(Sym {
+                    centre: *centre,
+                    half: [a, b, c, d],
+                })),
+                _ => None,
+            },
+            Taps::Antisymmetric { half } => match *half.as_slice() {
+                [a, b, c, d] => Some(Fixed::Anti4(Anti { half: [a, b, c, d] })),
+                _ => None,
+            },
+            Taps::Ones { n: 9 } => Some(Fixed::Ones9),
+            _ => None,
         }
     }
 
@@ -237,29 +281,9 @@ fn dual_rows<const R: usize, const N: usize>(
 ) {
     let m = dst_s.len().min(dst_a.len());
     let rows: [&[f32]; N] = rows.map(|r| &r[..m]);
-    let full = m - m % LANES;
-    for x in (0..full).step_by(LANES) {
-        let win = |t: usize| -> &[f32; LANES] {
-            // Invariant: x + LANES <= m = every row's length.
-            (&rows[t][x..x + LANES]).try_into().expect("block of LANES")
-        };
-        let mut s_acc = [0.0f32; LANES];
-        let mut a_acc = [0.0f32; LANES];
-        let c = win(R);
-        for l in 0..LANES {
-            s_acc[l] = centre * c[l];
-        }
-        for t in 0..R {
-            let (a, b) = (win(t), win(2 * R - t));
-            for l in 0..LANES {
-                s_acc[l] += hs[t] * (a[l] + b[l]);
-                a_acc[l] += ha[t] * (a[l] - b[l]);
-            }
-        }
-        dst_s[x..x + LANES].copy_from_slice(&s_acc);
-        dst_a[x..x + LANES].copy_from_slice(&a_acc);
-    }
-    for x in full..m {
+    let (dst_s, dst_a) = (&mut dst_s[..m], &mut dst_a[..m]);
+    // A plain loop over x: the compiler vectorises it along x (same formula in every lane).
+    for x in 0..m {
         let mut s_acc = centre * rows[R][x];
         let mut a_acc = 0.0f32;
         for t in 0..R {
@@ -318,14 +342,133 @@ fn ones_block<'a, const N: usize, const B: usize>(
     acc: &mut [f32; B],
     win: impl Fn(usize) -> &'a [f32; B],
 ) {
-    let mut sum = *win(0);
+    *acc = *win(0);
     for t in 1..N {
         let a = win(t);
         for l in 0..B {
-            sum[l] += a[l];
+            acc[l] += a[l];
         }
     }
-    *acc = sum;
+}
+
+/// The unrolled kernel shapes, with their taps by value (so loops specialise on them).
+enum Fixed {
+    Sym2(Sym<2>),
+    Sym4(Sym<4>),
+    Anti4(Anti<4>),
+    Ones9,
+}
+
+/// A kernel evaluated on a block of `LANES` outputs by the formula of [`Taps::eval`].
+trait BlockKernel {
+    fn apply<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]);
+    /// One output, by the formula of [`Taps::eval`].
+    fn eval(&self, s: impl Fn(usize) -> f32) -> f32;
+}
+
+/// [`Taps::Symmetric`] with `R` half taps.
+struct Sym<const R: usize> {
+    centre: f32,
+    half: [f32; R],
+}
+
+/// [`Taps::Antisymmetric`] with `R` half taps.
+struct Anti<const R: usize> {
+    half: [f32; R],
+}
+
+/// [`Taps::Ones`] with `N` taps.
+struct Ones<const N: usize>;
+
+impl<const R: usize> BlockKernel for Sym<R> {
+    #[inline(always)]
+    fn apply<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]) {
+        sym_block::<R, LANES>(self.centre, &self.half, acc, win);
+    }
+    #[inline(always)]
+    fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+        let mut acc = self.centre * s(R);
+        for t in 0..R {
+            acc += self.half[t] * (s(t) + s(2 * R - t));
+        }
+        acc
+    }
+}
+
+impl<const R: usize> BlockKernel for Anti<R> {
+    #[inline(always)]
+    fn apply<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]) {
+        antisym_block::<R, LANES>(&self.half, acc, win);
+    }
+    #[inline(always)]
+    fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+        let mut acc = 0.0f32;
+        for t in 0..R {
+            acc += self.half[t] * (s(t) - s(2 * R - t));
+        }
+        acc
+    }
+}
+
+impl<const N: usize> BlockKernel for Ones<N> {
+    #[inline(always)]
+    fn apply<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]) {
+        ones_block::<N, LANES>(acc, win);
+    }
+    #[inline(always)]
+    fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+        let mut acc = s(0);
+        for t in 1..N {
+            acc += s(t);
+        }
+        acc
+    }
+}
+
+/// [`Taps::correlate_valid`] for a kernel of `N` taps of fixed shape `k` (`taps` is the same
+/// kernel, for the tail).
+#[inline(always)]
+fn correlate_fixed<K: BlockKernel, const N: usize>(
+    k: &K,
+    taps: &Taps,
+    src: &[f32],
+    dst: &mut [f32],
+) {
+    let m = dst.len();
+    let src = &src[..m + N - 1];
+    let full = m - m % LANES;
+    for x in (0..full).step_by(LANES) {
+        let s = &src[x..x + LANES + N - 1];
+        let mut acc = [0.0f32; LANES];
+        k.apply(&mut acc, |t| {
+            // Invariant: t < N, so the window lies inside `s`.
+            <&[f32; LANES]>::try_from(&s[t..t + LANES]).expect("window of LANES")
+        });
+        dst[x..x + LANES].copy_from_slice(&acc);
+    }
+    for (i, d) in dst[full..].iter_mut().enumerate() {
+        *d = taps.eval(|t| src[full + i + t]);
+    }
+}
+
+/// [`Taps::dot_rows`] for a kernel of `N` taps of fixed shape `k` (`taps` is the same
+/// kernel, for the tail); `rows.len() == N`.
+#[inline(always)]
+fn dot_rows_fixed<K: BlockKernel, const N: usize>(
+    k: &K,
+    taps: &Taps,
+    rows: &[&[f32]],
+    dst: &mut [f32],
+) {
+    let m = dst.len();
+    // Invariant: the caller matched `rows.len() == N`.
+    let rows: &[&[f32]; N] = rows.try_into().expect("N rows");
+    let rows: [&[f32]; N] = rows.map(|r| &r[..m]);
+    // A plain loop over x: the compiler vectorises it along x (same formula in every lane).
+    let _ = taps;
+    for x in 0..m {
+        dst[x] = k.eval(|t| rows[t][x]);
+    }
 }
 
 #[cfg(test)]
