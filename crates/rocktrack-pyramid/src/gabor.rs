@@ -304,11 +304,14 @@ impl GaborPlan {
         // Products of row `y` into `prods` (one buffer of `pitch` samples per product).
         let products_of_row = |y: usize, prods: &mut [Vec<f32>]| {
             let r = (n_win / 2) as isize;
-            let idx: [Option<usize>; MAX_WIN] = std::array::from_fn(|t| {
+            // Start of each window row in an x plane; `usize::MAX` for the constant row.
+            let starts: [usize; MAX_WIN] = std::array::from_fn(|t| {
                 if t < n_win {
-                    border.index(y as isize + t as isize - r, h)
+                    border
+                        .index(y as isize + t as isize - r, h)
+                        .map_or(usize::MAX, |sy| sy * pitch)
                 } else {
-                    None
+                    usize::MAX
                 }
             });
             for pass in &self.passes {
@@ -330,12 +333,19 @@ impl GaborPlan {
                         }
                     }
                 };
-                if common {
-                    let plane = &x_planes[xi];
-                    let rows: [&[f32]; MAX_WIN] = std::array::from_fn(|t| match idx[t] {
-                        Some(sy) => &plane[sy * pitch..(sy + 1) * pitch],
-                        None => &const_rows[xi][..],
-                    });
+                let plane = &x_planes[xi][..];
+                let row = |t: usize| match starts[t] {
+                    usize::MAX => &const_rows[xi][..],
+                    start => &plane[start..start + pitch],
+                };
+                if common && n_win == 9 {
+                    let rows: [&[f32]; 9] = std::array::from_fn(row);
+                    run(&rows, prods);
+                } else if common {
+                    let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
+                    for (t, slot) in rows[..n_win].iter_mut().enumerate() {
+                        *slot = row(t);
+                    }
                     run(&rows[..n_win], prods);
                 } else {
                     with_window_rows(
