@@ -74,8 +74,12 @@ pub fn normalize_in_place(map: &mut Plane, method: &Normalization) -> NormStats 
 /// Itti 1998 N(·), steps 1–5 of spec §1.5.
 ///
 /// Local maxima are found on the rectified values (the stretch is monotone, so the
-/// neighbour comparisons are the same) and only the candidates are stretched to test the
-/// `M/10` threshold and form `m̄`; the stretch and the weight are then applied in one pass.
+/// neighbour comparisons are the same). The `M/10` test on the stretched value is monotone
+/// in the raw value too, so it becomes one comparison with the smallest raw value that
+/// passes ([`raw_threshold`]); the scan is then five comparisons per pixel, and only the
+/// (few) detected maxima are stretched to form `m̄`, in the same lanes and order as the
+/// plain definition ([`itti1998_reference`]), so the result is bit-identical. The stretch
+/// and the weight are then applied in one pass.
 fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32) -> NormStats {
     // Rectified extremes: max(0, ·) is monotone, so they follow from the raw ones.
     let (lo, hi) = (min_in.max(0.0), max_in.max(0.0));
@@ -99,27 +103,26 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         map.mapv_inplace(|v| v.max(0.0));
     }
     let (h, w) = map.dim();
+    let scale = NORM_RANGE / range;
+    let stretched = |v: f32| (v - lo) * scale;
+    let v0 = raw_threshold(lo, hi, |v| stretched(v) >= threshold);
     let mut n_maxima = 0usize;
     let mut sum = 0.0f64;
-    // The stretched value of the first pixel in raster order attaining the maximum, if that
-    // pixel is a detected local maximum.
-    let mut first_global: Option<f64> = None;
+    // Raster index of the first detected maximum equal to `hi`.
+    let mut first_hi: Option<usize> = None;
     {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
-        let scale = NORM_RANGE / range;
         let rows = if w >= 3 { 1..h.saturating_sub(1) } else { 0..0 };
+        let n = w.saturating_sub(2);
+        let n8 = n / 8 * 8;
+        let mut flags = vec![0u8; n];
         for y in rows {
             let (up, row, down) = (
                 &d[(y - 1) * w..y * w],
                 &d[y * w..(y + 1) * w],
                 &d[(y + 1) * w..(y + 2) * w],
             );
-            // Branch-free: count and sum in eight f32 lanes per row (fixed order), rows
-            // summed in f64.
-            let mut lane_n = [0u32; 8];
-            let mut lane_sum = [0.0f32; 8];
-            let n = w - 2;
             let (c, l, r, u, dn) = (
                 &row[1..w - 1],
                 &row[..w - 2],
@@ -127,44 +130,175 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
                 &up[1..w - 1],
                 &down[1..w - 1],
             );
-            let mut test = |k: usize, v: f32, l: f32, r: f32, u: f32, dn: f32| {
-                let sv = (v - lo) * scale;
-                let ok = (v >= u) & (v >= dn) & (v >= l) & (v >= r) & (sv >= threshold);
-                lane_n[k] += u32::from(ok);
-                lane_sum[k] += if ok { sv } else { 0.0 };
+            // Flag the maxima of the row (a vectorisable compare pass), then visit only
+            // the flagged ones, eight flags per word.
+            for ((((f, &v), &u), &dn), (&l, &r)) in
+                flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
+            {
+                *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
+            }
+            // The plain definition sums the stretched maxima in eight f32 lanes (interior
+            // index mod 8, the tail in lane 0), lanes summed in f64 per row; adding the
+            // zeros of non-maxima changes nothing, so only maxima are visited.
+            let mut lane_sum = [0.0f32; 8];
+            let mut row_n = 0usize;
+            let mut visit = |i: usize| {
+                let lane = if i < n8 { i % 8 } else { 0 };
+                lane_sum[lane] += stretched(c[i]);
+                row_n += 1;
+                if first_hi.is_none() && c[i] == hi {
+                    first_hi = Some(y * w + i + 1);
+                }
             };
-            let n8 = n / 8 * 8;
-            for base in (0..n8).step_by(8) {
-                let arr = |s: &[f32]| -> [f32; 8] {
-                    // Invariant: `base + 8 ≤ n8 ≤ n = s.len()`.
-                    s[base..base + 8].try_into().expect("8 values")
-                };
-                let (cv, lv, rv, uv, dv) = (arr(c), arr(l), arr(r), arr(u), arr(dn));
-                for k in 0..8 {
-                    test(k, cv[k], lv[k], rv[k], uv[k], dv[k]);
+            let mut words = flags.chunks_exact(8);
+            for (word_idx, word) in (&mut words).enumerate() {
+                let mut bytes = [0u8; 8];
+                bytes.copy_from_slice(word);
+                let mut bits = u64::from_le_bytes(bytes);
+                while bits != 0 {
+                    visit(word_idx * 8 + (bits.trailing_zeros() / 8) as usize);
+                    bits &= bits - 1;
                 }
             }
-            for i in n8..n {
-                test(0, c[i], l[i], r[i], u[i], dn[i]);
+            for (k, &f) in words.remainder().iter().enumerate() {
+                if f != 0 {
+                    visit(n8 + k);
+                }
+            }
+            if row_n > 0 {
+                n_maxima += row_n;
+                sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
+            }
+        }
+    }
+    // The first pixel attaining the maximum is excluded from the mean iff it is a detected
+    // maximum: an interior pixel equal to `hi` always is one, so it is the first detected
+    // maximum equal to `hi` unless a border pixel equal to `hi` precedes it.
+    let first_global = if include_global_max || n_maxima < 2 {
+        None
+    } else {
+        first_hi
+            .filter(|&g| !border_before_equals(map, g, hi))
+            .map(|_| f64::from((hi - lo) * scale))
+    };
+    let m = f64::from(NORM_RANGE);
+    let (mean_others, factor) = match n_maxima {
+        0 => (None, 1.0),
+        1 => (None, m * m),
+        n => {
+            let mean = match (include_global_max, first_global) {
+                (false, Some(g)) => (sum - g) / (n - 1) as f64,
+                _ => sum / n as f64,
+            };
+            (Some(mean), (m - mean) * (m - mean))
+        }
+    };
+    let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
+    // Invariant: standard layout (above).
+    for v in map.as_slice_mut().expect("standard layout") {
+        *v = (*v - lo) * scale;
+    }
+    NormStats {
+        n_maxima,
+        mean_others,
+        factor,
+        min_in,
+        max_in,
+    }
+}
+
+/// The smallest `v` in `[lo, hi]` with `pass(v)` (`∞` if none), for a `pass` that is
+/// monotone on `[lo, hi]`, `hi ≥ lo ≥ 0` finite: binary search over the bit patterns, which
+/// order non-negative floats. Then `v ≥ result ⇔ pass(v)` for every `v` in `[lo, hi]`.
+fn raw_threshold(lo: f32, hi: f32, pass: impl Fn(f32) -> bool) -> f32 {
+    if pass(lo) {
+        return lo;
+    }
+    if !pass(hi) {
+        return f32::INFINITY;
+    }
+    // A zero `lo` may be -0.0; +0.0 has the smallest pattern.
+    let (mut fail, mut ok) = (if lo == 0.0 { 0 } else { lo.to_bits() }, hi.to_bits());
+    while ok - fail > 1 {
+        let mid = fail + (ok - fail) / 2;
+        if pass(f32::from_bits(mid)) {
+            ok = mid;
+        } else {
+            fail = mid;
+        }
+    }
+    f32::from_bits(ok)
+}
+
+/// Whether a border pixel before raster index `g` (an interior pixel) equals `hi`: all of
+/// row 0, both end columns of the rows above `g`'s, and column 0 of its row.
+fn border_before_equals(map: &Plane, g: usize, hi: f32) -> bool {
+    let (_, w) = map.dim();
+    let (gy, _) = (g / w, g % w);
+    map.row(0).iter().any(|&v| v == hi)
+        || (1..gy).any(|y| map[[y, 0]] == hi || map[[y, w - 1]] == hi)
+        || map[[gy, 0]] == hi
+}
+
+/// The plain single-pass Itti 1998 N(·) the fast [`itti1998`] must reproduce bit for bit.
+#[cfg(test)]
+fn itti1998_reference(
+    map: &mut Plane,
+    include_global_max: bool,
+    min_in: f32,
+    max_in: f32,
+) -> NormStats {
+    let (lo, hi) = (min_in.max(0.0), max_in.max(0.0));
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+        map.fill(0.0);
+        return NormStats {
+            n_maxima: 0,
+            mean_others: None,
+            factor: 1.0,
+            min_in,
+            max_in,
+        };
+    }
+    let range = hi - lo;
+    let threshold = NORM_RANGE / 10.0;
+    map.mapv_inplace(|v| v.max(0.0));
+    let (h, w) = map.dim();
+    let scale = NORM_RANGE / range;
+    let mut n_maxima = 0usize;
+    let mut sum = 0.0f64;
+    if w >= 3 && h >= 3 {
+        let n = w - 2;
+        let n8 = n / 8 * 8;
+        for y in 1..h - 1 {
+            let mut lane_n = [0u32; 8];
+            let mut lane_sum = [0.0f32; 8];
+            for i in 0..n {
+                let x = i + 1;
+                let v = map[[y, x]];
+                let sv = (v - lo) * scale;
+                let ok = (v >= map[[y - 1, x]])
+                    & (v >= map[[y + 1, x]])
+                    & (v >= map[[y, x - 1]])
+                    & (v >= map[[y, x + 1]])
+                    & (sv >= threshold);
+                let k = if i < n8 { i % 8 } else { 0 };
+                lane_n[k] += u32::from(ok);
+                lane_sum[k] += if ok { sv } else { 0.0 };
             }
             n_maxima += lane_n.iter().sum::<u32>() as usize;
             sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
         }
-        // The first pixel attaining the maximum is a detected maximum iff it is interior,
-        // ≥ its neighbours (it is the maximum) and above the threshold (M ≥ M/10).
-        // Only needed when it would be excluded from the mean.
-        let global_idx = if include_global_max || n_maxima < 2 {
-            None
-        } else {
-            first_index_of(d, hi)
-        };
-        if let Some(g) = global_idx {
-            let (gy, gx) = (g / w, g % w);
-            if gy > 0 && gy + 1 < h && gx > 0 && gx + 1 < w {
-                first_global = Some(f64::from((hi - lo) * scale));
-            }
-        }
     }
+    let first_global = if include_global_max || n_maxima < 2 {
+        None
+    } else {
+        let g = map.iter().position(|&v| v == hi);
+        g.filter(|&g| {
+            let (gy, gx) = (g / w, g % w);
+            gy > 0 && gy + 1 < h && gx > 0 && gx + 1 < w
+        })
+        .map(|_| f64::from((hi - lo) * scale))
+    };
     let m = f64::from(NORM_RANGE);
     let (mean_others, factor) = match n_maxima {
         0 => (None, 1.0),
@@ -272,35 +406,30 @@ fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
     out
 }
 
-/// Index of the first element equal to `target`, scanning 16-element chunks with a
-/// vectorisable test first.
-fn first_index_of(d: &[f32], target: f32) -> Option<usize> {
-    let chunk = d
-        .chunks(16)
-        .position(|c| c.iter().fold(false, |acc, &v| acc | (v == target)))?;
-    let start = chunk * 16;
-    d[start..]
-        .iter()
-        .position(|&v| v == target)
-        .map(|i| start + i)
-}
-
 /// Minimum and maximum of a map (`(0, 0)` for an empty one); NaN values are skipped.
 pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
     let mut lo = [f32::INFINITY; 8];
     let mut hi = [f32::NEG_INFINITY; 8];
     let mut scan = |s: &[f32]| {
-        // Eight independent lanes of `f32::min`/`max` (NaN-ignoring) vectorise.
+        // Eight independent lanes. The accumulators are never NaN, so `lo.min(v)` is the
+        // select `v < lo ? v : lo` (NaN `v` skipped, ties keep `lo`: how x86 lowers
+        // `minnum`); written as selects, one pass each for the minimum and the maximum,
+        // they compile to plain `minps`/`maxps`.
         let mut chunks = s.chunks_exact(8);
         for c in &mut chunks {
-            for k in 0..8 {
-                lo[k] = lo[k].min(c[k]);
-                hi[k] = hi[k].max(c[k]);
+            for (l, &v) in lo.iter_mut().zip(c) {
+                *l = if v < *l { v } else { *l };
+            }
+        }
+        let mut chunks = s.chunks_exact(8);
+        for c in &mut chunks {
+            for (h, &v) in hi.iter_mut().zip(c) {
+                *h = if v > *h { v } else { *h };
             }
         }
         for &v in chunks.remainder() {
-            lo[0] = lo[0].min(v);
-            hi[0] = hi[0].max(v);
+            lo[0] = if v < lo[0] { v } else { lo[0] };
+            hi[0] = if v > hi[0] { v } else { hi[0] };
         }
     };
     match map.as_slice() {
@@ -386,5 +515,178 @@ mod tests {
             assert!(out.iter().all(|v| v.is_finite() && *v >= 0.0), "{method:?}");
             assert!(out.iter().any(|v| *v > 0.0), "{method:?}");
         }
+    }
+
+    /// The former `min_max` (NaN-ignoring `f32::min`/`max` lanes), for bit-exact comparison.
+    fn min_max_reference(map: ArrayView2<'_, f32>) -> (f32, f32) {
+        let mut lo = [f32::INFINITY; 8];
+        let mut hi = [f32::NEG_INFINITY; 8];
+        let v: Vec<f32> = map.iter().copied().collect();
+        let mut chunks = v.chunks_exact(8);
+        for c in &mut chunks {
+            for k in 0..8 {
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
+            }
+        }
+        for &x in chunks.remainder() {
+            lo[0] = lo[0].min(x);
+            hi[0] = hi[0].max(x);
+        }
+        let lo = lo.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+        let hi = hi.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+        if lo > hi { (0.0, 0.0) } else { (lo, hi) }
+    }
+
+    /// Pseudo-random maps with plateaus (values on a coarse grid), of shape `(h, w)`.
+    fn plateau_map(h: usize, w: usize, seed: u64, levels: u64, offset: f32) -> Plane {
+        let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        Plane::from_shape_fn((h, w), |_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % levels) as f32 * 0.75 + offset
+        })
+    }
+
+    fn bits(p: &Plane) -> Vec<u32> {
+        p.iter().map(|v| v.to_bits()).collect()
+    }
+
+    fn assert_itti_matches_reference(m: &Plane) {
+        for include_global_max in [false, true] {
+            let method = Normalization::Itti1998 { include_global_max };
+            let (fast, fast_stats) = normalize(m.view(), &method);
+            let mut slow = m.clone();
+            let (lo, hi) = min_max_reference(m.view());
+            let slow_stats = itti1998_reference(&mut slow, include_global_max, lo, hi);
+            assert_eq!(
+                bits(&fast),
+                bits(&slow),
+                "{:?} {include_global_max}",
+                m.dim()
+            );
+            assert_eq!(fast_stats.n_maxima, slow_stats.n_maxima);
+            assert_eq!(
+                fast_stats.mean_others.map(f64::to_bits),
+                slow_stats.mean_others.map(f64::to_bits)
+            );
+            assert_eq!(fast_stats.factor.to_bits(), slow_stats.factor.to_bits());
+            assert_eq!(fast_stats.min_in.to_bits(), slow_stats.min_in.to_bits());
+            assert_eq!(fast_stats.max_in.to_bits(), slow_stats.max_in.to_bits());
+        }
+    }
+
+    #[test]
+    fn fast_itti_matches_the_plain_definition() {
+        let shapes = [
+            (1, 1),
+            (1, 9),
+            (9, 1),
+            (2, 2),
+            (3, 3),
+            (3, 10),
+            (5, 17),
+            (30, 40),
+            (24, 32),
+            (60, 80),
+            (13, 27),
+        ];
+        for (k, &(h, w)) in shapes.iter().enumerate() {
+            for (levels, offset) in [(3, 0.0), (40, 0.5), (1000, -2.0), (7, -1.0e-3)] {
+                assert_itti_matches_reference(&plateau_map(h, w, k as u64 + 1, levels, offset));
+            }
+            assert_itti_matches_reference(&Plane::from_elem((h, w), 4.0));
+            assert_itti_matches_reference(&Plane::zeros((h, w)));
+            // Global maximum first reached on the border, then again inside.
+            let mut m = plateau_map(h, w, 99, 5, 0.0);
+            m[[0, w - 1]] = 50.0;
+            if h >= 3 && w >= 3 {
+                m[[h / 2, w / 2]] = 50.0;
+                m[[h - 2, 1]] = 50.0;
+            }
+            assert_itti_matches_reference(&m);
+            // Only inside, twice.
+            if h >= 3 && w >= 3 {
+                let mut m = plateau_map(h, w, 7, 5, 0.0);
+                m[[1, w - 2]] = 60.0;
+                m[[h - 2, 1]] = 60.0;
+                assert_itti_matches_reference(&m);
+            }
+        }
+        // A non-standard layout.
+        let m = plateau_map(17, 11, 5, 9, 0.0);
+        let t = m.t().to_owned();
+        let (fast, _) = normalize(m.t(), &ITTI);
+        let mut slow = t.clone();
+        let (lo, hi) = min_max_reference(t.view());
+        itti1998_reference(&mut slow, false, lo, hi);
+        assert_eq!(bits(&fast), bits(&slow));
+    }
+
+    #[test]
+    fn min_max_matches_the_nan_ignoring_definition() {
+        let cases: Vec<Vec<f32>> = vec![
+            vec![0.0, -0.0, 0.0, -0.0, 1.0, -0.0, 0.0, 0.0, -0.0],
+            vec![-0.0; 11],
+            vec![
+                0.0,
+                -0.0,
+                f32::NAN,
+                3.0,
+                -0.0,
+                0.0,
+                0.0,
+                -0.0,
+                0.0,
+                f32::NAN,
+            ],
+            vec![f32::NAN; 3],
+            vec![
+                f32::NAN,
+                2.0,
+                -1.0,
+                f32::INFINITY,
+                0.5,
+                -0.0,
+                0.0,
+                7.0,
+                1.0,
+                -5.0,
+                0.0,
+            ],
+            vec![3.0],
+        ];
+        for c in cases {
+            for w in [1, c.len()] {
+                let m = Plane::from_shape_vec((c.len() / w, w), c[..c.len() / w * w].to_vec())
+                    .expect("shape");
+                let (a, b) = min_max(m.view());
+                let (ra, rb) = min_max_reference(m.view());
+                assert_eq!(
+                    (a.to_bits(), b.to_bits()),
+                    (ra.to_bits(), rb.to_bits()),
+                    "{c:?}"
+                );
+            }
+        }
+        let p = plateau_map(23, 19, 3, 50, -3.0);
+        let (a, b) = min_max(p.view());
+        assert_eq!((a, b), min_max_reference(p.view()));
+        let (a, b) = min_max(p.t());
+        assert_eq!((a, b), min_max_reference(p.t()));
+    }
+
+    #[test]
+    fn raw_threshold_is_the_first_passing_value() {
+        let (lo, hi) = (0.3f32, 7.9f32);
+        let scale = NORM_RANGE / (hi - lo);
+        let pass = |v: f32| (v - lo) * scale >= 1.0;
+        let t = raw_threshold(lo, hi, pass);
+        assert!(pass(t));
+        assert!(!pass(f32::from_bits(t.to_bits() - 1)));
+        assert_eq!(raw_threshold(0.0, 1.0, |_| true), 0.0);
+        assert_eq!(raw_threshold(0.0, 1.0, |_| false), f32::INFINITY);
+        assert_eq!(raw_threshold(-0.0, 1.0, |v| v >= 0.5), 0.5);
     }
 }
