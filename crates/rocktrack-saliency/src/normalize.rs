@@ -104,72 +104,66 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     }
     let (h, w) = map.dim();
     let scale = NORM_RANGE / range;
-    let stretched = |v: f32| (v - lo) * scale;
-    let v0 = raw_threshold(lo, hi, |v| stretched(v) >= threshold);
+    let v0 = raw_threshold(lo, hi, |v| (v - lo) * scale >= threshold);
     let mut n_maxima = 0usize;
     let mut sum = 0.0f64;
     // Raster index of the first detected maximum equal to `hi`.
     let mut first_hi: Option<usize> = None;
-    {
+    if w >= 3 && h >= 3 {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
-        let rows = if w >= 3 { 1..h.saturating_sub(1) } else { 0..0 };
-        let n = w.saturating_sub(2);
+        let n = w - 2;
         let n8 = n / 8 * 8;
-        let mut flags = vec![0u8; n];
-        for y in rows {
-            let (up, row, down) = (
-                &d[(y - 1) * w..y * w],
-                &d[y * w..(y + 1) * w],
-                &d[(y + 1) * w..(y + 2) * w],
-            );
-            let (c, l, r, u, dn) = (
-                &row[1..w - 1],
-                &row[..w - 2],
-                &row[2..],
-                &up[1..w - 1],
-                &down[1..w - 1],
-            );
-            // Flag the maxima of the row (a vectorisable compare pass), then visit only
-            // the flagged ones, eight flags per word.
-            for ((((f, &v), &u), &dn), (&l, &r)) in
-                flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
-            {
-                *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
+        // Flag the maxima of every interior row (one vectorised compare pass over the rows
+        // 1 ..= h − 2 as one run), then visit only the flagged ones, eight flags per word.
+        FLAGS.with(|cell| {
+            let mut flags = cell.borrow_mut();
+            let len = (h - 2) * w - 2;
+            if flags.len() < len {
+                flags.resize(len, 0);
             }
-            // The plain definition sums the stretched maxima in eight f32 lanes (interior
-            // index mod 8, the tail in lane 0), lanes summed in f64 per row; adding the
-            // zeros of non-maxima changes nothing, so only maxima are visited.
-            let mut lane_sum = [0.0f32; 8];
-            let mut row_n = 0usize;
-            let mut visit = |i: usize| {
-                let lane = if i < n8 { i % 8 } else { 0 };
-                lane_sum[lane] += stretched(c[i]);
-                row_n += 1;
-                if first_hi.is_none() && c[i] == hi {
-                    first_hi = Some(y * w + i + 1);
+            let flags = &mut flags[..len];
+            rocktrack_core::simd::dispatch(FlagMaxima { d, w, v0, flags });
+            for yi in 0..h - 2 {
+                let y = yi + 1;
+                // `flags[p − (w + 1)]` belongs to pixel `p`: the interior of row `y` starts at
+                // `y·w + 1`.
+                let frow = &flags[yi * w..yi * w + n];
+                let c = &d[y * w + 1..(y + 1) * w - 1];
+                // The plain definition sums the stretched maxima in eight f32 lanes (interior
+                // index mod 8, the tail in lane 0), lanes summed in f64 per row; adding the
+                // zeros of non-maxima changes nothing, so only maxima are visited.
+                let mut lane_sum = [0.0f32; 8];
+                let mut row_n = 0usize;
+                let mut visit = |i: usize| {
+                    let lane = if i < n8 { i % 8 } else { 0 };
+                    lane_sum[lane] += (c[i] - lo) * scale;
+                    row_n += 1;
+                    if first_hi.is_none() && c[i] == hi {
+                        first_hi = Some(y * w + i + 1);
+                    }
+                };
+                let mut words = frow.chunks_exact(8);
+                for (word_idx, word) in (&mut words).enumerate() {
+                    let mut bytes = [0u8; 8];
+                    bytes.copy_from_slice(word);
+                    let mut bits = u64::from_le_bytes(bytes);
+                    while bits != 0 {
+                        visit(word_idx * 8 + (bits.trailing_zeros() / 8) as usize);
+                        bits &= bits - 1;
+                    }
                 }
-            };
-            let mut words = flags.chunks_exact(8);
-            for (word_idx, word) in (&mut words).enumerate() {
-                let mut bytes = [0u8; 8];
-                bytes.copy_from_slice(word);
-                let mut bits = u64::from_le_bytes(bytes);
-                while bits != 0 {
-                    visit(word_idx * 8 + (bits.trailing_zeros() / 8) as usize);
-                    bits &= bits - 1;
+                for (k, &f) in words.remainder().iter().enumerate() {
+                    if f != 0 {
+                        visit(n8 + k);
+                    }
+                }
+                if row_n > 0 {
+                    n_maxima += row_n;
+                    sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
                 }
             }
-            for (k, &f) in words.remainder().iter().enumerate() {
-                if f != 0 {
-                    visit(n8 + k);
-                }
-            }
-            if row_n > 0 {
-                n_maxima += row_n;
-                sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
-            }
-        }
+        });
     }
     // The first pixel attaining the maximum is excluded from the mean iff it is a detected
     // maximum: an interior pixel equal to `hi` always is one, so it is the first detected
@@ -194,16 +188,74 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         }
     };
     let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
-    // Invariant: standard layout (above).
-    for v in map.as_slice_mut().expect("standard layout") {
-        *v = (*v - lo) * scale;
-    }
+    rocktrack_core::simd::dispatch(Stretch {
+        // Invariant: standard layout (above).
+        data: map.as_slice_mut().expect("standard layout"),
+        lo,
+        scale,
+    });
     NormStats {
         n_maxima,
         mean_others,
         factor,
         min_in,
         max_in,
+    }
+}
+
+thread_local! {
+    /// Scratch flags of [`itti1998`], reused across calls (every used byte is rewritten).
+    static FLAGS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `flags[p − (w + 1)] = 1` where pixel `p` (raster index in the standard-layout map `d`
+/// of width `w`, `w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its four neighbours and ≥ `v0`, else 0.
+/// The flags of the border columns inside that range compare with pixels of the adjacent
+/// rows and are meaningless; [`itti1998`] never reads them.
+struct FlagMaxima<'a> {
+    d: &'a [f32],
+    w: usize,
+    v0: f32,
+    flags: &'a mut [u8],
+}
+
+impl rocktrack_core::simd::Kernel for FlagMaxima<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let Self { d, w, v0, flags } = self;
+        let len = flags.len();
+        let (c, l, r) = (
+            &d[w + 1..w + 1 + len],
+            &d[w..w + len],
+            &d[w + 2..w + 2 + len],
+        );
+        let (u, dn) = (&d[1..1 + len], &d[2 * w + 1..2 * w + 1 + len]);
+        for ((((f, &v), &u), &dn), (&l, &r)) in
+            flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
+        {
+            *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
+        }
+    }
+}
+
+/// `v ← (v − lo)·scale` over `data`.
+struct Stretch<'a> {
+    data: &'a mut [f32],
+    lo: f32,
+    scale: f32,
+}
+
+impl rocktrack_core::simd::Kernel for Stretch<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let (lo, scale) = (self.lo, self.scale);
+        for v in self.data.iter_mut() {
+            *v = (*v - lo) * scale;
+        }
     }
 }
 
@@ -407,7 +459,59 @@ fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
 }
 
 /// Minimum and maximum of a map (`(0, 0)` for an empty one); NaN values are skipped.
+///
+/// The defining order is eight lanes ([`min_max_lanes8`]); it only matters for the sign of a
+/// zero extremum (equal non-zero floats are the same bits, NaN is skipped in any order), so
+/// a contiguous map is first scanned with 32 lanes (four independent vector chains, AVX2
+/// when available) and only a zero extremum is recomputed in the defining order.
 pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
+    if let Some(s) = map.as_slice() {
+        let (lo, hi) = rocktrack_core::simd::dispatch(WideMinMax(s));
+        if lo != 0.0 && hi != 0.0 {
+            return if lo > hi { (0.0, 0.0) } else { (lo, hi) };
+        }
+    }
+    min_max_lanes8(map)
+}
+
+/// Minimum and maximum of a slice in 32 lanes (`(∞, −∞)` if empty or all NaN).
+struct WideMinMax<'a>(&'a [f32]);
+
+impl rocktrack_core::simd::Kernel for WideMinMax<'_> {
+    type Output = (f32, f32);
+
+    #[inline(always)]
+    fn run(self) -> (f32, f32) {
+        const L: usize = 32;
+        let s = self.0;
+        let mut lo = [f32::INFINITY; L];
+        for c in s.chunks_exact(L) {
+            for (l, &v) in lo.iter_mut().zip(c) {
+                *l = if v < *l { v } else { *l };
+            }
+        }
+        let mut hi = [f32::NEG_INFINITY; L];
+        for c in s.chunks_exact(L) {
+            for (h, &v) in hi.iter_mut().zip(c) {
+                *h = if v > *h { v } else { *h };
+            }
+        }
+        for &v in s.chunks_exact(L).remainder() {
+            lo[0] = if v < lo[0] { v } else { lo[0] };
+            hi[0] = if v > hi[0] { v } else { hi[0] };
+        }
+        (
+            lo.iter()
+                .fold(f32::INFINITY, |a, &b| if b < a { b } else { a }),
+            hi.iter()
+                .fold(f32::NEG_INFINITY, |a, &b| if b > a { b } else { a }),
+        )
+    }
+}
+
+/// [`min_max`] in its defining order: eight lanes of `f32::min`/`max`, the tail in lane 0,
+/// lanes folded in order.
+fn min_max_lanes8(map: ArrayView2<'_, f32>) -> (f32, f32) {
     let mut lo = [f32::INFINITY; 8];
     let mut hi = [f32::NEG_INFINITY; 8];
     let mut scan = |s: &[f32]| {
@@ -656,6 +760,13 @@ mod tests {
                 0.0,
             ],
             vec![3.0],
+            // Long enough for the 32-lane scan: a zero minimum (both signs) and a
+            // non-zero one.
+            (0..77)
+                .map(|i| if i % 5 == 0 { -0.0 } else { (i % 7) as f32 })
+                .collect(),
+            (0..77).map(|i| ((i * 13) % 17) as f32 - 3.5).collect(),
+            (0..70).map(|i| -((i % 4) as f32)).collect(),
         ];
         for c in cases {
             for w in [1, c.len()] {
