@@ -171,20 +171,44 @@ pub(crate) fn resize_apply(
     let xm = axis_map(sw, w, interp);
     let ym = axis_map(sh, h, interp);
     let rows = resample_rows(src, &xm);
-    for y in 0..h {
-        let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
-        let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
-        let fy = ym.frac[y];
-        let mut orow = out.row_mut(y);
-        match orow.as_slice_mut() {
-            Some(o) => {
-                for ((o, &a), &b) in o.iter_mut().zip(r0).zip(r1) {
-                    *o = f(*o, a + (b - a) * fy);
+    rocktrack_core::simd::dispatch(ApplyRows {
+        rows: &rows,
+        ym: &ym,
+        out,
+        f,
+    });
+}
+
+/// The vertical pass of [`resize_apply`]: `out[y, x] = f(out[y, x], lerp of two rows)`.
+struct ApplyRows<'a, F> {
+    rows: &'a [f32],
+    ym: &'a AxisMap,
+    out: &'a mut Plane,
+    f: F,
+}
+
+impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for ApplyRows<'_, F> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let Self { rows, ym, out, f } = self;
+        let w = out.ncols();
+        for y in 0..out.nrows() {
+            let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
+            let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
+            let fy = ym.frac[y];
+            let mut orow = out.row_mut(y);
+            match orow.as_slice_mut() {
+                Some(o) => {
+                    for ((o, &a), &b) in o.iter_mut().zip(r0).zip(r1) {
+                        *o = f(*o, a + (b - a) * fy);
+                    }
                 }
-            }
-            None => {
-                for ((o, &a), &b) in orow.iter_mut().zip(r0).zip(r1) {
-                    *o = f(*o, a + (b - a) * fy);
+                None => {
+                    for ((o, &a), &b) in orow.iter_mut().zip(r0).zip(r1) {
+                        *o = f(*o, a + (b - a) * fy);
+                    }
                 }
             }
         }
@@ -227,11 +251,13 @@ impl RowResizer {
 
     /// The source rows output row `y` interpolates, `(i0, i1, fy)`: the row is
     /// `a + (b − a)·fy` with `a`, `b` from [`Self::source_row`] `i0`, `i1`.
+    #[inline(always)]
     pub(crate) fn source_rows(&self, y: usize) -> (usize, usize, f32) {
         (self.ym.idx0[y], self.ym.idx1[y], self.ym.frac[y])
     }
 
     /// Horizontally resampled source row `i` (`w` long).
+    #[inline(always)]
     pub(crate) fn source_row(&self, i: usize) -> &[f32] {
         &self.rows[i * self.w..(i + 1) * self.w]
     }

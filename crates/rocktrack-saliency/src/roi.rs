@@ -65,7 +65,7 @@ pub fn extract_rois(
     } else {
         match u8_map.as_slice() {
             Some(levels) => {
-                let fg: Vec<bool> = levels.iter().map(|&v| v > level).collect();
+                let fg = rocktrack_core::simd::dispatch(Foreground { levels, level });
                 // Invariant: one flag per level, in standard order.
                 Mask::from_shape_vec(frame_dim, fg).expect("one flag per level")
             }
@@ -156,37 +156,81 @@ fn quantize_streamed(
         counts[0] = (h * w) as u64;
         return (Array2::zeros(frame_dim), Histogram::from_counts(counts));
     }
-    const MAGIC: f32 = 12_582_912.0;
     let k = (255.0 / (f64::from(hi) - f64::from(lo))) as f32;
-    let mut data: Vec<u8> = Vec::with_capacity(h * w);
-    let mut hist = LaneHistogram::new();
-    // `b − a` of the current source row pair, shared by the rows of one band.
-    let mut diff = vec![0.0f32; w];
-    let mut diff_of = None;
-    for y in 0..h {
-        let (i0, i1, fy) = rs.source_rows(y);
-        let r0 = rs.source_row(i0);
-        if diff_of != Some((i0, i1)) {
-            for ((d, &a), &b) in diff.iter_mut().zip(r0).zip(rs.source_row(i1)) {
-                *d = b - a;
-            }
-            diff_of = Some((i0, i1));
-        }
-        let start = data.len();
-        // `lo` and `hi` are the exact extrema of these very values, so `(v − lo)·k` lies in
-        // `[0, 255·(1 + 3u)]` (NaN aside, which stays NaN either way): the clamp to
-        // `[0, 255]` of `quantize_minmax` cannot change the rounded level and is left out.
-        data.extend(r0.iter().zip(&diff).map(|(&a, &d)| {
-            let v = a + d * fy;
-            let q = (v - lo) * k;
-            // q + 1.5·2^23 holds round-half-even(q) in its low mantissa bits.
-            ((q + MAGIC).to_bits() & 0xff) as u8
-        }));
-        hist.add(&data[start..]);
-    }
+    let (data, hist) = rocktrack_core::simd::dispatch(QuantizeRows {
+        rs: &rs,
+        h,
+        w,
+        lo,
+        k,
+    });
     // Invariant: `data` holds exactly `h · w` levels.
     let u8_map = Array2::from_shape_vec(frame_dim, data).expect("h · w levels");
     (u8_map, hist.finish())
+}
+
+/// The quantisation loop of [`quantize_streamed`]: every output row interpolated,
+/// quantised and counted.
+struct QuantizeRows<'a> {
+    rs: &'a ops::RowResizer,
+    h: usize,
+    w: usize,
+    lo: f32,
+    k: f32,
+}
+
+impl rocktrack_core::simd::Kernel for QuantizeRows<'_> {
+    type Output = (Vec<u8>, LaneHistogram);
+
+    #[inline(always)]
+    fn run(self) -> (Vec<u8>, LaneHistogram) {
+        const MAGIC: f32 = 12_582_912.0;
+        let Self { rs, h, w, lo, k } = self;
+        let mut data: Vec<u8> = Vec::with_capacity(h * w);
+        let mut hist = LaneHistogram::new();
+        // `b − a` of the current source row pair, shared by the rows of one band.
+        let mut diff = vec![0.0f32; w];
+        let mut diff_of = None;
+        for y in 0..h {
+            let (i0, i1, fy) = rs.source_rows(y);
+            let r0 = rs.source_row(i0);
+            if diff_of != Some((i0, i1)) {
+                for ((d, &a), &b) in diff.iter_mut().zip(r0).zip(rs.source_row(i1)) {
+                    *d = b - a;
+                }
+                diff_of = Some((i0, i1));
+            }
+            let start = data.len();
+            // `lo` and `hi` are the exact extrema of these very values, so `(v − lo)·k`
+            // lies in `[0, 255·(1 + 3u)]` (NaN aside, which stays NaN either way): the
+            // clamp to `[0, 255]` of `quantize_minmax` cannot change the rounded level and
+            // is left out.
+            data.extend(r0.iter().zip(&diff).map(|(&a, &d)| {
+                let v = a + d * fy;
+                let q = (v - lo) * k;
+                // q + 1.5·2^23 holds round-half-even(q) in its low mantissa bits.
+                ((q + MAGIC).to_bits() & 0xff) as u8
+            }));
+            hist.add(&data[start..]);
+        }
+        (data, hist)
+    }
+}
+
+/// `levels > level` as a mask vector.
+struct Foreground<'a> {
+    levels: &'a [u8],
+    level: u8,
+}
+
+impl rocktrack_core::simd::Kernel for Foreground<'_> {
+    type Output = Vec<bool>;
+
+    #[inline(always)]
+    fn run(self) -> Vec<bool> {
+        let level = self.level;
+        self.levels.iter().map(|&v| v > level).collect()
+    }
 }
 
 /// Per-lane histograms of 8-bit levels, `LANES` interleaved tables so that runs of equal
@@ -209,6 +253,7 @@ impl LaneHistogram {
         }
     }
 
+    #[inline(always)]
     fn add(&mut self, row: &[u8]) {
         if self.pending + row.len() as u64 > u64::from(u32::MAX) {
             self.flush();
