@@ -1,5 +1,8 @@
 //! A small driver for instruction counting (`valgrind --tool=callgrind`) of the benchmarked
-//! kernels: `profile_kernels pyramid|gabor [iterations]` on a 640×480 pseudo-random plane.
+//! kernels: `profile_kernels pyramid|owned|gabor [iterations] [--time]`
+//! (`owned`: [`Pyramid::gaussian_from_plane`] of a fresh clone) on a 640×480 pseudo-random
+//! plane. With `--time` it prints the median and minimum wall time per iteration (a quick A/B
+//! check; criterion in `benches/` is the reference).
 
 use std::hint::black_box;
 
@@ -20,24 +23,39 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let what = args.get(1).map_or("gabor", String::as_str);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let time = args.iter().any(|a| a == "--time");
     let frame = test_plane(480, 640);
-    match what {
-        "pyramid" => {
-            for _ in 0..n {
+    let gauss = Pyramid::gaussian(frame.view(), 9);
+    let bank = OrientationBank::new(&OrientationFilter::default(), &[0.0, 45.0, 90.0, 135.0])
+        .expect("default bank");
+    let mut times = Vec::with_capacity(n);
+    for _ in 0..n {
+        let owned = (what == "owned").then(|| frame.clone());
+        let start = std::time::Instant::now();
+        if let Some(f) = owned {
+            black_box(Pyramid::gaussian_from_plane(f, 9));
+            times.push(start.elapsed());
+            continue;
+        }
+        match what {
+            "pyramid" => {
                 black_box(Pyramid::gaussian(black_box(frame.view()), 9));
             }
-        }
-        _ => {
-            let gauss = Pyramid::gaussian(frame.view(), 9);
-            let bank =
-                OrientationBank::new(&OrientationFilter::default(), &[0.0, 45.0, 90.0, 135.0])
-                    .expect("default bank");
-            for _ in 0..n {
+            _ => {
                 black_box(
                     bank.pyramids(black_box(&gauss), 2..=8)
                         .expect("levels exist"),
                 );
             }
         }
+        times.push(start.elapsed());
+    }
+    if time {
+        times.sort();
+        println!(
+            "{what}: median {:.1} us, min {:.1} us over {n}",
+            times[n / 2].as_secs_f64() * 1e6,
+            times[0].as_secs_f64() * 1e6
+        );
     }
 }

@@ -115,14 +115,30 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
     } else {
         let mut out = Vec::with_capacity(dh * dw);
         let mut level0 = Vec::with_capacity(if copy { h * w } else { 0 });
-        let mut buf = vec![0.0f32; scratch];
-        for yo in 0..dh {
-            if copy {
-                level0.extend_from_slice(pair(yo));
+        let mut buf = vec![0.0f32; 2 * scratch];
+        let (buf0, buf1) = buf.split_at_mut(scratch);
+        // Two output rows per step: their y passes share three of their five source rows.
+        // Outputs are appended (no zero-fill); each copied source row pair follows the y
+        // pass that loaded it (measured faster than copying ahead of it).
+        for yo in (0..dh).step_by(2) {
+            if yo + 1 < dh {
+                y_pass_pair(s, (h, w), yo, [&mut *buf0, &mut *buf1]);
+                if copy {
+                    level0.extend_from_slice(pair(yo));
+                }
+                x_pass_append(w, dw, &mut out, buf0);
+                if copy {
+                    level0.extend_from_slice(pair(yo + 1));
+                }
+                x_pass_append(w, dw, &mut out, buf1);
+            } else {
+                if copy {
+                    level0.extend_from_slice(pair(yo));
+                }
+                // Zero-filling one row (hot in L1) is cheaper than the whole plane.
+                out.resize((yo + 1) * dw, 0.0);
+                pyr_down_row(s, (h, w), yo, &mut out[yo * dw..], buf0);
             }
-            // Zero-filling one row (hot in L1) is cheaper than zero-filling the whole plane.
-            out.resize((yo + 1) * dw, 0.0);
-            pyr_down_row(s, (h, w), yo, &mut out[yo * dw..], &mut buf);
         }
         (copy.then_some(level0), out)
     };
@@ -136,23 +152,82 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
 /// `w + w % 2` samples of scratch).
 #[inline]
 fn pyr_down_row(s: &[f32], (h, w): (usize, usize), yo: usize, drow: &mut [f32], buf: &mut [f32]) {
-    let dw = drow.len();
-    // The interior of the x pass: kept columns whose five taps all lie inside the row.
-    let inner = interior(dw, w, 2);
-    // The y-filtered row, padded to an even length so it splits into (even, odd) pairs.
-    let padded_w = w + w % 2;
-    let row = |t: isize| {
-        // Invariant: reflect-101 always maps into 0..h.
-        let sy = Border::Reflect101
-            .index(2 * yo as isize + t, h)
-            .expect("reflect-101 maps inside");
-        &s[sy * w..(sy + 1) * w]
-    };
+    let row = |t: isize| source_row(s, (h, w), 2 * yo as isize + t);
     let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
     let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
     for (b, ((((a0, a1), a2), a3), a4)) in buf[..w].iter_mut().zip(rows) {
         *b = (a0 + a4) + 4.0 * (a1 + a3) + 6.0 * a2;
     }
+    x_pass(w, drow, buf);
+}
+
+/// The y-filtered rows of output rows `yo` and `yo + 1` of [`pyr_down`] (as in two
+/// [`pyr_down_row`] calls) into `buf0` and `buf1`: one sweep over the seven source rows,
+/// each row by the same formula.
+#[inline]
+fn y_pass_pair(s: &[f32], (h, w): (usize, usize), yo: usize, [buf0, buf1]: [&mut [f32]; 2]) {
+    let row = |t: isize| source_row(s, (h, w), 2 * yo as isize + t);
+    let rows: [&[f32]; 7] = std::array::from_fn(|t| row(t as isize - 2));
+    let (b0, b1) = (&mut buf0[..w], &mut buf1[..w]);
+    for x in 0..w {
+        let a: [f32; 7] = std::array::from_fn(|t| rows[t][x]);
+        b0[x] = (a[0] + a[4]) + 4.0 * (a[1] + a[3]) + 6.0 * a[2];
+        b1[x] = (a[2] + a[6]) + 4.0 * (a[3] + a[5]) + 6.0 * a[4];
+    }
+}
+
+/// [`x_pass`] appending the `dw` outputs to `out` (no zero-fill of the row first).
+#[inline(always)]
+fn x_pass_append(w: usize, dw: usize, out: &mut Vec<f32>, buf: &mut [f32]) {
+    let inner = interior(dw, w, 2);
+    if inner.is_empty() {
+        let start = out.len();
+        out.resize(start + dw, 0.0);
+        x_pass(w, &mut out[start..], buf);
+        return;
+    }
+    let padded_w = w + w % 2;
+    let buf = &mut buf[..padded_w];
+    if padded_w > w {
+        buf[w] = 0.0; // never read: only the even half of the last pair is used
+    }
+    let b = &buf[..w];
+    let tap = |p: isize| Border::Reflect101.sample(b, p);
+    let edge = |xo: usize| {
+        let c = 2 * xo as isize;
+        ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c)) * (1.0 / 256.0)
+    };
+    out.extend((0..inner.start).map(edge));
+    // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1.
+    let (pairs, _) = buf.as_chunks::<2>();
+    let p = &pairs[inner.start - 1..inner.end + 1];
+    let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
+    out.extend(
+        triples
+            .map(|((l, m), r)| ((l[0] + r[0]) + 4.0 * (l[1] + m[1]) + 6.0 * m[0]) * (1.0 / 256.0)),
+    );
+    out.extend((inner.end..dw).map(edge));
+}
+
+/// Source row `y` (any index, mapped by reflect-101) of the `(h, w)` row-major `s`.
+#[inline(always)]
+fn source_row(s: &[f32], (h, w): (usize, usize), y: isize) -> &[f32] {
+    // Invariant: reflect-101 always maps into 0..h.
+    let sy = Border::Reflect101
+        .index(y, h)
+        .expect("reflect-101 maps inside");
+    &s[sy * w..(sy + 1) * w]
+}
+
+/// The x pass of [`pyr_down`]: `drow[xo]` from the y-filtered row `buf[..w]` (`buf` holds at
+/// least `w + w % 2` samples).
+#[inline(always)]
+fn x_pass(w: usize, drow: &mut [f32], buf: &mut [f32]) {
+    let dw = drow.len();
+    // The interior of the x pass: kept columns whose five taps all lie inside the row.
+    let inner = interior(dw, w, 2);
+    // The y-filtered row, padded to an even length so it splits into (even, odd) pairs.
+    let padded_w = w + w % 2;
     let buf = &mut buf[..padded_w];
     if padded_w > w {
         buf[w] = 0.0; // never read: only the even half of the last pair is used
