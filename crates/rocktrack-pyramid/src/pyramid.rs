@@ -18,6 +18,7 @@ use crate::convolve::{
 };
 use crate::lanes::Taps;
 use crate::{Border, Kernel1d};
+use rocktrack_core::simd::{Kernel, dispatch};
 
 /// How the size of a reduced axis follows from the size `n` of its source axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -113,6 +114,33 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
         }
         (copy.then_some(level0), out)
     } else {
+        let (level0, out) = dispatch(PyrDownSerial { s, h, w, copy });
+        (copy.then_some(level0), out)
+    };
+    (
+        level0.map(|v| plane_from_vec(h, w, v)),
+        plane_from_vec(dh, dw, out),
+    )
+}
+
+/// The one-thread body of [`pyr_down_new`], run through [`dispatch`] (AVX2 when the CPU has
+/// it; the same operations in the same order either way, so the same bits).
+struct PyrDownSerial<'a> {
+    s: &'a [f32],
+    h: usize,
+    w: usize,
+    copy: bool,
+}
+
+impl Kernel for PyrDownSerial<'_> {
+    type Output = (Vec<f32>, Vec<f32>);
+
+    #[inline(always)]
+    fn run(self) -> (Vec<f32>, Vec<f32>) {
+        let PyrDownSerial { s, h, w, copy } = self;
+        let (dh, dw) = (SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w));
+        let scratch = w + w % 2;
+        let pair = |yo: usize| &s[2 * yo * w..(2 * yo + 2).min(h) * w];
         let mut out = Vec::with_capacity(dh * dw);
         let mut level0 = Vec::with_capacity(if copy { h * w } else { 0 });
         let mut buf = vec![0.0f32; 2 * scratch];
@@ -140,17 +168,13 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
                 pyr_down_row(s, (h, w), yo, &mut out[yo * dw..], buf0);
             }
         }
-        (copy.then_some(level0), out)
-    };
-    (
-        level0.map(|v| plane_from_vec(h, w, v)),
-        plane_from_vec(dh, dw, out),
-    )
+        (level0, out)
+    }
 }
 
 /// Output row `yo` of [`pyr_down`] of the `(h, w)` row-major `s` into `drow` (`buf`: at least
 /// `w + w % 2` samples of scratch).
-#[inline]
+#[inline(always)]
 fn pyr_down_row(s: &[f32], (h, w): (usize, usize), yo: usize, drow: &mut [f32], buf: &mut [f32]) {
     let row = |t: isize| source_row(s, (h, w), 2 * yo as isize + t);
     let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
@@ -164,15 +188,18 @@ fn pyr_down_row(s: &[f32], (h, w): (usize, usize), yo: usize, drow: &mut [f32], 
 /// The y-filtered rows of output rows `yo` and `yo + 1` of [`pyr_down`] (as in two
 /// [`pyr_down_row`] calls) into `buf0` and `buf1`: one sweep over the seven source rows,
 /// each row by the same formula.
-#[inline]
+#[inline(always)]
 fn y_pass_pair(s: &[f32], (h, w): (usize, usize), yo: usize, [buf0, buf1]: [&mut [f32]; 2]) {
     let row = |t: isize| source_row(s, (h, w), 2 * yo as isize + t);
-    let rows: [&[f32]; 7] = std::array::from_fn(|t| row(t as isize - 2));
+    // (No `array::map` here: in the AVX2 copy it may stay an out-of-line call, and the
+    // lengths it fixes would be lost to the loop below.)
+    let (r0, r1, r2, r3) = (&row(-2)[..w], &row(-1)[..w], &row(0)[..w], &row(1)[..w]);
+    let (r4, r5, r6) = (&row(2)[..w], &row(3)[..w], &row(4)[..w]);
     let (b0, b1) = (&mut buf0[..w], &mut buf1[..w]);
     for x in 0..w {
-        let a: [f32; 7] = std::array::from_fn(|t| rows[t][x]);
-        b0[x] = (a[0] + a[4]) + 4.0 * (a[1] + a[3]) + 6.0 * a[2];
-        b1[x] = (a[2] + a[6]) + 4.0 * (a[3] + a[5]) + 6.0 * a[4];
+        let (a0, a1, a2, a3, a4, a5, a6) = (r0[x], r1[x], r2[x], r3[x], r4[x], r5[x], r6[x]);
+        b0[x] = (a0 + a4) + 4.0 * (a1 + a3) + 6.0 * a2;
+        b1[x] = (a2 + a6) + 4.0 * (a3 + a5) + 6.0 * a4;
     }
 }
 
@@ -198,7 +225,9 @@ fn x_pass_append(w: usize, dw: usize, out: &mut Vec<f32>, buf: &mut [f32]) {
         ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c)) * (1.0 / 256.0)
     };
     out.extend((0..inner.start).map(edge));
-    // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1.
+    // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1. (In the
+    // AVX2 copy of the caller this `extend` stays an out-of-line SSE loop, which measured
+    // faster than the AVX2 versions of it the compiler produced.)
     let (pairs, _) = buf.as_chunks::<2>();
     let p = &pairs[inner.start - 1..inner.end + 1];
     let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
@@ -506,6 +535,7 @@ fn out_slice(dst: &mut Plane, dim: (usize, usize)) -> &mut [f32] {
 }
 
 /// Output columns `xo` (of `dw`) whose taps `2xo - r ..= 2xo + r` all lie inside `0..w`.
+#[inline(always)]
 fn interior(dw: usize, w: usize, r: usize) -> Range<usize> {
     let start = r.div_ceil(2);
     // Largest xo with 2xo + r <= w - 1.
