@@ -9,7 +9,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rocktrack_io::{ReadOptions, read_frame};
-use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
+use rocktrack_saliency::{SaliencyDetector, SaliencyParams, extract_rois, normalize};
 
 const DIR: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -35,5 +35,30 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// The stages after the model on their own: ROI extraction of the fixture's 40×30 saliency
+/// map at 640×480, and one N(·) call on a 160×120 feature map (the largest of the 42).
+fn stages(c: &mut Criterion) {
+    let params = SaliencyParams {
+        keep_feature_maps: true,
+        ..SaliencyParams::default()
+    };
+    let det = SaliencyDetector::new(params.clone()).expect("defaults are valid");
+    let path = format!("{DIR}/terrain_640x480_000.png");
+    let frame = read_frame(Path::new(&path), &ReadOptions::default()).expect("fixture frame");
+    let out = det.detect(&frame);
+    let s = out.result.saliency.clone();
+    c.bench_function("extract_rois/40x30_to_640x480", |b| {
+        b.iter(|| black_box(extract_rois(black_box(s.view()), (480, 640), &params.roi)))
+    });
+    let maps = out.result.feature_maps.expect("kept");
+    let big = maps
+        .iter()
+        .find(|m| m.map.dim() == (120, 160))
+        .expect("a level-2 map");
+    c.bench_function("normalize/160x120", |b| {
+        b.iter(|| black_box(normalize(black_box(big.map.view()), &params.normalization)))
+    });
+}
+
+criterion_group!(benches, bench, stages);
 criterion_main!(benches);
