@@ -257,39 +257,48 @@ const ABSOLUTE_LIMIT: f32 = 765.0;
 /// The largest channel sum of a frame (NaN skipped, exactly as [`mask_limit`]) and each
 /// row's smallest (NaN counted as −∞, so a row with a NaN sum counts as masked).
 struct SumStats {
-    max: [f32; 8],
+    max: [f32; STAT_LANES],
     row_min: Vec<f32>,
 }
+
+/// Independent accumulators of [`SumStats`]: four AVX2 registers' worth, so the max/min
+/// dependency chains do not serialise the scan (each lane only sees every 32nd sample).
+const STAT_LANES: usize = 32;
 
 impl SumStats {
     fn new(h: usize) -> Self {
         Self {
-            max: [f32::NEG_INFINITY; 8],
+            max: [f32::NEG_INFINITY; STAT_LANES],
             row_min: vec![f32::INFINITY; h],
         }
     }
 
     #[inline(always)]
     fn add_row(&mut self, y: usize, sums: &[f32]) {
-        let (chunks, tail) = sums.as_chunks::<8>();
-        let mut min = [f32::INFINITY; 8];
-        // Eight lanes with plain compare-selects vectorise (see `mask_limit`).
-        for s8 in chunks {
-            for k in 0..8 {
-                let s = s8[k];
-                self.max[k] = if s > self.max[k] { s } else { self.max[k] };
+        let (chunks, tail) = sums.as_chunks::<STAT_LANES>();
+        let mut min = [f32::INFINITY; STAT_LANES];
+        let mut max = self.max;
+        // Plain compare-selects on fixed lanes vectorise (see `mask_limit`). The maximum
+        // skips NaN; the minimum counts NaN as −∞ so such a row is recomputed.
+        for chunk in chunks {
+            for k in 0..STAT_LANES {
+                let s = chunk[k];
+                max[k] = if s > max[k] { s } else { max[k] };
                 let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
                 min[k] = if v < min[k] { v } else { min[k] };
             }
         }
         for &s in tail {
-            self.max[0] = if s > self.max[0] { s } else { self.max[0] };
+            max[0] = if s > max[0] { s } else { max[0] };
             let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
             min[0] = if v < min[0] { v } else { min[0] };
         }
+        self.max = max;
         self.row_min[y] = min.iter().fold(f32::INFINITY, |m, &v| m.min(v));
     }
 
+    /// The largest sum; only compared with (`10·Σ > limit`), where the order in which the
+    /// lanes were filled cannot matter.
     fn max(&self) -> f32 {
         self.max.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v))
     }
