@@ -133,6 +133,19 @@ fn run(lines: &mut Vec<String>, tag: &str) {
             .expect("pair")
         })
         .collect();
+    // Kernels wider than the shared-window fast path (MAX_WIN = 15 rows) and an 11-tap one.
+    let wide_pairs: Vec<GaborPair> = [(0.0f32, 25usize, 7.0f32), (60.0, 11, 4.0)]
+        .iter()
+        .map(|&(t, size, sigma)| {
+            GaborPair::new(&GaborParams {
+                period: 9.0,
+                sigma,
+                theta_deg: t,
+                size,
+            })
+            .expect("pair")
+        })
+        .collect();
     let gabor_bank =
         OrientationBank::new(&OrientationFilter::default(), &thetas).expect("gabor bank");
     let green_bank =
@@ -220,6 +233,12 @@ fn run(lines: &mut Vec<String>, tag: &str) {
             }
             let eo = gabor_energies(v, &odd_pairs, b);
             emit(&format!("gabor_energies_odd_{bn}"), &name, hash_planes(&eo));
+            let ew = gabor_energies(v, &wide_pairs, b);
+            emit(
+                &format!("gabor_energies_wide_{bn}"),
+                &name,
+                hash_planes(&ew),
+            );
             let et = gabor_energies(v.t(), &pairs[..2], b);
             emit(&format!("gabor_energies_t_{bn}"), &name, hash_planes(&et));
         }

@@ -248,6 +248,7 @@ pub(crate) fn with_window_rows<'a, R>(
 
 /// Writes `row` extended by `r` samples on each side through `border` into `dst`
 /// (length `row.len() + 2r`).
+#[inline(always)]
 pub(crate) fn pad_row(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
     let n = row.len();
     dst[r..r + n].copy_from_slice(row);

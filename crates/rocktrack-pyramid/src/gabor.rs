@@ -28,6 +28,7 @@ use crate::convolve::{
 };
 use crate::lanes::{LANES, Taps};
 use crate::{Border, Kernel2d, PyramidError};
+use rocktrack_core::simd::{Kernel, dispatch};
 
 /// Parameters of one Gabor pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,92 +279,75 @@ impl GaborPlan {
         }
         let src = contiguous(src);
         let s = as_slice(&src);
+        let x_parallel =
+            h * w.next_multiple_of(LANES) >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
+        let parallel = h * w * n_pairs >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
+        let planes = if x_parallel || parallel {
+            self.energies_body(s, h, w, border, x_parallel, parallel)
+        } else {
+            // One thread: the whole computation through core's runtime dispatch (AVX2 when
+            // the CPU has it; the same operations in the same order either way).
+            dispatch(SerialEnergies {
+                plan: self,
+                s,
+                h,
+                w,
+                border,
+            })
+        };
+        planes
+            .into_iter()
+            .map(|p| plane_from_vec(h, w, p))
+            .collect()
+    }
+
+    /// The body of [`Self::energies`] on the row-major `(h, w)` plane `s`: the x passes (in
+    /// parallel over the kernels if `x_parallel`), then the rows (in parallel if `parallel`).
+    #[inline(always)]
+    fn energies_body(
+        &self,
+        s: &[f32],
+        h: usize,
+        w: usize,
+        border: Border,
+        x_parallel: bool,
+        parallel: bool,
+    ) -> Vec<Vec<f32>> {
+        let n_pairs = self.combos.len();
         // Internal rows have a pitch rounded up to whole blocks, so every pass runs in full
         // vectorised blocks; the samples past `w` are finite filler that no output reads.
         let pitch = w.next_multiple_of(LANES);
-        let x_planes: Vec<Vec<f32>> =
-            if h * pitch >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1 {
-                self.x
-                    .iter()
-                    .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
-                    .collect()
-            } else {
-                h_passes_shared_pad(s, h, w, pitch, &self.x, border)
-            };
+        let x_planes: Vec<Vec<f32>> = if x_parallel {
+            self.x
+                .iter()
+                .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
+                .collect()
+        } else {
+            h_passes_shared_pad(s, h, w, pitch, &self.x, border)
+        };
         let x_borders: Vec<Border> = self.x.iter().map(|t| row_border(border, t)).collect();
         let const_rows: Vec<Vec<f32>> = x_borders
             .iter()
             .map(|b| vec![crate::convolve::constant_of(*b); pitch])
             .collect();
-        let n_products = self.products.len();
         // Every window of the plan has the same number of rows (the kernel side): the row
         // indices of a window are then computed once per output row for all passes.
         let n_win = self.products.first().map_or(0, |(_, t)| t.len());
-        let common = self.products.iter().all(|(_, t)| t.len() == n_win) && n_win <= MAX_WIN;
-        let parallel = h * w * n_pairs >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
-        // Products of row `y` into `prods` (one buffer of `pitch` samples per product).
-        let products_of_row = |y: usize, prods: &mut [Vec<f32>]| {
-            let r = (n_win / 2) as isize;
-            // Start of each window row in an x plane; `usize::MAX` for the constant row.
-            let starts: [usize; MAX_WIN] = std::array::from_fn(|t| {
-                if t < n_win {
-                    border
-                        .index(y as isize + t as isize - r, h)
-                        .map_or(usize::MAX, |sy| sy * pitch)
-                } else {
-                    usize::MAX
-                }
-            });
-            for pass in &self.passes {
-                let (first, second) = match *pass {
-                    Pass::Single(i) => (i, None),
-                    Pass::Pair(i, j) => (i, Some(j)),
-                };
-                let xi = self.products[first].0;
-                let run = |rows: &[&[f32]], prods: &mut [Vec<f32>]| match second {
-                    None => self.products[first].1.dot_rows(rows, &mut prods[first]),
-                    Some(second) => {
-                        let (lo, hi) = prods.split_at_mut(first.max(second));
-                        let (a, b) = (&mut lo[first.min(second)], &mut hi[0]);
-                        let (ds, da) = if first < second { (a, b) } else { (b, a) };
-                        let (ts, ta) = (&self.products[first].1, &self.products[second].1);
-                        if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
-                            ts.dot_rows(rows, ds);
-                            ta.dot_rows(rows, da);
-                        }
-                    }
-                };
-                let plane = &x_planes[xi][..];
-                let row = |t: usize| match starts[t] {
-                    usize::MAX => &const_rows[xi][..],
-                    start => &plane[start..start + pitch],
-                };
-                if common && n_win == 9 {
-                    let rows: [&[f32]; 9] = std::array::from_fn(row);
-                    run(&rows, prods);
-                } else if common {
-                    let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
-                    for (t, slot) in rows[..n_win].iter_mut().enumerate() {
-                        *slot = row(t);
-                    }
-                    run(&rows[..n_win], prods);
-                } else {
-                    with_window_rows(
-                        &x_planes[xi],
-                        h,
-                        pitch,
-                        y,
-                        self.products[first].1.len(),
-                        x_borders[xi],
-                        &const_rows[xi],
-                        |rows| run(rows, prods),
-                    );
-                }
-            }
+        let ctx = RowPasses {
+            plan: self,
+            x_planes: &x_planes,
+            x_borders: &x_borders,
+            const_rows: &const_rows,
+            h,
+            pitch,
+            border,
+            n_win,
+            common: self.products.iter().all(|(_, t)| t.len() == n_win) && n_win <= MAX_WIN,
         };
+        let n_products = self.products.len();
         let new_prods =
             || -> Vec<Vec<f32>> { (0..n_products).map(|_| vec![0.0f32; pitch]).collect() };
-        let planes: Vec<Vec<f32>> = if parallel {
+        if parallel {
             let mut planes: Vec<Vec<f32>> = (0..n_pairs).map(|_| vec![0.0f32; h * w]).collect();
             // Row y of every output plane, so rows can be processed independently.
             let mut rows_by_y: Vec<Vec<&mut [f32]>> =
@@ -376,7 +360,7 @@ impl GaborPlan {
             rows_by_y.par_iter_mut().enumerate().for_each_init(
                 new_prods,
                 |prods, (y, out_rows)| {
-                    products_of_row(y, prods);
+                    ctx.products_of_row(y, prods);
                     for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
                         combine(prods, combo, orow);
                     }
@@ -385,12 +369,12 @@ impl GaborPlan {
             drop(rows_by_y);
             planes
         } else {
-            // Rows appended block by block: no zero-fill of planes that are overwritten.
+            // Rows appended one by one: no zero-fill of planes that are overwritten.
             let mut planes: Vec<Vec<f32>> =
                 (0..n_pairs).map(|_| Vec::with_capacity(h * w)).collect();
             let mut prods = new_prods();
             for y in 0..h {
-                products_of_row(y, &mut prods);
+                ctx.products_of_row(y, &mut prods);
                 for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
                     // Zero-filling one row (hot in L1) is cheaper than the whole plane.
                     plane.resize((y + 1) * w, 0.0);
@@ -398,11 +382,132 @@ impl GaborPlan {
                 }
             }
             planes
-        };
-        planes
-            .into_iter()
-            .map(|p| plane_from_vec(h, w, p))
-            .collect()
+        }
+    }
+}
+
+/// [`GaborPlan::energies`] on one thread, as a [`Kernel`] for [`dispatch`].
+struct SerialEnergies<'a> {
+    plan: &'a GaborPlan,
+    s: &'a [f32],
+    h: usize,
+    w: usize,
+    border: Border,
+}
+
+impl Kernel for SerialEnergies<'_> {
+    type Output = Vec<Vec<f32>>;
+
+    #[inline(always)]
+    fn run(self) -> Vec<Vec<f32>> {
+        let SerialEnergies {
+            plan,
+            s,
+            h,
+            w,
+            border,
+        } = self;
+        plan.energies_body(s, h, w, border, false, false)
+    }
+}
+
+/// The y passes of one output row of [`GaborPlan::energies`].
+struct RowPasses<'a> {
+    plan: &'a GaborPlan,
+    /// Per x factor: the x-filtered plane, `h` rows of `pitch` samples.
+    x_planes: &'a [Vec<f32>],
+    /// Per x factor: the border of its y passes.
+    x_borders: &'a [Border],
+    /// Per x factor: the row outside a constant border.
+    const_rows: &'a [Vec<f32>],
+    h: usize,
+    pitch: usize,
+    border: Border,
+    /// Rows of every window when `common`.
+    n_win: usize,
+    /// Whether every product has `n_win <= MAX_WIN` taps.
+    common: bool,
+}
+
+impl RowPasses<'_> {
+    /// Products of row `y` into `prods` (one buffer of `pitch` samples per product).
+    #[inline(always)]
+    fn products_of_row(&self, y: usize, prods: &mut [Vec<f32>]) {
+        let (h, pitch, n_win) = (self.h, self.pitch, self.n_win);
+        let r = (n_win / 2) as isize;
+        // Start of each window row in an x plane; `usize::MAX` for the constant row.
+        let mut starts = [usize::MAX; MAX_WIN];
+        if self.common {
+            for (t, start) in starts[..n_win].iter_mut().enumerate() {
+                if let Some(sy) = self.border.index(y as isize + t as isize - r, h) {
+                    *start = sy * pitch;
+                }
+            }
+        }
+        for pass in &self.plan.passes {
+            let (first, second) = match *pass {
+                Pass::Single(i) => (i, None),
+                Pass::Pair(i, j) => (i, Some(j)),
+            };
+            let xi = self.plan.products[first].0;
+            let plane = &self.x_planes[xi][..];
+            let const_row = &self.const_rows[xi][..];
+            if self.common && n_win == 9 {
+                let mut rows: [&[f32]; 9] = [&[]; 9];
+                for (t, slot) in rows.iter_mut().enumerate() {
+                    *slot = match starts[t] {
+                        usize::MAX => const_row,
+                        start => &plane[start..start + pitch],
+                    };
+                }
+                self.run_pass(first, second, &rows, prods);
+            } else if self.common {
+                let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
+                for (t, slot) in rows[..n_win].iter_mut().enumerate() {
+                    *slot = match starts[t] {
+                        usize::MAX => const_row,
+                        start => &plane[start..start + pitch],
+                    };
+                }
+                self.run_pass(first, second, &rows[..n_win], prods);
+            } else {
+                with_window_rows(
+                    plane,
+                    h,
+                    pitch,
+                    y,
+                    self.plan.products[first].1.len(),
+                    self.x_borders[xi],
+                    const_row,
+                    |rows| self.run_pass(first, second, rows, prods),
+                );
+            }
+        }
+    }
+
+    /// Product `first` (and `second`, its partner on the same window) from the window `rows`.
+    #[inline(always)]
+    fn run_pass(
+        &self,
+        first: usize,
+        second: Option<usize>,
+        rows: &[&[f32]],
+        prods: &mut [Vec<f32>],
+    ) {
+        let products = &self.plan.products;
+        match second {
+            None => products[first].1.dot_rows(rows, &mut prods[first]),
+            Some(second) => {
+                let (lo, hi) = prods.split_at_mut(first.max(second));
+                let (a, b) = (&mut lo[first.min(second)], &mut hi[0]);
+                let (ds, da) = if first < second { (a, b) } else { (b, a) };
+                let (ts, ta) = (&products[first].1, &products[second].1);
+                if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
+                    ts.dot_rows(rows, ds);
+                    ta.dot_rows(rows, da);
+                }
+            }
+        }
     }
 }
 
@@ -435,6 +540,7 @@ fn h_pass_pitched(
 /// [`h_pass_pitched`] for every kernel of `taps` in one sweep over the rows: each source row
 /// is padded once (for the largest radius) and filtered by every kernel while hot. Same
 /// samples as separate [`h_pass_pitched`] calls (the padded samples are identical).
+#[inline(always)]
 fn h_passes_shared_pad(
     src: &[f32],
     h: usize,
@@ -470,7 +576,7 @@ const MAX_WIN: usize = 15;
 /// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` for one pair over the product rows
 /// `prods` (each at least `out.len()` rounded up to [`LANES`] samples, the samples past
 /// `out.len()` finite filler), each sum accumulated from 0 in list order.
-#[inline]
+#[inline(always)]
 fn combine(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
     macro_rules! fixed {
         ($($e:literal, $d:literal);*) => {
@@ -492,15 +598,15 @@ fn combine_fixed<const E: usize, const D: usize>(
     out: &mut [f32],
 ) {
     let w = out.len();
-    let terms = |list: &[(usize, f32)]| -> [(&[f32], f32); 3] {
-        std::array::from_fn(|i| match list.get(i) {
-            Some(&(j, c)) => (&prods[j][..w], c),
-            None => (&[][..], 0.0),
-        })
-    };
-    let (te, td) = (terms(&combo[0]), terms(&combo[1]));
-    let te: [(&[f32], f32); E] = std::array::from_fn(|i| (&te[i].0[..w], te[i].1));
-    let td: [(&[f32], f32); D] = std::array::from_fn(|i| (&td[i].0[..w], td[i].1));
+    // (Plain loops rather than `array::from_fn`, which may stay out of line in AVX2 code.)
+    let mut te: [(&[f32], f32); E] = [(&[], 0.0); E];
+    let mut td: [(&[f32], f32); D] = [(&[], 0.0); D];
+    for (slot, &(j, c)) in te.iter_mut().zip(&combo[0]) {
+        *slot = (&prods[j][..w], c);
+    }
+    for (slot, &(j, c)) in td.iter_mut().zip(&combo[1]) {
+        *slot = (&prods[j][..w], c);
+    }
     for x in 0..w {
         let mut e = te[0].1 * te[0].0[x];
         for &(p, c) in &te[1..] {
@@ -516,6 +622,7 @@ fn combine_fixed<const E: usize, const D: usize>(
 
 /// [`combine`] for any list lengths, in blocks of [`LANES`] columns with both sums in
 /// registers.
+#[inline(always)]
 fn combine_blocks(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
     let w = out.len();
     for x in (0..w).step_by(LANES) {

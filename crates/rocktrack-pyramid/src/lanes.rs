@@ -96,6 +96,7 @@ impl Taps {
     }
 
     /// `dst[i] = eval(|t| src[i + t])` for `i < dst.len()` (`src.len() ≥ dst.len() + n − 1`).
+    #[inline(always)]
     pub(crate) fn correlate_valid(&self, src: &[f32], dst: &mut [f32]) {
         match self.fixed() {
             Some(Fixed::Sym2(k)) => correlate_fixed::<_, 5>(&k, self, src, dst),
@@ -106,6 +107,7 @@ impl Taps {
         }
     }
 
+    #[inline(always)]
     fn correlate_generic(&self, src: &[f32], dst: &mut [f32]) {
         let n = self.len();
         let src = &src[..dst.len() + n - 1];
@@ -127,6 +129,7 @@ impl Taps {
     }
 
     /// `dst[x] = eval(|t| rows[t][x])` (every row at least `dst.len()` long, `n` rows).
+    #[inline(always)]
     pub(crate) fn dot_rows(&self, rows: &[&[f32]], dst: &mut [f32]) {
         match (self.fixed(), rows.len()) {
             (Some(Fixed::Sym2(k)), 5) => dot_rows_fixed::<_, 5>(&k, self, rows, dst),
@@ -137,6 +140,7 @@ impl Taps {
         }
     }
 
+    #[inline(always)]
     fn dot_rows_generic(&self, rows: &[&[f32]], dst: &mut [f32]) {
         let mut blocks = dst.chunks_exact_mut(LANES);
         let mut x = 0;
@@ -155,7 +159,7 @@ impl Taps {
     }
 
     /// The kernel as one of the unrolled shapes, if it is one.
-    #[inline]
+    #[inline(always)]
     fn fixed(&self) -> Option<Fixed> {
         match self {
             Taps::Symmetric { centre, half } => match *half.as_slice() {
@@ -248,6 +252,7 @@ impl Taps {
 /// sweep (each window loaded once): `dst_s` and `dst_a` get exactly the values of
 /// `sym.dot_rows(rows, dst_s)` and `anti.dot_rows(rows, dst_a)`. `None` when the pair is not
 /// of that shape (then the caller runs the two passes separately).
+#[inline(always)]
 pub(crate) fn dot_rows_sym_anti(
     sym: &Taps,
     anti: &Taps,
@@ -271,6 +276,7 @@ pub(crate) fn dot_rows_sym_anti(
 }
 
 /// The unrolled body of [`dot_rows_sym_anti`] (`N = 2R + 1`).
+#[inline(always)]
 fn dual_rows<const R: usize, const N: usize>(
     centre: f32,
     hs: &[f32; R],
@@ -280,7 +286,13 @@ fn dual_rows<const R: usize, const N: usize>(
     dst_a: &mut [f32],
 ) {
     let m = dst_s.len().min(dst_a.len());
-    let rows: [&[f32]; N] = rows.map(|r| &r[..m]);
+    // (No `array::map`: in an AVX2 copy it may stay an out-of-line call, and the lengths
+    // it fixes would be lost to the loops below.)
+    let mut sliced: [&[f32]; N] = [&[]; N];
+    for t in 0..N {
+        sliced[t] = &rows[t][..m];
+    }
+    let rows = sliced;
     let (dst_s, dst_a) = (&mut dst_s[..m], &mut dst_a[..m]);
     // A plain loop over x: the compiler vectorises it along x (same formula in every lane).
     for x in 0..m {
@@ -463,7 +475,13 @@ fn dot_rows_fixed<K: BlockKernel, const N: usize>(
     let m = dst.len();
     // Invariant: the caller matched `rows.len() == N`.
     let rows: &[&[f32]; N] = rows.try_into().expect("N rows");
-    let rows: [&[f32]; N] = rows.map(|r| &r[..m]);
+    // (No `array::map`: in an AVX2 copy it may stay an out-of-line call, and the lengths
+    // it fixes would be lost to the loops below.)
+    let mut sliced: [&[f32]; N] = [&[]; N];
+    for t in 0..N {
+        sliced[t] = &rows[t][..m];
+    }
+    let rows = sliced;
     // A plain loop over x: the compiler vectorises it along x (same formula in every lane).
     let _ = taps;
     for x in 0..m {
