@@ -18,6 +18,9 @@
 //! exactly (θ = 0° and 90°) are skipped. The result equals [`filter_2d`](crate::filter_2d)
 //! with the pair's kernels up to `f32` rounding (tested against both).
 
+use std::cell::RefCell;
+use std::rc::Rc;
+
 use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
 use rocktrack_core::Plane;
@@ -148,8 +151,39 @@ pub fn gabor_energy(src: ArrayView2<'_, f32>, pair: &GaborPair, border: Border) 
 
 /// [`gabor_energy`] for several pairs on one plane, sharing the 1-D passes they have in
 /// common; one output per pair, in order.
+///
+/// The shared-pass plan of `pairs` is kept per thread for the next call with the same pairs
+/// (the per-level calls of one frame, and the next frames), so it is built once.
 pub fn gabor_energies(src: ArrayView2<'_, f32>, pairs: &[GaborPair], border: Border) -> Vec<Plane> {
-    GaborPlan::new(pairs).energies(src, border)
+    thread_local! {
+        /// The last plan built on this thread, with the parameters of its pairs.
+        static LAST_PLAN: RefCell<Option<(Vec<GaborParams>, Rc<GaborPlan>)>> =
+            const { RefCell::new(None) };
+    }
+    // A pair is a pure function of its parameters (compared bit for bit), and so is the plan.
+    let same = |a: &GaborParams, b: &GaborParams| {
+        a.period.to_bits() == b.period.to_bits()
+            && a.sigma.to_bits() == b.sigma.to_bits()
+            && a.theta_deg.to_bits() == b.theta_deg.to_bits()
+            && a.size == b.size
+    };
+    let plan = LAST_PLAN.with(|last| {
+        let mut last = last.borrow_mut();
+        match &*last {
+            Some((params, plan))
+                if params.len() == pairs.len()
+                    && params.iter().zip(pairs).all(|(a, p)| same(a, &p.params)) =>
+            {
+                Rc::clone(plan)
+            }
+            _ => {
+                let plan = Rc::new(GaborPlan::new(pairs));
+                *last = Some((pairs.iter().map(|p| p.params).collect(), Rc::clone(&plan)));
+                plan
+            }
+        }
+    });
+    plan.energies(src, border)
 }
 
 /// The shared 1-D passes of a set of Gabor pairs, built once (see the module docs).
@@ -832,6 +866,28 @@ mod tests {
             GaborPair::new(&p),
             Err(PyramidError::InvalidParameter { name: "sigma", .. })
         ));
+    }
+
+    #[test]
+    fn cached_plans_follow_the_pairs() {
+        let src = Plane::from_shape_fn((11, 14), |(y, x)| ((y * 13 + x * 7) % 17) as f32);
+        let set = |thetas: &[f32], size| -> Vec<GaborPair> {
+            thetas
+                .iter()
+                .map(|&t| {
+                    GaborPair::new(&GaborParams {
+                        size,
+                        ..GaborParams::with_theta(t)
+                    })
+                    .unwrap()
+                })
+                .collect()
+        };
+        let (a, b, c) = (set(&[0.0, 45.0], 9), set(&[0.0, 45.0], 7), set(&[0.0], 9));
+        for pairs in [&a, &b, &a, &c, &c, &a] {
+            let fresh = GaborPlan::new(pairs).energies(src.view(), Border::Reflect101);
+            assert_eq!(gabor_energies(src.view(), pairs, Border::Reflect101), fresh);
+        }
     }
 
     #[test]
