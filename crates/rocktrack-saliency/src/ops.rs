@@ -215,6 +215,78 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for ApplyRows<'_, F> {
     }
 }
 
+/// `f(centre[y, x], resized_surround[y, x])` as a new plane of `centre`'s shape: the same
+/// values as [`resize_apply`] on a copy of `centre`, without the copy (for the across-scale
+/// difference `|c − s↑|`, where the copy of the centre level is pure overhead).
+// Offered to `model::centre_surround` (its owner switches the call); tested below.
+#[allow(dead_code)]
+pub(crate) fn resize_combine(
+    centre: ArrayView2<'_, f32>,
+    surround: ArrayView2<'_, f32>,
+    interp: AcrossScaleInterpolation,
+    f: impl Fn(f32, f32) -> f32,
+) -> Plane {
+    let (h, w) = centre.dim();
+    let (sh, sw) = surround.dim();
+    let xm = axis_map(sw, w, interp);
+    let ym = axis_map(sh, h, interp);
+    let rows = resample_rows(surround, &xm);
+    let data = rocktrack_core::simd::dispatch(CombineRows {
+        centre,
+        rows: &rows,
+        ym: &ym,
+        f,
+    });
+    // Invariant: one value per centre pixel, in standard order.
+    Plane::from_shape_vec((h, w), data).expect("h · w values")
+}
+
+/// The vertical pass of [`resize_combine`].
+struct CombineRows<'a, 'b, F> {
+    centre: ArrayView2<'a, f32>,
+    rows: &'b [f32],
+    ym: &'b AxisMap,
+    f: F,
+}
+
+impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for CombineRows<'_, '_, F> {
+    type Output = Vec<f32>;
+
+    #[inline(always)]
+    fn run(self) -> Vec<f32> {
+        let Self {
+            centre,
+            rows,
+            ym,
+            f,
+        } = self;
+        let (h, w) = centre.dim();
+        let mut data = Vec::with_capacity(h * w);
+        let mut scratch = Vec::new();
+        for y in 0..h {
+            let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
+            let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
+            let fy = ym.frac[y];
+            let crow = centre.row(y);
+            let c: &[f32] = match crow.as_slice() {
+                Some(c) => c,
+                None => {
+                    scratch.clear();
+                    scratch.extend(crow.iter().copied());
+                    &scratch
+                }
+            };
+            data.extend(
+                c.iter()
+                    .zip(r0)
+                    .zip(r1)
+                    .map(|((&c, &a), &b)| f(c, a + (b - a) * fy)),
+            );
+        }
+        data
+    }
+}
+
 /// A resize that is never stored: calls `f(y, row)` with each output row in order, so a
 /// frame-size upsampling can be consumed row by row (spec §1.7) without a frame-size plane.
 pub(crate) struct RowResizer {
@@ -602,6 +674,27 @@ mod tests {
             seed in 0u64..1000, base in -1.0e4f32..1.0e4, spread in 1.0e-4f32..1.0e3,
         ) {
             assert_extrema_agree(&noisy(sh, sw, seed, base, spread), (oh, ow));
+        }
+    }
+
+    #[test]
+    fn resize_combine_equals_resize_apply_on_a_copy() {
+        for (centre, surround) in [((120, 160), (15, 20)), ((7, 5), (2, 3)), ((1, 9), (1, 2))] {
+            let c = noisy(centre.0, centre.1, 11, 3.0, 50.0);
+            let s = noisy(surround.0, surround.1, 12, 2.0, 40.0);
+            for interp in INTERPS {
+                let mut want = c.clone();
+                resize_apply(s.view(), &mut want, interp, |c, s| (c - s).abs());
+                let got = resize_combine(c.view(), s.view(), interp, |c, s| (c - s).abs());
+                let bits = |p: &Plane| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "{centre:?} {interp:?}");
+                // A non-contiguous centre.
+                let ct = c.t().to_owned();
+                let mut want = ct.t().to_owned();
+                resize_apply(s.view(), &mut want, interp, |c, s| (c + s).abs());
+                let got = resize_combine(ct.t(), s.view(), interp, |c, s| (c + s).abs());
+                assert_eq!(bits(&got), bits(&want));
+            }
         }
     }
 }
