@@ -594,13 +594,11 @@ fn centre_surround(
     sign: f32,
     interp: AcrossScaleInterpolation,
 ) -> Plane {
-    let mut out = centre.to_owned();
     if sign > 0.0 {
-        ops::resize_apply(surround, &mut out, interp, |c, s| (c - s).abs());
+        ops::resize_combine(centre, surround, interp, |c, s| (c - s).abs())
     } else {
-        ops::resize_apply(surround, &mut out, interp, |c, s| (c + s).abs());
+        ops::resize_combine(centre, surround, interp, |c, s| (c + s).abs())
     }
-    out
 }
 
 /// Moves a map from level `from` to level `to` (spec §1.6): REDUCE steps when going coarser

@@ -218,8 +218,6 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for ApplyRows<'_, F> {
 /// `f(centre[y, x], resized_surround[y, x])` as a new plane of `centre`'s shape: the same
 /// values as [`resize_apply`] on a copy of `centre`, without the copy (for the across-scale
 /// difference `|c − s↑|`, where the copy of the centre level is pure overhead).
-// Offered to `model::centre_surround` (its owner switches the call); tested below.
-#[allow(dead_code)]
 pub(crate) fn resize_combine(
     centre: ArrayView2<'_, f32>,
     surround: ArrayView2<'_, f32>,
