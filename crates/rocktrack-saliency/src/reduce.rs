@@ -11,7 +11,19 @@ use crate::params::PyramidSize;
 
 /// Reflect-101 index (`… 2 1 | 0 1 2 … n−1 | n−2 …`), repeated as often as needed; a
 /// 1-pixel axis reflects onto itself.
+#[inline]
 pub(crate) fn reflect101(i: isize, n: usize) -> usize {
+    let ni = n as isize;
+    // One reflection covers every kernel tap on an axis longer than the radius: no division.
+    if (0..ni).contains(&i) {
+        return i as usize;
+    }
+    if n > 1 && i < 0 && -i < ni {
+        return (-i) as usize;
+    }
+    if n > 1 && i >= ni && i < 2 * ni - 1 {
+        return (2 * ni - 2 - i) as usize;
+    }
     if n == 1 {
         return 0;
     }
@@ -201,6 +213,26 @@ mod tests {
 
     fn sample(h: usize, w: usize) -> Plane {
         Plane::from_shape_fn((h, w), |(y, x)| ((x * 37 + y * 91 + x * y) % 256) as f32)
+    }
+
+    #[test]
+    fn reflect101_fast_paths_equal_the_periodic_rule() {
+        for n in 1..9usize {
+            let period = 2 * (n as isize - 1);
+            for i in -20..20isize {
+                let want = if n == 1 {
+                    0
+                } else {
+                    let m = i.rem_euclid(period);
+                    if m >= n as isize {
+                        (period - m) as usize
+                    } else {
+                        m as usize
+                    }
+                };
+                assert_eq!(reflect101(i, n), want, "i={i} n={n}");
+            }
+        }
     }
 
     #[test]
