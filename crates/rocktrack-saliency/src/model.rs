@@ -403,7 +403,7 @@ impl Model {
         let mut o_bar = Plane::zeros(map_dim);
         for g in go.iter_mut() {
             absorb(g);
-            o_bar += &g.sum;
+            add_assign(&mut o_bar, &g.sum);
         }
 
         let i_bar = gi.sum;
@@ -414,7 +414,7 @@ impl Model {
             let mut n = m.clone();
             let stats = normalize_in_place(&mut n, &p.normalization);
             log.push(NormRecord { target, stats });
-            s_map += &n;
+            add_assign(&mut s_map, &n);
             n_channels += 1.0;
         };
         add_conspicuity(&i_bar, NormTarget::IntensityConspicuity, &mut log);
@@ -537,7 +537,7 @@ impl<'a> Group<'a> {
                 let stats = normalize_in_place(&mut map, &p.normalization);
                 self.log.push(NormRecord { target, stats });
                 match self.by_level.get_mut(&c) {
-                    Some(acc) => *acc += &map,
+                    Some(acc) => add_assign(acc, &map),
                     None => {
                         self.by_level.insert(c, map);
                     }
@@ -547,7 +547,7 @@ impl<'a> Group<'a> {
                 let mut m = rescale(map, c, p.map_level, self.ctx.level_dims, p);
                 let stats = normalize_in_place(&mut m, &p.normalization);
                 self.log.push(NormRecord { target, stats });
-                self.at_map += &m;
+                add_assign(&mut self.at_map, &m);
             }
         }
     }
@@ -564,23 +564,53 @@ impl<'a> Group<'a> {
                 let merged = match carry.take() {
                     Some((cl, cp)) => {
                         let mut down = rescale(cp, cl, level, self.ctx.level_dims, p);
-                        down += &plane;
+                        add_assign(&mut down, &plane);
                         down
                     }
                     None => plane,
                 };
                 carry = Some((level, merged));
             } else {
-                sum += &rescale(plane, level, p.map_level, self.ctx.level_dims, p);
+                add_assign(
+                    &mut sum,
+                    &rescale(plane, level, p.map_level, self.ctx.level_dims, p),
+                );
             }
         }
         if let Some((cl, cp)) = carry {
-            sum += &rescale(cp, cl, p.map_level, self.ctx.level_dims, p);
+            add_assign(
+                &mut sum,
+                &rescale(cp, cl, p.map_level, self.ctx.level_dims, p),
+            );
         }
         GroupOut {
             sum,
             log: self.log,
             maps: self.maps,
+        }
+    }
+}
+
+/// `acc += x` element-wise (same shape), as one vectorised loop over contiguous samples;
+/// the same IEEE additions as ndarray's `+=`, so the same bits.
+fn add_assign(acc: &mut Plane, x: &Plane) {
+    assert_eq!(acc.dim(), x.dim(), "accumulated maps share one shape");
+    match (acc.as_slice_mut(), x.as_slice()) {
+        (Some(a), Some(b)) => rocktrack_core::simd::dispatch(AddAssign(a, b)),
+        _ => *acc += x,
+    }
+}
+
+/// The loop of [`add_assign`].
+struct AddAssign<'a>(&'a mut [f32], &'a [f32]);
+
+impl rocktrack_core::simd::Kernel for AddAssign<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        for (a, &b) in self.0.iter_mut().zip(self.1) {
+            *a += b;
         }
     }
 }
