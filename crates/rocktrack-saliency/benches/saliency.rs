@@ -7,9 +7,11 @@
 use std::hint::black_box;
 use std::path::Path;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rocktrack_io::{ReadOptions, read_frame};
-use rocktrack_saliency::{SaliencyDetector, SaliencyParams, extract_rois, normalize};
+use rocktrack_saliency::{
+    SaliencyDetector, SaliencyParams, extract_rois, normalize, normalize_in_place,
+};
 
 const DIR: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -57,6 +59,24 @@ fn stages(c: &mut Criterion) {
         .expect("a level-2 map");
     c.bench_function("normalize/160x120", |b| {
         b.iter(|| black_box(normalize(black_box(big.map.view()), &params.normalization)))
+    });
+    // The N(·) work of one frame: the 42 feature maps and the conspicuity maps (the four
+    // orientation sums, which are not exposed, are like the latter: 40×30).
+    let mut all: Vec<_> = maps.iter().map(|m| m.map.clone()).collect();
+    all.push(out.result.intensity.clone());
+    all.extend(out.result.colour.clone());
+    all.push(out.result.orientation.clone());
+    // In place, as the model calls it; the copies are made outside the timing.
+    c.bench_function("normalize/all_maps_640x480", |b| {
+        b.iter_batched_ref(
+            || all.clone(),
+            |maps| {
+                for m in maps.iter_mut() {
+                    black_box(normalize_in_place(m, &params.normalization));
+                }
+            },
+            BatchSize::SmallInput,
+        )
     });
 }
 

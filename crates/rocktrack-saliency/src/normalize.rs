@@ -105,64 +105,19 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     let (h, w) = map.dim();
     let scale = NORM_RANGE / range;
     let v0 = raw_threshold(lo, hi, |v| (v - lo) * scale >= threshold);
-    let mut n_maxima = 0usize;
-    let mut sum = 0.0f64;
-    // Raster index of the first detected maximum equal to `hi`.
-    let mut first_hi: Option<usize> = None;
+    let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
     if w >= 3 && h >= 3 {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
-        let n = w - 2;
-        let n8 = n / 8 * 8;
-        // Flag the maxima of every interior row (one vectorised compare pass over the rows
-        // 1 ..= h − 2 as one run), then visit only the flagged ones, eight flags per word.
-        FLAGS.with(|cell| {
-            let mut flags = cell.borrow_mut();
-            let len = (h - 2) * w - 2;
-            if flags.len() < len {
-                flags.resize(len, 0);
-            }
-            let flags = &mut flags[..len];
-            rocktrack_core::simd::dispatch(FlagMaxima { d, w, v0, flags });
-            for yi in 0..h - 2 {
-                let y = yi + 1;
-                // `flags[p − (w + 1)]` belongs to pixel `p`: the interior of row `y` starts at
-                // `y·w + 1`.
-                let frow = &flags[yi * w..yi * w + n];
-                let c = &d[y * w + 1..(y + 1) * w - 1];
-                // The plain definition sums the stretched maxima in eight f32 lanes (interior
-                // index mod 8, the tail in lane 0), lanes summed in f64 per row; adding the
-                // zeros of non-maxima changes nothing, so only maxima are visited.
-                let mut lane_sum = [0.0f32; 8];
-                let mut row_n = 0usize;
-                let mut visit = |i: usize| {
-                    let lane = if i < n8 { i % 8 } else { 0 };
-                    lane_sum[lane] += (c[i] - lo) * scale;
-                    row_n += 1;
-                    if first_hi.is_none() && c[i] == hi {
-                        first_hi = Some(y * w + i + 1);
-                    }
-                };
-                let mut words = frow.chunks_exact(8);
-                for (word_idx, word) in (&mut words).enumerate() {
-                    let mut bytes = [0u8; 8];
-                    bytes.copy_from_slice(word);
-                    let mut bits = u64::from_le_bytes(bytes);
-                    while bits != 0 {
-                        visit(word_idx * 8 + (bits.trailing_zeros() / 8) as usize);
-                        bits &= bits - 1;
-                    }
-                }
-                for (k, &f) in words.remainder().iter().enumerate() {
-                    if f != 0 {
-                        visit(n8 + k);
-                    }
-                }
-                if row_n > 0 {
-                    n_maxima += row_n;
-                    sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
-                }
-            }
+        let mut idx = vec![0u32; w + 6];
+        (n_maxima, sum, first_hi) = rocktrack_core::simd::dispatch(ScanMaxima {
+            d,
+            w,
+            v0,
+            lo,
+            scale,
+            hi,
+            idx: &mut idx,
         });
     }
     // The first pixel attaining the maximum is excluded from the mean iff it is a detected
@@ -203,41 +158,139 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     }
 }
 
-thread_local! {
-    /// Scratch flags of [`itti1998`], reused across calls (every used byte is rewritten).
-    static FLAGS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
-}
+/// Positions of the set bits of every byte, ascending (the rest of each entry is 0).
+static BIT_POSITIONS: [[u32; 8]; 256] = {
+    let mut t = [[0u32; 8]; 256];
+    let mut m = 0;
+    while m < 256 {
+        let (mut j, mut k) = (0, 0);
+        while j < 8 {
+            if (m >> j) & 1 == 1 {
+                t[m][k] = j as u32;
+                k += 1;
+            }
+            j += 1;
+        }
+        m += 1;
+    }
+    t
+};
 
-/// `flags[p − (w + 1)] = 1` where pixel `p` (raster index in the standard-layout map `d`
-/// of width `w`, `w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its four neighbours and ≥ `v0`, else 0.
-/// The flags of the border columns inside that range compare with pixels of the adjacent
-/// rows and are meaningless; [`itti1998`] never reads them.
-struct FlagMaxima<'a> {
+/// The local-maximum scan of [`itti1998`] over the standard-layout map `d` of width `w ≥ 3`
+/// (at least 3 rows): the number of interior pixels that are ≥ their four neighbours and
+/// ≥ `v0`, the sum of their stretched values `(v − lo)·scale`, and the raster index of the
+/// first of them equal to `hi`.
+///
+/// The sum has the order of the plain definition ([`itti1998_reference`]): per row, eight
+/// f32 lanes (interior index mod 8, the tail past the last full group of eight in lane 0),
+/// the lanes added in f64. Adding the zeros of non-maxima changes nothing, so only maxima
+/// are visited, in ascending order. Each group of eight pixels is compared as one vector
+/// and its mask compacted branch-free into a list of positions (a table of the set bits
+/// of every byte); the list is then walked without data-dependent branches.
+struct ScanMaxima<'a> {
     d: &'a [f32],
     w: usize,
     v0: f32,
-    flags: &'a mut [u8],
+    lo: f32,
+    scale: f32,
+    hi: f32,
+    /// Scratch of at least `w + 6` entries (the interior width plus 8).
+    idx: &'a mut [u32],
 }
 
-impl rocktrack_core::simd::Kernel for FlagMaxima<'_> {
-    type Output = ();
+impl rocktrack_core::simd::Kernel for ScanMaxima<'_> {
+    type Output = (usize, f64, Option<usize>);
 
     #[inline(always)]
-    fn run(self) {
-        let Self { d, w, v0, flags } = self;
-        let len = flags.len();
+    fn run(self) -> (usize, f64, Option<usize>) {
+        let Self {
+            d,
+            w,
+            v0,
+            lo,
+            scale,
+            hi,
+            idx,
+        } = self;
+        let h = d.len() / w;
+        let n = w - 2;
+        let n8 = n / 8 * 8;
+        // `flags[p − (w + 1)] = 1` where pixel `p` (`w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its
+        // four neighbours and ≥ `v0`: the interior rows as one run, so the flags of the
+        // border columns inside it compare pixels of adjacent rows and are never read.
+        let len = (h - 2) * w - 2;
         let (c, l, r) = (
             &d[w + 1..w + 1 + len],
             &d[w..w + len],
             &d[w + 2..w + 2 + len],
         );
         let (u, dn) = (&d[1..1 + len], &d[2 * w + 1..2 * w + 1 + len]);
-        for ((((f, &v), &u), &dn), (&l, &r)) in
-            flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
-        {
-            *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
+        let flags: Vec<u8> = c
+            .iter()
+            .zip(u)
+            .zip(dn)
+            .zip(l.iter().zip(r))
+            .map(|(((&v, &u), &dn), (&l, &r))| {
+                u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0))
+            })
+            .collect();
+        let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
+        for y in 1..h - 1 {
+            let row = &d[y * w..(y + 1) * w];
+            // The flags of the interior of row `y`, which starts at `y·w + 1`.
+            let frow = &flags[(y - 1) * w..(y - 1) * w + n];
+            let mut cnt = 0usize;
+            // Appends the interior positions `start + j` of the set bits `j` of `m`.
+            let mut push = |start: usize, m: u32| {
+                let t = BIT_POSITIONS[m as usize];
+                let base = start as u32;
+                let pos: [u32; 8] = std::array::from_fn(|j| t[j] + base);
+                idx[cnt..cnt + 8].copy_from_slice(&pos);
+                cnt += m.count_ones() as usize;
+            };
+            if n >= 8 {
+                for start in (0..n8).step_by(8) {
+                    push(start, gather8(frow, start));
+                }
+                if n8 < n {
+                    // The last eight pixels, without those already counted.
+                    let start = n - 8;
+                    push(start, gather8(frow, start) & (0xff << (n8 - start)));
+                }
+            } else {
+                let m = frow
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |m, (i, &f)| m | (u32::from(f) << i));
+                push(0, m);
+            }
+            if cnt == 0 {
+                continue;
+            }
+            let mut lane_sum = [0.0f32; 8];
+            for &i in &idx[..cnt] {
+                let i = i as usize;
+                let lane = if i < n8 { i & 7 } else { 0 };
+                let v = row[i + 1];
+                lane_sum[lane] += (v - lo) * scale;
+                if first_hi.is_none() && v == hi {
+                    first_hi = Some(y * w + i + 1);
+                }
+            }
+            n_maxima += cnt;
+            sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
         }
+        (n_maxima, sum, first_hi)
     }
+}
+
+/// Bit `j` of the result is `flags[start + j]` (each 0 or 1), `j < 8`.
+#[inline(always)]
+fn gather8(flags: &[u8], start: usize) -> u32 {
+    // Invariant: callers keep `start + 8 ≤ flags.len()` (checked by the slice index).
+    let bytes: [u8; 8] = flags[start..start + 8].try_into().expect("eight flags");
+    // Byte j's low bit lands in bit 56 + j without carries (the byte-to-bit gather).
+    (u64::from_le_bytes(bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
 }
 
 /// `v ← (v − lo)·scale` over `data`.
@@ -695,12 +748,22 @@ mod tests {
             (24, 32),
             (60, 80),
             (13, 27),
+            // Interior widths below, at and just past one group of eight.
+            (4, 9),
+            (6, 11),
+            (5, 12),
+            (7, 18),
+            (3, 4),
         ];
         for (k, &(h, w)) in shapes.iter().enumerate() {
             for (levels, offset) in [(3, 0.0), (40, 0.5), (1000, -2.0), (7, -1.0e-3)] {
                 assert_itti_matches_reference(&plateau_map(h, w, k as u64 + 1, levels, offset));
             }
             assert_itti_matches_reference(&Plane::from_elem((h, w), 4.0));
+            // Every interior pixel a maximum but one (full groups of eight set bits).
+            let mut m = Plane::from_elem((h, w), 4.0);
+            m[[h - 1, w - 1]] = 1.0;
+            assert_itti_matches_reference(&m);
             assert_itti_matches_reference(&Plane::zeros((h, w)));
             // Global maximum first reached on the border, then again inside.
             let mut m = plateau_map(h, w, 99, 5, 0.0);
