@@ -14,35 +14,14 @@ use rocktrack_pyramid::{
     resize,
 };
 
-/// 64-bit FNV-1a.
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= u64::from(x);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn plane(&mut self, p: &Plane) {
-        let (h, w) = p.dim();
-        self.bytes(&(h as u64).to_le_bytes());
-        self.bytes(&(w as u64).to_le_bytes());
-        for x in p.iter() {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
-}
+use rocktrack_testkit::Fnv64 as Fnv;
 
 fn hash_planes<'a>(ps: impl IntoIterator<Item = &'a Plane>) -> u64 {
     let mut f = Fnv::new();
     for p in ps {
         f.plane(p);
     }
-    f.0
+    f.finish()
 }
 
 /// Deterministic xorshift plane; `frac` adds a fractional part.
@@ -255,7 +234,7 @@ fn run(lines: &mut Vec<String>, tag: &str) {
                         f.plane(m);
                     }
                 }
-                emit(&format!("bank_{bn}_{lo}_{hi}"), &name, f.0);
+                emit(&format!("bank_{bn}_{lo}_{hi}"), &name, f.finish());
             }
         }
         // Resampling.

@@ -15,28 +15,7 @@ use rocktrack_saliency::{
     SaliencyDetector, SaliencyParams,
 };
 
-/// 64-bit FNV-1a.
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= u64::from(x);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn f32s<'a>(&mut self, v: impl IntoIterator<Item = &'a f32>) {
-        for x in v {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
-    fn f64(&mut self, v: f64) {
-        self.bytes(&v.to_bits().to_le_bytes());
-    }
-}
+use rocktrack_testkit::Fnv64 as Fnv;
 
 fn frames() -> Vec<(String, Frame)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/opencv/saliency/frames");
@@ -131,7 +110,7 @@ fn main() {
             }
             println!(
                 "{cname:<30} {fname:<26} {:016x} rois={}",
-                h.0,
+                h.finish(),
                 out.rois.detections.len()
             );
         }

@@ -249,6 +249,63 @@ fn grid_to_ascii<T>(grid: ArrayView2<'_, T>, draw: impl Fn(&T) -> char) -> Strin
         .join("\n")
 }
 
+/// 64-bit FNV-1a over bytes, for bit-exact fingerprints of outputs (the `digest` examples
+/// hash every output bit before and after an optimisation).
+///
+/// ```
+/// let mut h = rocktrack_testkit::Fnv64::new();
+/// h.bytes(b"a");
+/// assert_eq!(h.finish(), 0xaf63_dc4c_8601_ec8c);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Fnv64(u64);
+
+impl Fnv64 {
+    /// The FNV offset basis.
+    pub fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// Adds `b`.
+    pub fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= u64::from(x);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+
+    /// Adds the bits of each `f32` (little-endian).
+    pub fn f32s<'a>(&mut self, v: impl IntoIterator<Item = &'a f32>) {
+        for x in v {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+
+    /// Adds the bits of `v` (little-endian).
+    pub fn f64(&mut self, v: f64) {
+        self.bytes(&v.to_bits().to_le_bytes());
+    }
+
+    /// Adds a plane: its shape, then every sample's bits in row-major order.
+    pub fn plane(&mut self, p: &Plane) {
+        let (h, w) = p.dim();
+        self.bytes(&(h as u64).to_le_bytes());
+        self.bytes(&(w as u64).to_le_bytes());
+        self.f32s(p.iter());
+    }
+
+    /// The hash so far.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Fnv64 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// A deterministic rocky-looking grey plane of `h × w` for benchmarks, values in `[0, 255]`:
 /// smooth value noise (bilinear on a 32-px grid) plus 40 shaded discs, half dark and half
 /// bright, of radius 4–22 px; deterministic (xorshift with a fixed seed).
