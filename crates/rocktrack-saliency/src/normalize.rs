@@ -40,7 +40,7 @@ pub fn normalize_in_place(map: &mut Plane, method: &Normalization) -> NormStats 
     let (min_in, max_in) = min_max(map.view());
     match *method {
         Normalization::Itti1998 { include_global_max } => {
-            itti1998(map, include_global_max, min_in, max_in)
+            itti1998(map, include_global_max, min_in, max_in, Apply::InPlace)
         }
         Normalization::Iterative { n_iterations } => {
             iterative(map, n_iterations, min_in, max_in);
@@ -71,6 +71,42 @@ pub fn normalize_in_place(map: &mut Plane, method: &Normalization) -> NormStats 
     }
 }
 
+/// Adds `N(map)` to `acc` (same shape): bit for bit `normalize_in_place(map, method)`
+/// followed by `acc += map`, but for Itti 1998 the stretched map is never stored: the final
+/// scaling is applied inside the accumulation (`acc += (v − lo)·scale`, the same two IEEE
+/// operations per sample and the same addition), saving one pass over the map.
+///
+/// `map` is scratch: afterwards it holds either the rectified input or `N(map)`.
+///
+/// # Panics
+/// If `acc` and `map` differ in shape.
+// Not yet called by the model (model.rs belongs to the lead): the proposed call replaces
+// `normalize_in_place(&mut map, ..)` + `add_assign(acc, &map)`.
+#[allow(dead_code)]
+pub(crate) fn normalize_add(map: &mut Plane, method: &Normalization, acc: &mut Plane) -> NormStats {
+    assert_eq!(
+        map.dim(),
+        acc.dim(),
+        "normalize_add needs maps of one shape"
+    );
+    if let (Normalization::Itti1998 { include_global_max }, Some(a)) = (method, acc.as_slice_mut())
+    {
+        let (min_in, max_in) = min_max(map.view());
+        return itti1998(map, *include_global_max, min_in, max_in, Apply::AddTo(a));
+    }
+    let stats = normalize_in_place(map, method);
+    *acc += &*map;
+    stats
+}
+
+/// What [`itti1998`] does with the normalised map.
+enum Apply<'a> {
+    /// Store it in place of the input.
+    InPlace,
+    /// Add it to this standard-layout accumulator of the map's shape.
+    AddTo(&'a mut [f32]),
+}
+
 /// Itti 1998 N(·), steps 1–5 of spec §1.5.
 ///
 /// Local maxima are found on the rectified values (the stretch is monotone, so the
@@ -80,11 +116,21 @@ pub fn normalize_in_place(map: &mut Plane, method: &Normalization) -> NormStats 
 /// (few) detected maxima are stretched to form `m̄`, in the same lanes and order as the
 /// plain definition ([`itti1998_reference`]), so the result is bit-identical. The stretch
 /// and the weight are then applied in one pass.
-fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32) -> NormStats {
+fn itti1998(
+    map: &mut Plane,
+    include_global_max: bool,
+    min_in: f32,
+    max_in: f32,
+    apply: Apply<'_>,
+) -> NormStats {
     // Rectified extremes: max(0, ·) is monotone, so they follow from the raw ones.
     let (lo, hi) = (min_in.max(0.0), max_in.max(0.0));
     if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        map.fill(0.0);
+        match apply {
+            Apply::InPlace => map.fill(0.0),
+            // Adding the all-zero map (which turns a −0.0 sum into +0.0).
+            Apply::AddTo(acc) => acc.iter_mut().for_each(|a| *a += 0.0),
+        }
         return NormStats {
             n_maxima: 0,
             mean_others: None,
@@ -105,19 +151,64 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     let (h, w) = map.dim();
     let scale = NORM_RANGE / range;
     let v0 = raw_threshold(lo, hi, |v| (v - lo) * scale >= threshold);
-    let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
+    let mut n_maxima = 0usize;
+    let mut sum = 0.0f64;
+    // Raster index of the first detected maximum equal to `hi`.
+    let mut first_hi: Option<usize> = None;
     if w >= 3 && h >= 3 {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
-        let mut idx = vec![0u32; w + 6];
-        (n_maxima, sum, first_hi) = rocktrack_core::simd::dispatch(ScanMaxima {
-            d,
-            w,
-            v0,
-            lo,
-            scale,
-            hi,
-            idx: &mut idx,
+        let n = w - 2;
+        let n8 = n / 8 * 8;
+        // Flag the maxima of every interior row (one vectorised compare pass over the rows
+        // 1 ..= h − 2 as one run), then visit only the flagged ones, eight flags per word.
+        FLAGS.with(|cell| {
+            let mut flags = cell.borrow_mut();
+            let len = (h - 2) * w - 2;
+            if flags.len() < len {
+                flags.resize(len, 0);
+            }
+            let flags = &mut flags[..len];
+            rocktrack_core::simd::dispatch(FlagMaxima { d, w, v0, flags });
+            for yi in 0..h - 2 {
+                let y = yi + 1;
+                // `flags[p − (w + 1)]` belongs to pixel `p`: the interior of row `y` starts at
+                // `y·w + 1`.
+                let frow = &flags[yi * w..yi * w + n];
+                let c = &d[y * w + 1..(y + 1) * w - 1];
+                // The plain definition sums the stretched maxima in eight f32 lanes (interior
+                // index mod 8, the tail in lane 0), lanes summed in f64 per row; adding the
+                // zeros of non-maxima changes nothing, so only maxima are visited.
+                let mut lane_sum = [0.0f32; 8];
+                let mut row_n = 0usize;
+                let mut visit = |i: usize| {
+                    let lane = if i < n8 { i % 8 } else { 0 };
+                    lane_sum[lane] += (c[i] - lo) * scale;
+                    row_n += 1;
+                    if first_hi.is_none() && c[i] == hi {
+                        first_hi = Some(y * w + i + 1);
+                    }
+                };
+                let mut words = frow.chunks_exact(8);
+                for (word_idx, word) in (&mut words).enumerate() {
+                    let mut bytes = [0u8; 8];
+                    bytes.copy_from_slice(word);
+                    let mut bits = u64::from_le_bytes(bytes);
+                    while bits != 0 {
+                        visit(word_idx * 8 + (bits.trailing_zeros() / 8) as usize);
+                        bits &= bits - 1;
+                    }
+                }
+                for (k, &f) in words.remainder().iter().enumerate() {
+                    if f != 0 {
+                        visit(n8 + k);
+                    }
+                }
+                if row_n > 0 {
+                    n_maxima += row_n;
+                    sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
+                }
+            }
         });
     }
     // The first pixel attaining the maximum is excluded from the mean iff it is a detected
@@ -143,12 +234,17 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
         }
     };
     let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
-    rocktrack_core::simd::dispatch(Stretch {
-        // Invariant: standard layout (above).
-        data: map.as_slice_mut().expect("standard layout"),
-        lo,
-        scale,
-    });
+    // Invariant: standard layout (above).
+    let data = map.as_slice_mut().expect("standard layout");
+    match apply {
+        Apply::InPlace => rocktrack_core::simd::dispatch(Stretch { data, lo, scale }),
+        Apply::AddTo(acc) => rocktrack_core::simd::dispatch(AddStretched {
+            acc,
+            data,
+            lo,
+            scale,
+        }),
+    }
     NormStats {
         n_maxima,
         mean_others,
@@ -158,139 +254,41 @@ fn itti1998(map: &mut Plane, include_global_max: bool, min_in: f32, max_in: f32)
     }
 }
 
-/// Positions of the set bits of every byte, ascending (the rest of each entry is 0).
-static BIT_POSITIONS: [[u32; 8]; 256] = {
-    let mut t = [[0u32; 8]; 256];
-    let mut m = 0;
-    while m < 256 {
-        let (mut j, mut k) = (0, 0);
-        while j < 8 {
-            if (m >> j) & 1 == 1 {
-                t[m][k] = j as u32;
-                k += 1;
-            }
-            j += 1;
-        }
-        m += 1;
-    }
-    t
-};
+thread_local! {
+    /// Scratch flags of [`itti1998`], reused across calls (every used byte is rewritten).
+    static FLAGS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+}
 
-/// The local-maximum scan of [`itti1998`] over the standard-layout map `d` of width `w ≥ 3`
-/// (at least 3 rows): the number of interior pixels that are ≥ their four neighbours and
-/// ≥ `v0`, the sum of their stretched values `(v − lo)·scale`, and the raster index of the
-/// first of them equal to `hi`.
-///
-/// The sum has the order of the plain definition ([`itti1998_reference`]): per row, eight
-/// f32 lanes (interior index mod 8, the tail past the last full group of eight in lane 0),
-/// the lanes added in f64. Adding the zeros of non-maxima changes nothing, so only maxima
-/// are visited, in ascending order. Each group of eight pixels is compared as one vector
-/// and its mask compacted branch-free into a list of positions (a table of the set bits
-/// of every byte); the list is then walked without data-dependent branches.
-struct ScanMaxima<'a> {
+/// `flags[p − (w + 1)] = 1` where pixel `p` (raster index in the standard-layout map `d`
+/// of width `w`, `w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its four neighbours and ≥ `v0`, else 0.
+/// The flags of the border columns inside that range compare with pixels of the adjacent
+/// rows and are meaningless; [`itti1998`] never reads them.
+struct FlagMaxima<'a> {
     d: &'a [f32],
     w: usize,
     v0: f32,
-    lo: f32,
-    scale: f32,
-    hi: f32,
-    /// Scratch of at least `w + 6` entries (the interior width plus 8).
-    idx: &'a mut [u32],
+    flags: &'a mut [u8],
 }
 
-impl rocktrack_core::simd::Kernel for ScanMaxima<'_> {
-    type Output = (usize, f64, Option<usize>);
+impl rocktrack_core::simd::Kernel for FlagMaxima<'_> {
+    type Output = ();
 
     #[inline(always)]
-    fn run(self) -> (usize, f64, Option<usize>) {
-        let Self {
-            d,
-            w,
-            v0,
-            lo,
-            scale,
-            hi,
-            idx,
-        } = self;
-        let h = d.len() / w;
-        let n = w - 2;
-        let n8 = n / 8 * 8;
-        // `flags[p − (w + 1)] = 1` where pixel `p` (`w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its
-        // four neighbours and ≥ `v0`: the interior rows as one run, so the flags of the
-        // border columns inside it compare pixels of adjacent rows and are never read.
-        let len = (h - 2) * w - 2;
+    fn run(self) {
+        let Self { d, w, v0, flags } = self;
+        let len = flags.len();
         let (c, l, r) = (
             &d[w + 1..w + 1 + len],
             &d[w..w + len],
             &d[w + 2..w + 2 + len],
         );
         let (u, dn) = (&d[1..1 + len], &d[2 * w + 1..2 * w + 1 + len]);
-        let flags: Vec<u8> = c
-            .iter()
-            .zip(u)
-            .zip(dn)
-            .zip(l.iter().zip(r))
-            .map(|(((&v, &u), &dn), (&l, &r))| {
-                u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0))
-            })
-            .collect();
-        let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
-        for y in 1..h - 1 {
-            let row = &d[y * w..(y + 1) * w];
-            // The flags of the interior of row `y`, which starts at `y·w + 1`.
-            let frow = &flags[(y - 1) * w..(y - 1) * w + n];
-            let mut cnt = 0usize;
-            // Appends the interior positions `start + j` of the set bits `j` of `m`.
-            let mut push = |start: usize, m: u32| {
-                let t = BIT_POSITIONS[m as usize];
-                let base = start as u32;
-                let pos: [u32; 8] = std::array::from_fn(|j| t[j] + base);
-                idx[cnt..cnt + 8].copy_from_slice(&pos);
-                cnt += m.count_ones() as usize;
-            };
-            if n >= 8 {
-                for start in (0..n8).step_by(8) {
-                    push(start, gather8(frow, start));
-                }
-                if n8 < n {
-                    // The last eight pixels, without those already counted.
-                    let start = n - 8;
-                    push(start, gather8(frow, start) & (0xff << (n8 - start)));
-                }
-            } else {
-                let m = frow
-                    .iter()
-                    .enumerate()
-                    .fold(0u32, |m, (i, &f)| m | (u32::from(f) << i));
-                push(0, m);
-            }
-            if cnt == 0 {
-                continue;
-            }
-            let mut lane_sum = [0.0f32; 8];
-            for &i in &idx[..cnt] {
-                let i = i as usize;
-                let lane = if i < n8 { i & 7 } else { 0 };
-                let v = row[i + 1];
-                lane_sum[lane] += (v - lo) * scale;
-                if first_hi.is_none() && v == hi {
-                    first_hi = Some(y * w + i + 1);
-                }
-            }
-            n_maxima += cnt;
-            sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
+        for ((((f, &v), &u), &dn), (&l, &r)) in
+            flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
+        {
+            *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
         }
-        (n_maxima, sum, first_hi)
     }
-}
-
-/// Bit `j` of the result is `flags[start + j]` (each 0 or 1), `j < 8`.
-#[inline(always)]
-fn gather8(flags: &[u8], start: usize) -> u32 {
-    // Invariant: callers keep `start + 8 ≤ flags.len()` (checked by the slice index).
-    let bytes: [u8; 8] = flags[start..start + 8].try_into().expect("eight flags");
-    // Byte j's low bit lands in bit 56 + j without carries (the byte-to-bit gather).
-    (u64::from_le_bytes(bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
 }
 
 /// `v ← (v − lo)·scale` over `data`.
@@ -308,6 +306,26 @@ impl rocktrack_core::simd::Kernel for Stretch<'_> {
         let (lo, scale) = (self.lo, self.scale);
         for v in self.data.iter_mut() {
             *v = (*v - lo) * scale;
+        }
+    }
+}
+
+/// `a ← a + (v − lo)·scale` over `acc` and `data` (same length).
+struct AddStretched<'a> {
+    acc: &'a mut [f32],
+    data: &'a [f32],
+    lo: f32,
+    scale: f32,
+}
+
+impl rocktrack_core::simd::Kernel for AddStretched<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let (lo, scale) = (self.lo, self.scale);
+        for (a, &v) in self.acc.iter_mut().zip(self.data) {
+            *a += (v - lo) * scale;
         }
     }
 }
@@ -789,6 +807,50 @@ mod tests {
         let (lo, hi) = min_max_reference(t.view());
         itti1998_reference(&mut slow, false, lo, hi);
         assert_eq!(bits(&fast), bits(&slow));
+    }
+
+    #[test]
+    fn normalize_add_is_normalize_then_add() {
+        let methods = [
+            ITTI,
+            Normalization::Itti1998 {
+                include_global_max: true,
+            },
+            Normalization::Iterative { n_iterations: 2 },
+            Normalization::DivideByMax,
+        ];
+        let mut maps = vec![
+            plateau_map(30, 40, 3, 40, 0.5),
+            plateau_map(13, 27, 4, 1000, -2.0),
+            plateau_map(1, 9, 5, 7, 0.0),
+            plateau_map(9, 1, 6, 7, 0.0),
+            Plane::from_elem((5, 6), 2.0),
+            Plane::zeros((1, 1)),
+        ];
+        let mut single = Plane::zeros((5, 5));
+        single[[2, 2]] = 4.0;
+        maps.push(single);
+        for m in &maps {
+            for method in &methods {
+                // Accumulators with −0.0, +0.0 and ordinary sums.
+                let mut acc0 = plateau_map(m.dim().0, m.dim().1, 9, 5, -1.0);
+                acc0.iter_mut().step_by(3).for_each(|a| *a = -0.0);
+                let mut want_acc = acc0.clone();
+                let mut want = m.clone();
+                let want_stats = normalize_in_place(&mut want, method);
+                want_acc += &want;
+                let mut got_acc = acc0.clone();
+                let mut scratch = m.clone();
+                let got_stats = normalize_add(&mut scratch, method, &mut got_acc);
+                assert_eq!(bits(&got_acc), bits(&want_acc), "{:?} {method:?}", m.dim());
+                assert_eq!(got_stats, want_stats);
+                // A non-standard accumulator takes the plain path.
+                let mut t_acc = acc0.t().to_owned().reversed_axes();
+                let mut scratch = m.clone();
+                normalize_add(&mut scratch, method, &mut t_acc);
+                assert_eq!(bits(&t_acc), bits(&want_acc));
+            }
+        }
     }
 
     #[test]
