@@ -169,43 +169,7 @@ pub fn connected_components(mask: ArrayView2<'_, bool>, conn: Connectivity) -> C
 /// label image.
 pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponents {
     let (height, width) = mask.dim();
-    let mut runs: Vec<Run> = Vec::new();
-    let mut parent: Vec<u32> = Vec::new();
-    // A run of the row above touches one of this row if their column ranges, widened by one
-    // for 8-connectivity, intersect.
-    let reach = usize::from(conn == Connectivity::Eight);
-    let mut prev = 0..0;
-    let mut scratch = Vec::new();
-    for y in 0..height {
-        let row = mask.row(y);
-        let row: &[bool] = match row.as_slice() {
-            Some(r) => r,
-            None => {
-                scratch.clear();
-                scratch.extend(row.iter().copied());
-                &scratch
-            }
-        };
-        let start = runs.len();
-        push_runs(row, y, &mut runs, &mut parent);
-        let cur = start..runs.len();
-        let (mut i, mut j) = (prev.start, cur.start);
-        while i < prev.end && j < cur.end {
-            let (p, c) = (runs[i], runs[j]);
-            if p.x_start < c.x_end + reach && c.x_start < p.x_end + reach {
-                union(&mut parent, i, j);
-            }
-            match p.x_end.cmp(&c.x_end) {
-                std::cmp::Ordering::Less => i += 1,
-                std::cmp::Ordering::Greater => j += 1,
-                std::cmp::Ordering::Equal => {
-                    i += 1;
-                    j += 1;
-                }
-            }
-        }
-        prev = cur;
-    }
+    let (mut runs, mut parent) = rocktrack_core::simd::dispatch(RunsAndUnions { mask, conn });
     // Every parent index is ≤ its own index, so one forward pass flattens the forest and a
     // second assigns labels in order of the roots, i.e. in canonical order.
     let mut acc: Vec<Acc> = Vec::new();
@@ -234,10 +198,67 @@ pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponen
     }
 }
 
+/// Pass one of [`label_runs`]: the runs of every row, each united with the touching runs of
+/// the row above; returns the runs and the union-find parents. Dispatched so that the bit
+/// packing of the rows runs with the widest vectors the CPU has (same results on any path).
+struct RunsAndUnions<'a> {
+    mask: ArrayView2<'a, bool>,
+    conn: Connectivity,
+}
+
+impl rocktrack_core::simd::Kernel for RunsAndUnions<'_> {
+    type Output = (Vec<Run>, Vec<u32>);
+
+    #[inline(always)]
+    fn run(self) -> (Vec<Run>, Vec<u32>) {
+        let Self { mask, conn } = self;
+        let height = mask.nrows();
+        let mut runs: Vec<Run> = Vec::new();
+        let mut parent: Vec<u32> = Vec::new();
+        // A run of the row above touches one of this row if their column ranges, widened by one
+        // for 8-connectivity, intersect.
+        let reach = usize::from(conn == Connectivity::Eight);
+        let mut prev = 0..0;
+        let mut scratch = Vec::new();
+        for y in 0..height {
+            let row = mask.row(y);
+            let row: &[bool] = match row.as_slice() {
+                Some(r) => r,
+                None => {
+                    scratch.clear();
+                    scratch.extend(row.iter().copied());
+                    &scratch
+                }
+            };
+            let start = runs.len();
+            push_runs(row, y, &mut runs, &mut parent);
+            let cur = start..runs.len();
+            let (mut i, mut j) = (prev.start, cur.start);
+            while i < prev.end && j < cur.end {
+                let (p, c) = (runs[i], runs[j]);
+                if p.x_start < c.x_end + reach && c.x_start < p.x_end + reach {
+                    union(&mut parent, i, j);
+                }
+                match p.x_end.cmp(&c.x_end) {
+                    std::cmp::Ordering::Less => i += 1,
+                    std::cmp::Ordering::Greater => j += 1,
+                    std::cmp::Ordering::Equal => {
+                        i += 1;
+                        j += 1;
+                    }
+                }
+            }
+            prev = cur;
+        }
+        (runs, parent)
+    }
+}
+
 /// Pushes the foreground runs of one row; each run starts as its own set.
 ///
 /// The row is packed 64 pixels at a time into a bit set, and runs are read off it with
 /// `trailing_zeros`, so background and long runs cost a few operations per 64 pixels.
+#[inline(always)]
 fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>) {
     let mut open: Option<usize> = None;
     let mut push = |x_start: usize, x_end: usize| {
@@ -285,6 +306,7 @@ fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>)
 }
 
 /// Bit `i` of the result is `pixels[i]` (at most 64 pixels).
+#[inline(always)]
 fn pack_bits(pixels: &[bool]) -> u64 {
     // Most words of a rock mask are background: a branch-free OR over the bytes (which
     // compiles to wide loads) skips them without packing.
@@ -295,11 +317,13 @@ fn pack_bits(pixels: &[bool]) -> u64 {
     let mut chunks = pixels.chunks_exact(8);
     let mut shift = 0;
     for c in &mut chunks {
-        // Invariant: `chunks_exact(8)` yields slices of length 8.
-        let bytes: [bool; 8] = c.try_into().expect("chunk of 8");
-        // Each byte is 0 or 1; the multiply gathers byte j's low bit into bit 56 + j without
-        // carries (the classic byte-to-bit gather).
-        let word = u64::from_le_bytes(bytes.map(u8::from));
+        // The eight pixels as the bytes of one word (one load once combined), each 0 or 1;
+        // the multiply gathers byte j's low bit into bit 56 + j without carries (the
+        // classic byte-to-bit gather).
+        let word = c
+            .iter()
+            .enumerate()
+            .fold(0u64, |w, (j, &p)| w | (u64::from(p) << (8 * j)));
         out |= (word.wrapping_mul(0x0102_0408_1020_4080) >> 56) << shift;
         shift += 8;
     }
@@ -310,6 +334,7 @@ fn pack_bits(pixels: &[bool]) -> u64 {
     out
 }
 
+#[inline(always)]
 fn find(parent: &mut [u32], mut a: usize) -> usize {
     while parent[a] as usize != a {
         let g = parent[parent[a] as usize];
@@ -319,6 +344,7 @@ fn find(parent: &mut [u32], mut a: usize) -> usize {
     a
 }
 
+#[inline(always)]
 fn union(parent: &mut [u32], a: usize, b: usize) {
     let (ra, rb) = (find(parent, a), find(parent, b));
     // The smaller index becomes the root, so parents never point forward.
@@ -476,6 +502,30 @@ mod tests {
         assert_eq!(pack_bits(&full), u64::MAX);
         full[63] = false;
         assert_eq!(pack_bits(&full), u64::MAX >> 1);
+    }
+
+    #[test]
+    fn dispatched_and_baseline_pass_one_agree() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for (h, w) in [(1, 1), (1, 70), (70, 1), (13, 129), (40, 64)] {
+            for density in [1u64, 6, 12, 16] {
+                let m = Array2::from_shape_fn((h, w), |_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    (state >> 60) < density
+                });
+                for conn in [Connectivity::Four, Connectivity::Eight] {
+                    let k = || RunsAndUnions {
+                        mask: m.view(),
+                        conn,
+                    };
+                    let fast = rocktrack_core::simd::dispatch(k());
+                    let plain = rocktrack_core::simd::dispatch_baseline(k());
+                    assert_eq!(fast, plain, "{h}x{w} density {density} {conn:?}");
+                }
+            }
+        }
     }
 
     #[test]
