@@ -391,6 +391,12 @@ impl RowResizer {
     /// up to the sign of a zero extremum, which the callers' quantisation ignores).
     /// Non-finite or huge samples fall back to the brute force.
     pub(crate) fn extrema(&self) -> (f32, f32) {
+        rocktrack_core::simd::dispatch(Extrema(self))
+    }
+
+    /// The body of [`Self::extrema`], inlined into its dispatched kernel.
+    #[inline(always)]
+    fn extrema_body(&self) -> (f32, f32) {
         let w = self.w;
         let h = self.ym.idx0.len();
         if h == 0 || w == 0 {
@@ -493,7 +499,20 @@ const REL: f64 = 6.0 / 16_777_216.0;
 /// Absolute bound of the underflow in the product (far above 2⁻¹⁴⁹).
 const ABS: f64 = 1.0e-40;
 
+/// [`RowResizer::extrema`] as a dispatched kernel.
+struct Extrema<'a>(&'a RowResizer);
+
+impl rocktrack_core::simd::Kernel for Extrema<'_> {
+    type Output = (f32, f32);
+
+    #[inline(always)]
+    fn run(self) -> (f32, f32) {
+        self.0.extrema_body()
+    }
+}
+
 /// Minimum, maximum (NaN skipped) and whether a NaN occurred, in vectorisable lanes.
+#[inline(always)]
 fn plain_extrema(s: &[f32]) -> (f32, f32, bool) {
     let mut lo = [f32::INFINITY; 8];
     let mut hi = [f32::NEG_INFINITY; 8];
@@ -520,6 +539,7 @@ fn plain_extrema(s: &[f32]) -> (f32, f32, bool) {
 }
 
 /// The first column whose `pick(a, b)` is best under `better` (`a`, `b` non-empty).
+#[inline(always)]
 fn argbest(
     a: &[f32],
     b: &[f32],
