@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::channels;
 use crate::error::SaliencyError;
-use crate::normalize::{NormStats, normalize_in_place};
+use crate::normalize::{NormStats, normalize_add, normalize_in_place};
 use crate::params::{
     AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, PyramidSize,
     Rescale, SaliencyParams,
@@ -412,9 +412,8 @@ impl Model {
         let mut n_channels = 0.0f32;
         let mut add_conspicuity = |m: &Plane, target: NormTarget, log: &mut Vec<NormRecord>| {
             let mut n = m.clone();
-            let stats = normalize_in_place(&mut n, &p.normalization);
+            let stats = normalize_add(&mut n, &p.normalization, &mut s_map);
             log.push(NormRecord { target, stats });
-            add_assign(&mut s_map, &n);
             n_channels += 1.0;
         };
         add_conspicuity(&i_bar, NormTarget::IntensityConspicuity, &mut log);
@@ -534,20 +533,21 @@ impl<'a> Group<'a> {
         match p.order {
             NormalizationOrder::NThenReduce => {
                 let mut map = map;
-                let stats = normalize_in_place(&mut map, &p.normalization);
-                self.log.push(NormRecord { target, stats });
-                match self.by_level.get_mut(&c) {
-                    Some(acc) => add_assign(acc, &map),
+                // N's last scaling goes straight into the level's sum (same bits as N, then +=).
+                let stats = match self.by_level.get_mut(&c) {
+                    Some(acc) => normalize_add(&mut map, &p.normalization, acc),
                     None => {
+                        let stats = normalize_in_place(&mut map, &p.normalization);
                         self.by_level.insert(c, map);
+                        stats
                     }
-                }
+                };
+                self.log.push(NormRecord { target, stats });
             }
             NormalizationOrder::ReduceThenN => {
                 let mut m = rescale(map, c, p.map_level, self.ctx.level_dims, p);
-                let stats = normalize_in_place(&mut m, &p.normalization);
+                let stats = normalize_add(&mut m, &p.normalization, &mut self.at_map);
                 self.log.push(NormRecord { target, stats });
-                add_assign(&mut self.at_map, &m);
             }
         }
     }

@@ -80,9 +80,6 @@ pub fn normalize_in_place(map: &mut Plane, method: &Normalization) -> NormStats 
 ///
 /// # Panics
 /// If `acc` and `map` differ in shape.
-// Not yet called by the model (model.rs belongs to the lead): the proposed call replaces
-// `normalize_in_place(&mut map, ..)` + `add_assign(acc, &map)`.
-#[allow(dead_code)]
 pub(crate) fn normalize_add(map: &mut Plane, method: &Normalization, acc: &mut Plane) -> NormStats {
     assert_eq!(
         map.dim(),
