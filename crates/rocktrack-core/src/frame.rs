@@ -6,6 +6,32 @@ use crate::CoreError;
 /// for intensities (see the crate docs).
 pub type Plane = Array2<f32>;
 
+/// Row `y` of `p` as a slice: borrowed when the row is contiguous (any standard-layout
+/// array), else copied into `scratch`. For row loops that take views of any layout.
+///
+/// ```
+/// let p = ndarray::arr2(&[[1.0f32, 2.0], [3.0, 4.0]]);
+/// let mut scratch = Vec::new();
+/// assert_eq!(rocktrack_core::row_slice(p.view(), 1, &mut scratch), &[3.0, 4.0]);
+/// let t = p.t(); // columns as rows: not contiguous, copied
+/// assert_eq!(rocktrack_core::row_slice(t, 0, &mut scratch), &[1.0, 3.0]);
+/// ```
+///
+/// # Panics
+/// If `y` is not a row of `p`.
+#[inline(always)]
+pub fn row_slice<'a, T: Copy>(p: ArrayView2<'a, T>, y: usize, scratch: &'a mut Vec<T>) -> &'a [T] {
+    let row = p.index_axis_move(ndarray::Axis(0), y);
+    match row.to_slice() {
+        Some(s) => s,
+        None => {
+            scratch.clear();
+            scratch.extend(row.iter().copied());
+            scratch
+        }
+    }
+}
+
 /// A binary image, indexed `[y, x]`, shape `(height, width)`; `true` is foreground.
 pub type Mask = Array2<bool>;
 

@@ -42,7 +42,7 @@ pub mod simd;
 
 pub use detection::{Detection, FrameLabels, FrameNumber, LabelledBox, ShapeDescriptor, TrackId};
 pub use error::CoreError;
-pub use frame::{Frame, Mask, Plane, RgbFrame};
+pub use frame::{Frame, Mask, Plane, RgbFrame, row_slice};
 pub use geom::{BBox, Point};
 
 /// Re-exported so downstream crates name one `ndarray` version.

@@ -2,7 +2,7 @@
 //! intensity, the colour-normalisation mask and the broadly tuned R, G, B, Y channels.
 
 use ndarray::{Array2, ArrayView2, Zip};
-use rocktrack_core::{Mask, Plane};
+use rocktrack_core::{Mask, Plane, row_slice};
 
 use crate::params::ColourMask;
 use crate::reduce;
@@ -354,20 +354,6 @@ fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&m
         let [big_r, big_g, big_b, big_y] = broadly_tuned(rv * inv, gv * inv, bv * inv);
         *rg = big_r - big_g;
         *by = big_b - big_y;
-    }
-}
-
-/// Row `y` of `p` as a slice: borrowed when the row is contiguous, else copied to `scratch`.
-#[inline(always)]
-fn row_slice<'s>(p: ArrayView2<'s, f32>, y: usize, scratch: &'s mut Vec<f32>) -> &'s [f32] {
-    let row = p.index_axis_move(ndarray::Axis(0), y);
-    match row.to_slice() {
-        Some(s) => s,
-        None => {
-            scratch.clear();
-            scratch.extend(row.iter().copied());
-            scratch
-        }
     }
 }
 

@@ -122,15 +122,7 @@ fn resample_rows(src: ArrayView2<'_, f32>, xm: &AxisMap) -> Vec<f32> {
     let mut rows = vec![0.0f32; sh * w];
     let mut scratch = Vec::new();
     for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
-        let row = src.row(sy);
-        let r: &[f32] = match row.as_slice() {
-            Some(r) => r,
-            None => {
-                scratch.clear();
-                scratch.extend(row.iter().copied());
-                &scratch
-            }
-        };
+        let r = rocktrack_core::row_slice(src, sy, &mut scratch);
         debug_assert_eq!(r.len(), sw);
         // `r[a] + (r[b] − r[a])·fx` with the pair loaded once per run of outputs.
         for &(start, end, a, b) in &xm.runs {
@@ -265,15 +257,7 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for CombineRows<'_, '_
             let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
             let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
             let fy = ym.frac[y];
-            let crow = centre.row(y);
-            let c: &[f32] = match crow.as_slice() {
-                Some(c) => c,
-                None => {
-                    scratch.clear();
-                    scratch.extend(crow.iter().copied());
-                    &scratch
-                }
-            };
+            let c = rocktrack_core::row_slice(centre, y, &mut scratch);
             data.extend(
                 c.iter()
                     .zip(r0)

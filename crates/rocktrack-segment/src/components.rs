@@ -221,15 +221,7 @@ impl rocktrack_core::simd::Kernel for RunsAndUnions<'_> {
         let mut prev = 0..0;
         let mut scratch = Vec::new();
         for y in 0..height {
-            let row = mask.row(y);
-            let row: &[bool] = match row.as_slice() {
-                Some(r) => r,
-                None => {
-                    scratch.clear();
-                    scratch.extend(row.iter().copied());
-                    &scratch
-                }
-            };
+            let row = rocktrack_core::row_slice(mask, y, &mut scratch);
             let start = runs.len();
             push_runs(row, y, &mut runs, &mut parent);
             let cur = start..runs.len();
