@@ -205,28 +205,19 @@ impl OrientationBank {
         if first <= last {
             // [level][theta]; levels are independent, so they run in parallel.
             let by_level: Vec<Vec<Plane>> = match &self.kind {
-                BankKind::Gabor { plan, .. } => {
-                    let run = |lev: usize| plan.energies(gauss.level(lev), Border::Reflect101);
-                    // A one-thread pool would only add a cross-thread wake-up per call.
-                    if rayon::current_num_threads() > 1 {
-                        (first..=last).into_par_iter().map(run).collect()
-                    } else {
-                        (first..=last).map(run).collect()
-                    }
-                }
+                BankKind::Gabor { plan, .. } => map_levels(first..=last, |lev| {
+                    plan.energies(gauss.level(lev), Border::Reflect101)
+                }),
                 BankKind::Greenspan { k } => {
                     let lp = Kernel1d::binomial9();
                     let d = Pyramid::with_kernel(gauss.level(0), last + 1, &lp, gauss.size_rule());
-                    (first..=last)
-                        .into_par_iter()
-                        .map(|lev| {
-                            let lap = laplacian(d.level(lev), &lp);
-                            self.thetas_deg
-                                .iter()
-                                .map(|&theta| greenspan_energy(lap.view(), *k, theta))
-                                .collect()
-                        })
-                        .collect()
+                    map_levels(first..=last, |lev| {
+                        let lap = laplacian(d.level(lev), &lp);
+                        self.thetas_deg
+                            .iter()
+                            .map(|&theta| greenspan_energy(lap.view(), *k, theta))
+                            .collect()
+                    })
                 }
             };
             for maps in by_level {
@@ -245,6 +236,20 @@ impl OrientationBank {
                 maps,
             })
             .collect())
+    }
+}
+
+/// `f` over `levels` in order: in parallel on a multi-thread pool, sequentially on a
+/// one-thread pool (where handing work to the pool's thread would only add a cross-thread
+/// wake-up per call). Results are in level order either way.
+fn map_levels<T: Send>(
+    levels: RangeInclusive<usize>,
+    f: impl Fn(usize) -> T + Sync + Send,
+) -> Vec<T> {
+    if rayon::current_num_threads() > 1 {
+        levels.into_par_iter().map(f).collect()
+    } else {
+        levels.map(f).collect()
     }
 }
 
