@@ -1,5 +1,6 @@
 //! A small driver for instruction counting (`valgrind --tool=callgrind`) of the benchmarked
-//! path: `profile_detect [iterations] [size]` runs the default detector on a parity frame.
+//! path: `profile_detect [iterations] [size]` runs the default detector on a parity frame and
+//! prints the minimum and median time per run.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -17,7 +18,16 @@ fn main() {
     );
     let frame = read_frame(Path::new(&path), &ReadOptions::default()).expect("fixture frame");
     let det = SaliencyDetector::new(SaliencyParams::default()).expect("defaults are valid");
+    // Per-iteration wall times: the minimum is the figure least disturbed by a noisy machine
+    // (criterion's medians remain the reported numbers).
+    let mut times = Vec::with_capacity(n);
     for _ in 0..n {
+        let start = std::time::Instant::now();
         black_box(det.detect(black_box(&frame)));
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+    }
+    times.sort_by(f64::total_cmp);
+    if let (Some(min), Some(median)) = (times.first(), times.get(n / 2)) {
+        eprintln!("{size}: min {min:.1} µs, median {median:.1} µs over {n} runs");
     }
 }

@@ -280,12 +280,15 @@ impl SumStats {
         let mut max = self.max;
         // Plain compare-selects on fixed lanes vectorise (see `mask_limit`). The maximum
         // skips NaN; the minimum counts NaN as −∞ so such a row is recomputed.
+        // `f32::max`/`min` (NaN-ignoring) rather than `if s > m { s } else { m }`: the select
+        // form compiled to masked stores into stack arrays here, four times slower. Only the
+        // sign of an equal zero can differ between the two, which no comparison sees.
         for chunk in chunks {
             for k in 0..STAT_LANES {
                 let s = chunk[k];
-                max[k] = if s > max[k] { s } else { max[k] };
+                max[k] = max[k].max(s);
                 let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
-                min[k] = if v < min[k] { v } else { min[k] };
+                min[k] = min[k].min(v);
             }
         }
         for &s in tail {
