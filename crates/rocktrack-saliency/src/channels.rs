@@ -161,7 +161,6 @@ fn level1_opponents_inline(
         ColourMask::Relative => {
             let mut pass = Unmasked {
                 rows,
-                sums: vec![0.0f32; w],
                 stats: SumStats::new(h),
             };
             let mut planes = reduce::pyr_down_fused(h, w, &mut pass);
@@ -238,7 +237,6 @@ impl reduce::RowFill<3> for Masked<'_> {
 /// Rows computed as if unmasked, collecting the sum statistics on the way.
 struct Unmasked<'a> {
     rows: RgbRows<'a>,
-    sums: Vec<f32>,
     stats: SumStats,
 }
 
@@ -246,8 +244,8 @@ impl reduce::RowFill<3> for &mut Unmasked<'_> {
     #[inline(always)]
     fn fill(&mut self, y: usize, out: [&mut [f32]; 3]) {
         let [r, g, b] = self.rows.row(y);
-        opponent_row_unmasked(r, g, b, &mut self.sums, out);
-        self.stats.add_row(y, &self.sums);
+        let bits = opponent_row_unmasked(r, g, b, out);
+        self.stats.add_row(y, bits, [r, g, b]);
     }
 }
 
@@ -257,57 +255,57 @@ const ABSOLUTE_LIMIT: f32 = 765.0;
 /// The largest channel sum of a frame (NaN skipped, exactly as [`mask_limit`]) and each
 /// row's smallest (NaN counted as −∞, so a row with a NaN sum counts as masked).
 struct SumStats {
-    max: [f32; STAT_LANES],
+    max: f32,
     row_min: Vec<f32>,
 }
 
-/// Independent accumulators of [`SumStats`]: four AVX2 registers' worth, so the max/min
-/// dependency chains do not serialise the scan (each lane only sees every 32nd sample).
-const STAT_LANES: usize = 32;
+/// Bit pattern of `+∞`: non-negative floats above it are NaN.
+const INF_BITS: i32 = 0x7f80_0000;
 
 impl SumStats {
     fn new(h: usize) -> Self {
         Self {
-            max: [f32::NEG_INFINITY; STAT_LANES],
+            max: f32::NEG_INFINITY,
             row_min: vec![f32::INFINITY; h],
         }
     }
 
+    /// Adds row `y` from the smallest and largest bit pattern of its sums (as `i32`, see
+    /// [`opponent_row_unmasked`]); `rgb` is the row itself, read again only in the rare case
+    /// that those do not decide.
+    ///
+    /// For floats from `+0` to `+∞` the `i32` order of the bit patterns is the numeric order,
+    /// so a row whose patterns all lie in `0 ..= INF_BITS` has its float minimum and maximum
+    /// exactly at those patterns. A negative sum, `−0`, or a NaN falls outside; such a row
+    /// is scanned again with the float comparisons.
     #[inline(always)]
-    fn add_row(&mut self, y: usize, sums: &[f32]) {
-        let (chunks, tail) = sums.as_chunks::<STAT_LANES>();
-        let mut min = [f32::INFINITY; STAT_LANES];
-        let mut max = self.max;
-        // Plain compare-selects on fixed lanes vectorise (see `mask_limit`). The maximum
-        // skips NaN; the minimum counts NaN as −∞ so such a row is recomputed.
-        // `f32::max`/`min` (NaN-ignoring) rather than `if s > m { s } else { m }`: the select
-        // form compiled to masked stores into stack arrays here, four times slower. Only the
-        // sign of an equal zero can differ between the two, which no comparison sees.
-        for chunk in chunks {
-            for k in 0..STAT_LANES {
-                let s = chunk[k];
-                max[k] = max[k].max(s);
+    fn add_row(&mut self, y: usize, (lo, hi): (i32, i32), [r, g, b]: [&[f32]; 3]) {
+        let (min, max) = if lo >= 0 && hi <= INF_BITS {
+            (f32::from_bits(lo as u32), f32::from_bits(hi as u32))
+        } else {
+            let (mut min, mut max) = (f32::INFINITY, f32::NEG_INFINITY);
+            for ((&r, &g), &b) in r.iter().zip(g).zip(b) {
+                let s = r + g + b;
+                max = if s > max { s } else { max };
                 let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
-                min[k] = min[k].min(v);
+                min = if v < min { v } else { min };
             }
-        }
-        for &s in tail {
-            max[0] = if s > max[0] { s } else { max[0] };
-            let v = if s.is_nan() { f32::NEG_INFINITY } else { s };
-            min[0] = if v < min[0] { v } else { min[0] };
-        }
-        self.max = max;
-        self.row_min[y] = min.iter().fold(f32::INFINITY, |m, &v| m.min(v));
+            (min, max)
+        };
+        self.max = if max > self.max { max } else { self.max };
+        self.row_min[y] = min;
     }
 
-    /// The largest sum; only compared with (`10·Σ > limit`), where the order in which the
-    /// lanes were filled cannot matter.
+    /// The largest sum; only compared with (`10·Σ > limit`), where the sign of a zero
+    /// cannot matter.
     fn max(&self) -> f32 {
-        self.max.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v))
+        self.max
     }
 }
 
-/// [`opponent_row`] with every pixel unmasked, also writing the channel sums to `sums`.
+/// [`opponent_row`] with every pixel unmasked; returns the smallest and largest bit pattern
+/// of the channel sums read as `i32` (for [`SumStats::add_row`]: integer minima and maxima
+/// vectorise inside this loop, float ones would not).
 /// Pixels with a zero or non-finite sum get non-finite chroma here: they are always masked
 /// (`10·Σ ≤ limit` or NaN), so their rows are recomputed.
 #[inline(always)]
@@ -315,26 +313,28 @@ fn opponent_row_unmasked(
     r: &[f32],
     g: &[f32],
     b: &[f32],
-    sums: &mut [f32],
     [oi, org, oby]: [&mut [f32]; 3],
-) {
+) -> (i32, i32) {
     let it = r
         .iter()
         .zip(g)
         .zip(b)
-        .zip(sums.iter_mut())
         .zip(oi.iter_mut())
         .zip(org.iter_mut())
         .zip(oby.iter_mut());
-    for ((((((&rv, &gv), &bv), s), i), rg), by) in it {
+    let (mut lo, mut hi) = (i32::MAX, i32::MIN);
+    for (((((&rv, &gv), &bv), i), rg), by) in it {
         let sum = rv + gv + bv;
-        *s = sum;
+        let bits = sum.to_bits() as i32;
+        lo = lo.min(bits);
+        hi = hi.max(bits);
         *i = sum * (1.0 / 3.0);
         let inv = 3.0 / sum;
         let [big_r, big_g, big_b, big_y] = broadly_tuned(rv * inv, gv * inv, bv * inv);
         *rg = big_r - big_g;
         *by = big_b - big_y;
     }
+    (lo, hi)
 }
 
 /// One row of `I`, `R − G`, `B − Y`. Masked pixels (`10·Σ ≤ limit`) get zero chroma; the
@@ -482,6 +482,29 @@ mod tests {
                 11,
                 (0..7)
                     .flat_map(|y| (0..11).map(move |x| (y, x, 0.0)))
+                    .collect(),
+            ),
+            // Rows the bit-pattern statistics cannot decide, each holding the frame's
+            // brightest pixel (sum 900), so a wrong maximum moves the limit and flips the
+            // pixel of sum 79.5: a NaN; a negative sample; −0 and +∞ (sums stay +0 and +∞).
+            (
+                20,
+                33,
+                vec![(5, 3, f32::NAN), (5, 20, 600.0), (11, 4, 53.0)],
+            ),
+            (20, 33, vec![(5, 3, -3.0), (5, 20, 600.0), (11, 4, 53.0)]),
+            (
+                20,
+                33,
+                vec![(9, 0, -0.0), (14, 32, -f32::NAN), (17, 16, f32::INFINITY)],
+            ),
+            // Every sum negative: the largest is the one nearest zero (pixel (0, 0)), which
+            // is the only pixel a wrong limit would keep.
+            (
+                6,
+                10,
+                (0..6)
+                    .flat_map(|y| (0..10).map(move |x| (y, x, -((y * 10 + x) as f32) - 0.5)))
                     .collect(),
             ),
         ];
