@@ -173,25 +173,102 @@ fn level1_opponents_inline(
                 .map(|&lo| (10.0 * lo).partial_cmp(&limit) != Some(std::cmp::Ordering::Greater))
                 .collect();
             if masked.iter().any(|&m| m) {
-                let mut fused = reduce::FusedReduce::<3>::new(h, w);
-                let mut fill = Masked {
-                    rows: pass.rows,
-                    limit,
-                };
-                for i in 0..h.div_ceil(2) {
-                    if fused.window(i).iter().any(|&y| masked[y]) {
-                        let out = planes.each_mut().map(|p| {
-                            // Invariant: rows of the planes built above are contiguous.
-                            p.row_mut(i).into_slice().expect("contiguous row")
-                        });
-                        fused.row(i, out, &mut fill);
-                    }
-                }
+                redo_masked(&mut planes, &mut pass.rows, &masked, limit, (h, w));
             }
             return planes;
         }
     };
     reduce::pyr_down_fused(h, w, Masked { rows, limit })
+}
+
+/// Recomputes, with the true `limit`, the level-1 samples whose 5×5 window holds a masked
+/// pixel (`!(10·Σ > limit)`, NaN included) in one of the source rows flagged in `masked`.
+///
+/// Masked pixels come in small clusters (shadows: a few pixels wide), so rather than whole
+/// rows only the affected output columns are redone: a source pixel at column `x` is read by
+/// the outputs `j` with `|2j − x| ≤ 2` (reflected border taps included). For each such output
+/// row the five window rows are recomputed over the column span those outputs read and the
+/// outputs are formed with the same operations, in the same order, as [`reduce`]'s vertical
+/// and horizontal passes, so every sample equals the two-pass computation bit for bit.
+fn redo_masked(
+    planes: &mut [Plane; 3],
+    rows: &mut RgbRows<'_>,
+    masked: &[bool],
+    limit: f32,
+    (h, w): (usize, usize),
+) {
+    let ow = w.div_ceil(2);
+    // Column span of the masked pixels of each flagged source row.
+    let spans: Vec<Option<(usize, usize)>> = (0..h)
+        .map(|y| {
+            if !masked[y] {
+                return None;
+            }
+            let [r, g, b] = rows.row(y);
+            if u32::try_from(w).is_err() {
+                return Some((0, w - 1));
+            }
+            // First and last masked column as a u32 min/max reduction (vectorises, unlike a
+            // search or a usize reduction).
+            let (lo, hi) = r.iter().zip(g).zip(b).enumerate().fold(
+                (u32::MAX, 0u32),
+                |(lo, hi), (x, ((&r, &g), &b))| {
+                    // Masked unless `10·Σ > limit` (so a NaN sum is masked).
+                    let kept = 10.0 * (r + g + b) > limit;
+                    let m = !kept;
+                    // Lossless: `w` fits in u32 (checked above).
+                    let x = x as u32;
+                    (
+                        if m { lo.min(x) } else { lo },
+                        if m { hi.max(x) } else { hi },
+                    )
+                },
+            );
+            (lo <= hi).then_some((lo as usize, hi as usize))
+        })
+        .collect();
+    let mut seg: [[Vec<f32>; 3]; 5] = Default::default();
+    let mut vert: [Vec<f32>; 3] = Default::default();
+    for i in 0..h.div_ceil(2) {
+        let c = 2 * i as isize;
+        let window = [-2, -1, 0, 1, 2].map(|d| reduce::reflect101(c + d, h));
+        let Some((xlo, xhi)) = window
+            .iter()
+            .filter_map(|&y| spans[y])
+            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+        else {
+            continue;
+        };
+        // Outputs reading a column in `xlo ..= xhi`, and the source columns they read
+        // (reflected taps at the borders fall inside this span too).
+        let (jlo, jhi) = (xlo.saturating_sub(1) / 2, ((xhi + 2) / 2).min(ow - 1));
+        let (xa, xb) = ((2 * jlo).saturating_sub(2), (2 * jhi + 2).min(w - 1));
+        let n = xb - xa + 1;
+        for (k, &y) in window.iter().enumerate() {
+            let [r, g, b] = rows.row(y);
+            let out = seg[k].each_mut().map(|v| {
+                v.resize(n, 0.0);
+                v.as_mut_slice()
+            });
+            opponent_row(&r[xa..=xb], &g[xa..=xb], &b[xa..=xb], limit, out);
+        }
+        for (ch, v) in vert.iter_mut().enumerate() {
+            v.clear();
+            v.extend((0..n).map(|x| {
+                let [a, b, m, d, e] = [0, 1, 2, 3, 4].map(|k| seg[k][ch][x]);
+                ((a + e) + 4.0 * (b + d) + 6.0 * m) * (1.0 / 16.0)
+            }));
+        }
+        for (plane, v) in planes.iter_mut().zip(&vert) {
+            let tap = |x: isize| v[reduce::reflect101(x, w) - xa];
+            for j in jlo..=jhi {
+                let c = 2 * j as isize;
+                plane[[i, j]] =
+                    ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
+                        * (1.0 / 16.0);
+            }
+        }
+    }
 }
 
 /// Rows of the three input planes as slices (copied to scratch rows when not contiguous).
@@ -466,6 +543,18 @@ mod tests {
                 48,
                 64,
                 vec![(0, 0, 0.0), (47, 63, 6.0), (20, 30, 2.0), (21, 30, 20.0)],
+            ),
+            // Odd width, dark pixels next to both borders (the reflected taps).
+            (
+                13,
+                21,
+                vec![
+                    (5, 20, 3.0),
+                    (6, 1, 3.0),
+                    (7, 2, 3.0),
+                    (12, 19, 3.0),
+                    (0, 0, 3.0),
+                ],
             ),
             // A whole dark row and a NaN pixel.
             (
