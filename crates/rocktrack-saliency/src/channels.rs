@@ -190,6 +190,7 @@ fn level1_opponents_inline(
 /// row the five window rows are recomputed over the column span those outputs read and the
 /// outputs are formed with the same operations, in the same order, as [`reduce`]'s vertical
 /// and horizontal passes, so every sample equals the two-pass computation bit for bit.
+#[inline(always)]
 fn redo_masked(
     planes: &mut [Plane; 3],
     rows: &mut RgbRows<'_>,
@@ -208,22 +209,35 @@ fn redo_masked(
             if u32::try_from(w).is_err() {
                 return Some((0, w - 1));
             }
-            // First and last masked column as a u32 min/max reduction (vectorises, unlike a
-            // search or a usize reduction).
-            let (lo, hi) = r.iter().zip(g).zip(b).enumerate().fold(
-                (u32::MAX, 0u32),
-                |(lo, hi), (x, ((&r, &g), &b))| {
-                    // Masked unless `10·Σ > limit` (so a NaN sum is masked).
-                    let kept = 10.0 * (r + g + b) > limit;
-                    let m = !kept;
-                    // Lossless: `w` fits in u32 (checked above).
-                    let x = x as u32;
-                    (
-                        if m { lo.min(x) } else { lo },
-                        if m { hi.max(x) } else { hi },
-                    )
-                },
+            // First and last masked column as per-lane u32 minima and maxima of selects
+            // (vectorises, unlike a search or a usize reduction).
+            let (mut lo, mut hi) = ([u32::MAX; 8], [0u32; 8]);
+            let n8 = w / 8 * 8;
+            let (rc, gc, bc) = (
+                r[..n8].as_chunks::<8>().0,
+                g[..n8].as_chunks::<8>().0,
+                b[..n8].as_chunks::<8>().0,
             );
+            for (k, ((r8, g8), b8)) in rc.iter().zip(gc).zip(bc).enumerate() {
+                for l in 0..8 {
+                    // Masked unless `10·Σ > limit` (so a NaN sum is masked).
+                    let kept = 10.0 * (r8[l] + g8[l] + b8[l]) > limit;
+                    // Lossless: `w` fits in u32 (checked above).
+                    let x = (k * 8 + l) as u32;
+                    lo[l] = lo[l].min(if kept { u32::MAX } else { x });
+                    hi[l] = hi[l].max(if kept { 0 } else { x });
+                }
+            }
+            for x in n8..w {
+                let kept = 10.0 * (r[x] + g[x] + b[x]) > limit;
+                if !kept {
+                    // Lossless, as above.
+                    lo[0] = lo[0].min(x as u32);
+                    hi[0] = hi[0].max(x as u32);
+                }
+            }
+            let (lo, hi) = (lo.iter().min(), hi.iter().max());
+            let (lo, hi) = (*lo.unwrap_or(&u32::MAX), *hi.unwrap_or(&0));
             (lo <= hi).then_some((lo as usize, hi as usize))
         })
         .collect();
@@ -253,11 +267,18 @@ fn redo_masked(
             opponent_row(&r[xa..=xb], &g[xa..=xb], &b[xa..=xb], limit, out);
         }
         for (ch, v) in vert.iter_mut().enumerate() {
+            let [a, b, m, d, e] = [0, 1, 2, 3, 4].map(|k| &seg[k][ch][..n]);
             v.clear();
-            v.extend((0..n).map(|x| {
-                let [a, b, m, d, e] = [0, 1, 2, 3, 4].map(|k| seg[k][ch][x]);
-                ((a + e) + 4.0 * (b + d) + 6.0 * m) * (1.0 / 16.0)
-            }));
+            v.extend(
+                a.iter()
+                    .zip(b)
+                    .zip(m)
+                    .zip(d)
+                    .zip(e)
+                    .map(|((((&a, &b), &m), &d), &e)| {
+                        ((a + e) + 4.0 * (b + d) + 6.0 * m) * (1.0 / 16.0)
+                    }),
+            );
         }
         for (plane, v) in planes.iter_mut().zip(&vert) {
             let tap = |x: isize| v[reduce::reflect101(x, w) - xa];
