@@ -623,8 +623,13 @@ fn combine(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) 
     fixed!(1, 1; 1, 2; 1, 3; 2, 1; 2, 2; 2, 3; 3, 1; 3, 2; 3, 3)
 }
 
-/// [`combine`] for sums of `E` and `D` terms: a plain loop over `x` with the terms fixed,
-/// which the compiler vectorises along `x`.
+/// [`combine`] for sums of `E` and `D` terms, in blocks of [`LANES`] columns with the terms
+/// fixed. Every block is a whole one, read from the pitched product rows (the last block of a
+/// row whose width is not a multiple of [`LANES`] is formed in full and only its first
+/// samples are kept): a plain loop over `x` left a scalar epilogue of up to 32 samples per
+/// row, which cost more than the vectorised body on these narrow rows. (A `step_by` loop over
+/// blocks, as in the lanes module: over `as_chunks` blocks the compiler vectorised across
+/// blocks, with gathers.)
 #[inline(always)]
 fn combine_fixed<const E: usize, const D: usize>(
     prods: &[Vec<f32>],
@@ -632,26 +637,65 @@ fn combine_fixed<const E: usize, const D: usize>(
     out: &mut [f32],
 ) {
     let w = out.len();
+    let pitch = w.next_multiple_of(LANES);
     // (Plain loops rather than `array::from_fn`, which may stay out of line in AVX2 code.)
     let mut te: [(&[f32], f32); E] = [(&[], 0.0); E];
     let mut td: [(&[f32], f32); D] = [(&[], 0.0); D];
     for (slot, &(j, c)) in te.iter_mut().zip(&combo[0]) {
-        *slot = (&prods[j][..w], c);
+        *slot = (&prods[j][..pitch], c);
     }
     for (slot, &(j, c)) in td.iter_mut().zip(&combo[1]) {
-        *slot = (&prods[j][..w], c);
+        *slot = (&prods[j][..pitch], c);
     }
-    for x in 0..w {
-        let mut e = te[0].1 * te[0].0[x];
-        for &(p, c) in &te[1..] {
-            e += c * p[x];
-        }
-        let mut d = td[0].1 * td[0].0[x];
-        for &(p, c) in &td[1..] {
-            d += c * p[x];
-        }
-        out[x] = e.abs() + d.abs();
+    let full = w - w % LANES;
+    for x in (0..full).step_by(LANES) {
+        let block = combine_block(&te, &td, x);
+        out[x..x + LANES].copy_from_slice(&block);
     }
+    if full < w {
+        let block = combine_block(&te, &td, full);
+        out[full..].copy_from_slice(&block[..w - full]);
+    }
+}
+
+/// The [`LANES`] columns from `x` of [`combine_fixed`]: per lane `e = c₀·P₀; e += c₁·P₁; …`
+/// and the same for `d`, then `|e| + |d|` (the order of [`weighted_sum`], without its leading
+/// `0 +`).
+#[inline(always)]
+fn combine_block<const E: usize, const D: usize>(
+    te: &[(&[f32], f32); E],
+    td: &[(&[f32], f32); D],
+    x: usize,
+) -> [f32; LANES] {
+    let (e, d) = (block_sum(te, x), block_sum(td, x));
+    let mut out = [0.0f32; LANES];
+    for l in 0..LANES {
+        out[l] = e[l].abs() + d[l].abs();
+    }
+    out
+}
+
+/// `Σ c_j P_j` over the [`LANES`] columns from `x` of the product rows `terms` (`N ≥ 1`), the
+/// first term a product and the others added in order.
+#[inline(always)]
+fn block_sum<const N: usize>(terms: &[(&[f32], f32); N], x: usize) -> [f32; LANES] {
+    let block = |p: &[f32]| -> [f32; LANES] {
+        // Invariant: x < w and every product row holds w rounded up to LANES samples.
+        p[x..x + LANES].try_into().expect("block of LANES")
+    };
+    let (p, c) = terms[0];
+    let p = block(p);
+    let mut acc = [0.0f32; LANES];
+    for l in 0..LANES {
+        acc[l] = c * p[l];
+    }
+    for &(p, c) in &terms[1..] {
+        let p = block(p);
+        for l in 0..LANES {
+            acc[l] += c * p[l];
+        }
+    }
+    acc
 }
 
 /// [`combine`] for any list lengths, in blocks of [`LANES`] columns with both sums in
