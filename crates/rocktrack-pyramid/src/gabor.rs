@@ -18,7 +18,7 @@
 //! exactly (θ = 0° and 90°) are skipped. The result equals [`filter_2d`](crate::filter_2d)
 //! with the pair's kernels up to `f32` rounding (tested against both).
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 
 use ndarray::{Array2, ArrayView2};
@@ -316,8 +316,15 @@ impl GaborPlan {
         let x_parallel =
             h * w.next_multiple_of(LANES) >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
         let parallel = h * w * n_pairs >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
+        thread_local! {
+            /// The buffers of the last call on this thread (see [`Scratch`]). Taken for the
+            /// call and put back after it, so a nested call (a rayon job stolen inside a
+            /// parallel call) just starts with fresh buffers.
+            static SCRATCH: Cell<Option<Scratch>> = const { Cell::new(None) };
+        }
+        let mut scratch = SCRATCH.take().unwrap_or_default();
         let planes = if x_parallel || parallel {
-            self.energies_body(s, h, w, border, x_parallel, parallel)
+            self.energies_body(s, h, w, border, x_parallel, parallel, &mut scratch)
         } else {
             // One thread: the whole computation through core's runtime dispatch (AVX2 when
             // the CPU has it; the same operations in the same order either way).
@@ -327,8 +334,12 @@ impl GaborPlan {
                 h,
                 w,
                 border,
+                scratch: &mut scratch,
             })
         };
+        if scratch.x_planes.iter().all(|p| p.len() <= MAX_KEPT_PLANE) {
+            SCRATCH.set(Some(scratch));
+        }
         planes
             .into_iter()
             .map(|p| plane_from_vec(h, w, p))
@@ -336,8 +347,10 @@ impl GaborPlan {
     }
 
     /// The body of [`Self::energies`] on the row-major `(h, w)` plane `s`: the x passes (in
-    /// parallel over the kernels if `x_parallel`), then the rows (in parallel if `parallel`).
+    /// parallel over the kernels if `x_parallel`), then the rows (in parallel if `parallel`),
+    /// with the internal buffers of `scratch`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn energies_body(
         &self,
         s: &[f32],
@@ -346,32 +359,43 @@ impl GaborPlan {
         border: Border,
         x_parallel: bool,
         parallel: bool,
+        scratch: &mut Scratch,
     ) -> Vec<Vec<f32>> {
         let n_pairs = self.combos.len();
         // Internal rows have a pitch rounded up to whole blocks, so every pass runs in full
         // vectorised blocks; the samples past `w` are finite filler that no output reads.
         let pitch = w.next_multiple_of(LANES);
-        let x_planes: Vec<Vec<f32>> = if x_parallel {
-            self.x
+        let Scratch {
+            x_planes,
+            padded,
+            x_borders,
+            const_rows,
+            prods,
+        } = scratch;
+        if x_parallel {
+            *x_planes = self
+                .x
                 .iter()
                 .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
-                .collect()
+                .collect();
         } else {
-            h_passes_shared_pad(s, h, w, pitch, &self.x, border)
-        };
-        let x_borders: Vec<Border> = self.x.iter().map(|t| row_border(border, t)).collect();
-        let const_rows: Vec<Vec<f32>> = x_borders
-            .iter()
-            .map(|b| vec![crate::convolve::constant_of(*b); pitch])
-            .collect();
+            h_passes_shared_pad(s, h, w, pitch, &self.x, border, x_planes, padded);
+        }
+        x_borders.clear();
+        x_borders.extend(self.x.iter().map(|t| row_border(border, t)));
+        const_rows.resize_with(self.x.len(), Vec::new);
+        for (row, b) in const_rows.iter_mut().zip(x_borders.iter()) {
+            row.clear();
+            row.resize(pitch, crate::convolve::constant_of(*b));
+        }
         // Every window of the plan has the same number of rows (the kernel side): the row
         // indices of a window are then computed once per output row for all passes.
         let n_win = self.products.first().map_or(0, |(_, t)| t.len());
         let ctx = RowPasses {
             plan: self,
-            x_planes: &x_planes,
-            x_borders: &x_borders,
-            const_rows: &const_rows,
+            x_planes,
+            x_borders,
+            const_rows,
             h,
             pitch,
             border,
@@ -406,13 +430,18 @@ impl GaborPlan {
             // Rows appended one by one: no zero-fill of planes that are overwritten.
             let mut planes: Vec<Vec<f32>> =
                 (0..n_pairs).map(|_| Vec::with_capacity(h * w)).collect();
-            let mut prods = new_prods();
+            // Every product row is overwritten before it is read: only rows that grow since the
+            // last call (a larger level) are zero-filled, and only in their new part.
+            prods.resize_with(n_products, Vec::new);
+            for row in prods.iter_mut() {
+                row.resize(pitch, 0.0);
+            }
             for y in 0..h {
-                ctx.products_of_row(y, &mut prods);
+                ctx.products_of_row(y, prods);
                 for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
                     // Zero-filling one row (hot in L1) is cheaper than the whole plane.
                     plane.resize((y + 1) * w, 0.0);
-                    combine(&prods, combo, &mut plane[y * w..]);
+                    combine(prods, combo, &mut plane[y * w..]);
                 }
             }
             planes
@@ -427,6 +456,7 @@ struct SerialEnergies<'a> {
     h: usize,
     w: usize,
     border: Border,
+    scratch: &'a mut Scratch,
 }
 
 impl Kernel for SerialEnergies<'_> {
@@ -440,8 +470,9 @@ impl Kernel for SerialEnergies<'_> {
             h,
             w,
             border,
+            scratch,
         } = self;
-        plan.energies_body(s, h, w, border, false, false)
+        plan.energies_body(s, h, w, border, false, false, scratch)
     }
 }
 
@@ -574,7 +605,12 @@ fn h_pass_pitched(
 /// [`h_pass_pitched`] for every kernel of `taps` in one sweep over the rows: each source row
 /// is padded once (for the largest radius) and filtered by every kernel while hot. Same
 /// samples as separate [`h_pass_pitched`] calls (the padded samples are identical).
+///
+/// The planes go to `planes` (one per kernel, each at least `h * pitch` samples; buffers of an
+/// earlier call are reused and only zero-filled where they grow, since every sample read
+/// later is written here first), the padded row to the scratch `padded`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn h_passes_shared_pad(
     src: &[f32],
     h: usize,
@@ -582,10 +618,20 @@ fn h_passes_shared_pad(
     pitch: usize,
     taps: &[Taps],
     border: Border,
-) -> Vec<Vec<f32>> {
+    planes: &mut Vec<Vec<f32>>,
+    padded: &mut Vec<f32>,
+) {
     let r_max = taps.iter().map(|t| t.len() / 2).max().unwrap_or(0);
-    let mut planes: Vec<Vec<f32>> = taps.iter().map(|_| Vec::with_capacity(h * pitch)).collect();
-    let mut padded = vec![0.0f32; pitch + 2 * r_max];
+    planes.resize_with(taps.len(), Vec::new);
+    for plane in planes.iter_mut() {
+        if plane.len() < h * pitch {
+            plane.resize(h * pitch, 0.0);
+        }
+    }
+    if padded.len() < pitch + 2 * r_max {
+        padded.resize(pitch + 2 * r_max, 0.0);
+    }
+    let padded = &mut padded[..pitch + 2 * r_max];
     for y in 0..h {
         pad_row(
             &src[y * w..(y + 1) * w],
@@ -597,12 +643,32 @@ fn h_passes_shared_pad(
         padded[w + 2 * r_max..].fill(0.0);
         for (t, plane) in taps.iter().zip(planes.iter_mut()) {
             let r = t.len() / 2;
-            plane.resize((y + 1) * pitch, 0.0);
-            t.correlate_valid(&padded[r_max - r..], &mut plane[y * pitch..]);
+            t.correlate_valid(&padded[r_max - r..], &mut plane[y * pitch..(y + 1) * pitch]);
         }
     }
-    planes
 }
+
+/// Internal buffers of [`GaborPlan::energies`], kept per thread from one call to the next
+/// (the levels of a frame and the next frames): allocating and zero-filling them on every
+/// call cost about a tenth of the Gabor time on the small pyramid levels. All contents on
+/// entry are unspecified; each call writes every sample it reads.
+#[derive(Default)]
+struct Scratch {
+    /// Per x factor: the x-filtered plane, `h` rows of `pitch` samples (possibly longer).
+    x_planes: Vec<Vec<f32>>,
+    /// The padded source row of [`h_passes_shared_pad`].
+    padded: Vec<f32>,
+    /// Per x factor: the border of its y passes.
+    x_borders: Vec<Border>,
+    /// Per x factor: the row outside a constant border, `pitch` samples.
+    const_rows: Vec<Vec<f32>>,
+    /// Per product: one row of `pitch` samples.
+    prods: Vec<Vec<f32>>,
+}
+
+/// Largest x plane (in samples) kept in [`Scratch`] after a call: 4 MiB; the buffers of
+/// larger images are freed rather than held by the thread.
+const MAX_KEPT_PLANE: usize = 1 << 20;
 
 /// Most window rows the per-row shared window indices of [`GaborPlan::energies`] handle.
 const MAX_WIN: usize = 15;
