@@ -71,6 +71,58 @@ impl<K: Kernel> pulp::WithSimd for Adapter<K> {
     }
 }
 
+/// The [`pulp`] crate, for the vector types and operations of [`Avx2Kernel`]s.
+pub use pulp;
+
+/// A loop written with explicit AVX2 operations (through [`pulp::x86::V3`], whose methods are
+/// safe), for the few loops the compiler does not vectorise on its own (per-lane reductions
+/// with selects, say), plus the portable code it must agree with bit for bit.
+///
+/// Keep the lane structure of the portable code: a sum kept in eight lanes there is kept in
+/// the eight lanes of one `f32x8` here, so both produce the same bits.
+pub trait Avx2Kernel {
+    /// What the loop returns.
+    type Output;
+    /// The loop with AVX2 operations; mark it `#[inline(always)]`.
+    #[cfg(target_arch = "x86_64")]
+    fn avx2(self, simd: pulp::x86::V3) -> Self::Output;
+    /// The loop in plain Rust, for CPUs without AVX2 (and the reference in tests).
+    fn portable(self) -> Self::Output;
+}
+
+/// Runs `kernel`'s AVX2 loop when the CPU has AVX2 and FMA, its portable loop otherwise.
+#[inline(always)]
+pub fn dispatch_avx2<K: Avx2Kernel>(kernel: K) -> K::Output {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return simd.vectorize(Avx2Call { kernel, simd });
+    }
+    kernel.portable()
+}
+
+/// Runs `kernel`'s portable loop (the reference [`dispatch_avx2`] is tested against).
+#[inline(always)]
+pub fn dispatch_portable<K: Avx2Kernel>(kernel: K) -> K::Output {
+    kernel.portable()
+}
+
+/// An [`Avx2Kernel`] as the function [`pulp::x86::V3::vectorize`] compiles with AVX2.
+#[cfg(target_arch = "x86_64")]
+struct Avx2Call<K> {
+    kernel: K,
+    simd: pulp::x86::V3,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<K: Avx2Kernel> pulp::NullaryFnOnce for Avx2Call<K> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn call(self) -> K::Output {
+        self.kernel.avx2(self.simd)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -121,5 +173,51 @@ mod tests {
         for (a, b) in fast.iter().zip(&plain) {
             assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
         }
+    }
+
+    /// Sums in eight lanes (`i mod 8`), the tail in lane 0, through both paths.
+    struct LaneSums<'a>(&'a [f32]);
+
+    impl Avx2Kernel for LaneSums<'_> {
+        type Output = [f32; 8];
+
+        #[cfg(target_arch = "x86_64")]
+        #[inline(always)]
+        fn avx2(self, simd: pulp::x86::V3) -> [f32; 8] {
+            let (chunks, tail) = self.0.as_chunks::<8>();
+            let mut acc = simd.splat_f32x8(0.0);
+            for c in chunks {
+                acc = simd.add_f32x8(acc, pulp::cast(*c));
+            }
+            let mut out: [f32; 8] = pulp::cast(acc);
+            for &v in tail {
+                out[0] += v;
+            }
+            out
+        }
+
+        fn portable(self) -> [f32; 8] {
+            let (chunks, tail) = self.0.as_chunks::<8>();
+            let mut out = [0.0f32; 8];
+            for c in chunks {
+                for k in 0..8 {
+                    out[k] += c[k];
+                }
+            }
+            for &v in tail {
+                out[0] += v;
+            }
+            out
+        }
+    }
+
+    #[test]
+    fn avx2_and_portable_kernels_agree_bit_for_bit() {
+        let src: Vec<f32> = (0..1003).map(|i| (i as f32 * 0.37).sin() * 1e3).collect();
+        let fast = dispatch_avx2(LaneSums(&src));
+        let plain = dispatch_portable(LaneSums(&src));
+        assert_eq!(fast.map(f32::to_bits), plain.map(f32::to_bits));
+        // A wrong lane structure would differ: the lanes are not all equal.
+        assert_ne!(plain[0].to_bits(), plain[1].to_bits());
     }
 }

@@ -155,10 +155,188 @@ fn itti1998(
     if w >= 3 && h >= 3 {
         // Invariant: the map was made standard-layout just above.
         let d = map.as_slice().expect("standard layout");
+        (n_maxima, sum, first_hi) = rocktrack_core::simd::dispatch_avx2(LocalMaxima {
+            d,
+            w,
+            v0,
+            lo,
+            hi,
+            scale,
+        });
+    }
+    // The first pixel attaining the maximum is excluded from the mean iff it is a detected
+    // maximum: an interior pixel equal to `hi` always is one, so it is the first detected
+    // maximum equal to `hi` unless a border pixel equal to `hi` precedes it.
+    let first_global = if include_global_max || n_maxima < 2 {
+        None
+    } else {
+        first_hi
+            .filter(|&g| !border_before_equals(map, g, hi))
+            .map(|_| f64::from((hi - lo) * scale))
+    };
+    let m = f64::from(NORM_RANGE);
+    let (mean_others, factor) = match n_maxima {
+        0 => (None, 1.0),
+        1 => (None, m * m),
+        n => {
+            let mean = match (include_global_max, first_global) {
+                (false, Some(g)) => (sum - g) / (n - 1) as f64,
+                _ => sum / n as f64,
+            };
+            (Some(mean), (m - mean) * (m - mean))
+        }
+    };
+    let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
+    // Invariant: standard layout (above).
+    let data = map.as_slice_mut().expect("standard layout");
+    match apply {
+        Apply::InPlace => rocktrack_core::simd::dispatch(Stretch { data, lo, scale }),
+        Apply::AddTo(acc) => rocktrack_core::simd::dispatch(AddStretched {
+            acc,
+            data,
+            lo,
+            scale,
+        }),
+    }
+    NormStats {
+        n_maxima,
+        mean_others,
+        factor,
+        min_in,
+        max_in,
+    }
+}
+
+/// The local maxima of the interior of a standard-layout map `d` of width `w` (pixels ≥ their
+/// four neighbours and ≥ `v0`): their number, the f64 sum of their stretched values
+/// `(v − lo)·scale`, and the raster index of the first one equal to `hi`.
+///
+/// The plain definition ([`itti1998_reference`]) sums the stretched maxima of each row in
+/// eight f32 lanes (interior index mod 8, the tail in lane 0) and adds the lanes in f64.
+/// Adding the zeros of non-maxima changes nothing (the lane sums are ≥ `+0`), so the portable
+/// loop flags the maxima in one vectorised pass and visits only the flagged ones, while the
+/// AVX2 loop adds every pixel's stretched value or `+0` to its lane of one `f32x8`, in the
+/// same order and without branches (maxima are a few percent of the pixels, too many to visit
+/// one by one cheaply).
+struct LocalMaxima<'a> {
+    d: &'a [f32],
+    w: usize,
+    v0: f32,
+    lo: f32,
+    hi: f32,
+    scale: f32,
+}
+
+impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
+    type Output = (usize, f64, Option<usize>);
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> (usize, f64, Option<usize>) {
+        use rocktrack_core::simd::pulp::{cast, f32x8, m32x8, u32x8};
+        let Self {
+            d,
+            w,
+            v0,
+            lo,
+            hi,
+            scale,
+        } = self;
+        let h = d.len() / w;
         let n = w - 2;
         let n8 = n / 8 * 8;
-        // Flag the maxima of every interior row (one vectorised compare pass over the rows
-        // 1 ..= h − 2 as one run), then visit only the flagged ones, eight flags per word.
+        let (zero, v0s, los, scales, his) = (
+            simd.splat_f32x8(0.0),
+            simd.splat_f32x8(v0),
+            simd.splat_f32x8(lo),
+            simd.splat_f32x8(scale),
+            simd.splat_f32x8(hi),
+        );
+        let load = |s: &[f32; 8]| -> f32x8 { cast(*s) };
+        let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
+        for y in 1..h - 1 {
+            let row = |dy: usize, dx: usize| &d[(y + dy - 1) * w + dx..][..n];
+            let (c, u, dn, l, r) = (row(1, 1), row(0, 1), row(2, 1), row(1, 0), row(1, 2));
+            let is_max = |i: usize| {
+                let v = c[i];
+                (v >= u[i]) & (v >= dn[i]) & (v >= l[i]) & (v >= r[i]) & (v >= v0)
+            };
+            let mut lanes = zero;
+            let mut count: u32x8 = simd.splat_u32x8(0);
+            let mut hits: m32x8 = cast(simd.splat_u32x8(0));
+            let chunks = c[..n8]
+                .as_chunks::<8>()
+                .0
+                .iter()
+                .zip(u[..n8].as_chunks::<8>().0)
+                .zip(dn[..n8].as_chunks::<8>().0)
+                .zip(
+                    l[..n8]
+                        .as_chunks::<8>()
+                        .0
+                        .iter()
+                        .zip(r[..n8].as_chunks::<8>().0),
+                );
+            for (((c8, u8), d8), (l8, r8)) in chunks {
+                let v = load(c8);
+                let m = simd.and_m32x8(
+                    simd.and_m32x8(
+                        simd.and_m32x8(
+                            simd.cmp_ge_f32x8(v, load(u8)),
+                            simd.cmp_ge_f32x8(v, load(d8)),
+                        ),
+                        simd.and_m32x8(
+                            simd.cmp_ge_f32x8(v, load(l8)),
+                            simd.cmp_ge_f32x8(v, load(r8)),
+                        ),
+                    ),
+                    simd.cmp_ge_f32x8(v, v0s),
+                );
+                let stretched = simd.mul_f32x8(simd.sub_f32x8(v, los), scales);
+                lanes = simd.add_f32x8(lanes, simd.select_f32x8(m, stretched, zero));
+                // A true mask lane is all ones, i.e. −1.
+                count = simd.wrapping_sub_u32x8(count, cast(m));
+                // A maximum equal to `hi` in this row: then the row is scanned for the first.
+                hits = simd.or_m32x8(hits, simd.and_m32x8(m, simd.cmp_eq_f32x8(v, his)));
+            }
+            let mut lane_sum: [f32; 8] = cast(lanes);
+            let counts: [u32; 8] = cast(count);
+            let hit_lanes: [u32; 8] = cast(hits);
+            let mut row_n: usize = counts.iter().map(|&k| k as usize).sum();
+            let mut hit = hit_lanes.iter().any(|&b| b != 0);
+            for (i, &v) in c.iter().enumerate().skip(n8) {
+                if is_max(i) {
+                    lane_sum[0] += (v - lo) * scale;
+                    row_n += 1;
+                    hit |= v == hi;
+                }
+            }
+            if row_n > 0 {
+                n_maxima += row_n;
+                sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
+            }
+            if hit && first_hi.is_none() {
+                first_hi = (0..n)
+                    .find(|&i| is_max(i) && c[i] == hi)
+                    .map(|i| y * w + i + 1);
+            }
+        }
+        (n_maxima, sum, first_hi)
+    }
+
+    fn portable(self) -> (usize, f64, Option<usize>) {
+        let Self {
+            d,
+            w,
+            v0,
+            lo,
+            hi,
+            scale,
+        } = self;
+        let h = d.len() / w;
+        let n = w - 2;
+        let n8 = n / 8 * 8;
+        let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
         FLAGS.with(|cell| {
             let mut flags = cell.borrow_mut();
             let len = (h - 2) * w - 2;
@@ -207,47 +385,7 @@ fn itti1998(
                 }
             }
         });
-    }
-    // The first pixel attaining the maximum is excluded from the mean iff it is a detected
-    // maximum: an interior pixel equal to `hi` always is one, so it is the first detected
-    // maximum equal to `hi` unless a border pixel equal to `hi` precedes it.
-    let first_global = if include_global_max || n_maxima < 2 {
-        None
-    } else {
-        first_hi
-            .filter(|&g| !border_before_equals(map, g, hi))
-            .map(|_| f64::from((hi - lo) * scale))
-    };
-    let m = f64::from(NORM_RANGE);
-    let (mean_others, factor) = match n_maxima {
-        0 => (None, 1.0),
-        1 => (None, m * m),
-        n => {
-            let mean = match (include_global_max, first_global) {
-                (false, Some(g)) => (sum - g) / (n - 1) as f64,
-                _ => sum / n as f64,
-            };
-            (Some(mean), (m - mean) * (m - mean))
-        }
-    };
-    let scale = (f64::from(NORM_RANGE) / f64::from(range) * factor) as f32;
-    // Invariant: standard layout (above).
-    let data = map.as_slice_mut().expect("standard layout");
-    match apply {
-        Apply::InPlace => rocktrack_core::simd::dispatch(Stretch { data, lo, scale }),
-        Apply::AddTo(acc) => rocktrack_core::simd::dispatch(AddStretched {
-            acc,
-            data,
-            lo,
-            scale,
-        }),
-    }
-    NormStats {
-        n_maxima,
-        mean_others,
-        factor,
-        min_in,
-        max_in,
+        (n_maxima, sum, first_hi)
     }
 }
 
@@ -746,6 +884,46 @@ mod tests {
             assert_eq!(fast_stats.factor.to_bits(), slow_stats.factor.to_bits());
             assert_eq!(fast_stats.min_in.to_bits(), slow_stats.min_in.to_bits());
             assert_eq!(fast_stats.max_in.to_bits(), slow_stats.max_in.to_bits());
+        }
+    }
+
+    #[test]
+    fn local_maxima_paths_agree() {
+        use rocktrack_core::simd::{dispatch_avx2, dispatch_portable};
+        for (k, &(h, w)) in [
+            (3, 3),
+            (3, 10),
+            (5, 17),
+            (13, 27),
+            (30, 40),
+            (7, 18),
+            (9, 11),
+        ]
+        .iter()
+        .enumerate()
+        {
+            for (levels, offset) in [(3, 0.0), (40, 0.5), (1000, 2.0)] {
+                let mut m = plateau_map(h, w, k as u64 + 3, levels, offset);
+                let (lo, hi) = min_max_reference(m.view());
+                // The maximum reached again inside, in the tail columns too.
+                m[[h / 2, w / 2]] = hi;
+                m[[h - 2, w - 2]] = hi;
+                let d = m.as_slice().expect("standard layout");
+                for v0 in [lo, (lo + hi) / 2.0, hi, f32::INFINITY] {
+                    let kernel = || LocalMaxima {
+                        d,
+                        w,
+                        v0,
+                        lo,
+                        hi,
+                        scale: NORM_RANGE / (hi - lo),
+                    };
+                    let (n_a, sum_a, first_a) = dispatch_avx2(kernel());
+                    let (n_p, sum_p, first_p) = dispatch_portable(kernel());
+                    assert_eq!((n_a, first_a), (n_p, first_p), "{h}x{w} v0 {v0}");
+                    assert_eq!(sum_a.to_bits(), sum_p.to_bits(), "{h}x{w} v0 {v0}");
+                }
+            }
         }
     }
 
