@@ -304,7 +304,8 @@ impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
             let hit_lanes: [u32; 8] = cast(hits);
             let mut row_n: usize = counts.iter().map(|&k| k as usize).sum();
             let mut hit = hit_lanes.iter().any(|&b| b != 0);
-            for (i, &v) in c.iter().enumerate().skip(n8) {
+            for (t, &v) in c[n8..].iter().enumerate() {
+                let i = n8 + t;
                 if is_max(i) {
                     lane_sum[0] += (v - lo) * scale;
                     row_n += 1;
