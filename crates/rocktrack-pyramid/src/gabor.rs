@@ -391,8 +391,21 @@ impl GaborPlan {
         // Every window of the plan has the same number of rows (the kernel side): the row
         // indices of a window are then computed once per output row for all passes.
         let n_win = self.products.first().map_or(0, |(_, t)| t.len());
+        // Every row of every x plane as a slice, then its constant row: a window is a run of
+        // `x_rows` (borrowed as is for the rows whose window lies inside the plane), rather
+        // than nine slices formed and bounds-checked for every pass of every row.
+        let x_rows: Vec<&[f32]> = x_planes
+            .iter()
+            .zip(const_rows.iter())
+            .flat_map(|(plane, c)| {
+                plane[..h * pitch]
+                    .chunks_exact(pitch)
+                    .chain(std::iter::once(&c[..]))
+            })
+            .collect();
         let ctx = RowPasses {
             plan: self,
+            x_rows: &x_rows,
             x_planes,
             x_borders,
             const_rows,
@@ -479,6 +492,9 @@ impl Kernel for SerialEnergies<'_> {
 /// The y passes of one output row of [`GaborPlan::energies`].
 struct RowPasses<'a> {
     plan: &'a GaborPlan,
+    /// Per x factor: its `h` rows (`pitch` samples each), then its constant row; `h + 1`
+    /// slices per x factor.
+    x_rows: &'a [&'a [f32]],
     /// Per x factor: the x-filtered plane, `h` rows of `pitch` samples.
     x_planes: &'a [Vec<f32>],
     /// Per x factor: the border of its y passes.
@@ -499,13 +515,16 @@ impl RowPasses<'_> {
     #[inline(always)]
     fn products_of_row(&self, y: usize, prods: &mut [Vec<f32>]) {
         let (h, pitch, n_win) = (self.h, self.pitch, self.n_win);
-        let r = (n_win / 2) as isize;
-        // Start of each window row in an x plane; `usize::MAX` for the constant row.
-        let mut starts = [usize::MAX; MAX_WIN];
-        if self.common {
-            for (t, start) in starts[..n_win].iter_mut().enumerate() {
-                if let Some(sy) = self.border.index(y as isize + t as isize - r, h) {
-                    *start = sy * pitch;
+        let r = n_win / 2;
+        // A window inside the plane is rows `y - r ..= y + r` as they are (every border maps
+        // an index inside the plane to itself).
+        let inside = y >= r && y + r < h;
+        // Otherwise: the row of each window row through the border (`h`: the constant row).
+        let mut rows_at = [h; MAX_WIN];
+        if self.common && !inside {
+            for (t, at) in rows_at[..n_win].iter_mut().enumerate() {
+                if let Some(sy) = self.border.index(y as isize + t as isize - r as isize, h) {
+                    *at = sy;
                 }
             }
         }
@@ -515,27 +534,20 @@ impl RowPasses<'_> {
                 Pass::Pair(i, j) => (i, Some(j)),
             };
             let xi = self.plan.products[first].0;
-            let plane = &self.x_planes[xi][..];
-            let const_row = &self.const_rows[xi][..];
-            if self.common && n_win == 9 {
-                let mut rows: [&[f32]; 9] = [&[]; 9];
-                for (t, slot) in rows.iter_mut().enumerate() {
-                    *slot = match starts[t] {
-                        usize::MAX => const_row,
-                        start => &plane[start..start + pitch],
-                    };
+            if self.common {
+                let x_rows = &self.x_rows[xi * (h + 1)..(xi + 1) * (h + 1)];
+                if inside {
+                    self.run_pass(first, second, &x_rows[y - r..=y + r], prods);
+                } else {
+                    let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
+                    for (slot, &at) in rows[..n_win].iter_mut().zip(&rows_at) {
+                        *slot = x_rows[at];
+                    }
+                    self.run_pass(first, second, &rows[..n_win], prods);
                 }
-                self.run_pass(first, second, &rows, prods);
-            } else if self.common {
-                let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
-                for (t, slot) in rows[..n_win].iter_mut().enumerate() {
-                    *slot = match starts[t] {
-                        usize::MAX => const_row,
-                        start => &plane[start..start + pitch],
-                    };
-                }
-                self.run_pass(first, second, &rows[..n_win], prods);
             } else {
+                let plane = &self.x_planes[xi][..];
+                let const_row = &self.const_rows[xi][..];
                 with_window_rows(
                     plane,
                     h,
