@@ -394,15 +394,13 @@ impl GaborPlan {
         // Every row of every x plane as a slice, then its constant row: a window is a run of
         // `x_rows` (borrowed as is for the rows whose window lies inside the plane), rather
         // than nine slices formed and bounds-checked for every pass of every row.
-        let x_rows: Vec<&[f32]> = x_planes
-            .iter()
-            .zip(const_rows.iter())
-            .flat_map(|(plane, c)| {
-                plane[..h * pitch]
-                    .chunks_exact(pitch)
-                    .chain(std::iter::once(&c[..]))
-            })
-            .collect();
+        // (Extended plane by plane: a `flat_map` collect pushed slice by slice with a
+        // capacity check each.)
+        let mut x_rows: Vec<&[f32]> = Vec::with_capacity(x_planes.len() * (h + 1));
+        for (plane, c) in x_planes.iter().zip(const_rows.iter()) {
+            x_rows.extend(plane[..h * pitch].chunks_exact(pitch));
+            x_rows.push(&c[..]);
+        }
         let ctx = RowPasses {
             plan: self,
             x_rows: &x_rows,
