@@ -521,7 +521,8 @@ impl RowPasses<'_> {
         let mut rows_at = [h; MAX_WIN];
         if self.common && !inside {
             for (t, at) in rows_at[..n_win].iter_mut().enumerate() {
-                if let Some(sy) = self.border.index(y as isize + t as isize - r as isize, h) {
+                if let Some(sy) = border_index(self.border, y as isize + t as isize - r as isize, h)
+                {
                     *at = sy;
                 }
             }
@@ -643,7 +644,7 @@ fn h_passes_shared_pad(
     }
     let padded = &mut padded[..pitch + 2 * r_max];
     for y in 0..h {
-        pad_row(
+        pad_row_fast(
             &src[y * w..(y + 1) * w],
             r_max,
             border,
@@ -655,6 +656,49 @@ fn h_passes_shared_pad(
             let r = t.len() / 2;
             t.correlate_valid(&padded[r_max - r..], &mut plane[y * pitch..(y + 1) * pitch]);
         }
+    }
+}
+
+/// [`Border::index`], with the single reflection of [`Border::Reflect101`] (every index of a
+/// 9-tap window on a row or column of at least 5 samples) done without its `rem_euclid`: an
+/// integer division that cost more wall time than the row it padded on the small levels.
+#[inline(always)]
+fn border_index(border: Border, p: isize, n: usize) -> Option<usize> {
+    let ni = n as isize;
+    if (0..ni).contains(&p) {
+        return Some(p as usize);
+    }
+    if let Border::Reflect101 = border
+        && n >= 2
+        && -(ni - 1) <= p
+        && p <= 2 * (ni - 1)
+    {
+        // `rem_euclid(p, 2(n − 1))` folded once: `−p` left of the row, `2(n − 1) − p` right.
+        return Some(if p < 0 { -p } else { 2 * (ni - 1) - p } as usize);
+    }
+    border.index(p, n)
+}
+
+/// [`pad_row`], with the border samples of [`Border::Reflect101`] copied as mirrored runs
+/// when the row is longer than `r` (each lies one reflection away, same samples).
+#[inline(always)]
+fn pad_row_fast(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
+    let n = row.len();
+    if !(matches!(border, Border::Reflect101) && n > r) {
+        return pad_row(row, r, border, dst);
+    }
+    let (left, rest) = dst.split_at_mut(r);
+    let (mid, right) = rest.split_at_mut(n);
+    mid.copy_from_slice(row);
+    // Left: `dst[i] = row[r − i]`; right: `dst[r + n + i] = row[n − 2 − i]`.
+    for (d, &v) in left.iter_mut().zip(row[1..=r].iter().rev()) {
+        *d = v;
+    }
+    for (d, &v) in right[..r]
+        .iter_mut()
+        .zip(row[n - 1 - r..n - 1].iter().rev())
+    {
+        *d = v;
     }
 }
 
@@ -1007,6 +1051,24 @@ mod tests {
         for pairs in [&a, &b, &a, &c, &c, &a] {
             let fresh = GaborPlan::new(pairs).energies(src.view(), Border::Reflect101);
             assert_eq!(gabor_energies(src.view(), pairs, Border::Reflect101), fresh);
+        }
+    }
+
+    #[test]
+    fn fast_border_paths_match_the_border_module() {
+        for border in [Border::Reflect101, Border::Replicate, Border::Constant(3.5)] {
+            for n in 1..12usize {
+                for p in -30..30isize {
+                    assert_eq!(border_index(border, p, n), border.index(p, n), "{border:?}");
+                }
+                let row: Vec<f32> = (0..n).map(|i| i as f32 * 1.5 - 2.0).collect();
+                for r in 0..6 {
+                    let (mut want, mut got) = (vec![0.0; n + 2 * r], vec![1.0; n + 2 * r]);
+                    pad_row(&row, r, border, &mut want);
+                    pad_row_fast(&row, r, border, &mut got);
+                    assert_eq!(got, want, "{border:?} n {n} r {r}");
+                }
+            }
         }
     }
 
