@@ -1,13 +1,14 @@
 //! A small driver for instruction counting (`valgrind --tool=callgrind`) of the benchmarked
-//! kernels: `profile_kernels pyramid|owned|gabor [iterations] [--time]`
+//! kernels: `profile_kernels pyramid|owned|pyrdown|gabor [iterations] [--time]`
 //! (`owned`: [`Pyramid::gaussian_from_plane`] of a fresh clone) on a 640×480 pseudo-random
-//! plane. With `--time` it prints the median and minimum wall time per iteration (a quick A/B
+//! plane; `pyrdown`: the saliency pipeline's [`pyr_down`] calls of one plane, a chain from
+//! 320×240 down to 3×2 plus 160×120 → 80×60 → 40×30 (many small calls: per-call cost counts). With `--time` it prints the median and minimum wall time per iteration (a quick A/B
 //! check; criterion in `benches/` is the reference).
 
 use std::hint::black_box;
 
 use rocktrack_core::Plane;
-use rocktrack_pyramid::{OrientationBank, OrientationFilter, Pyramid};
+use rocktrack_pyramid::{OrientationBank, OrientationFilter, Pyramid, pyr_down};
 
 fn test_plane(h: usize, w: usize) -> Plane {
     let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -26,6 +27,7 @@ fn main() {
     let time = args.iter().any(|a| a == "--time");
     let frame = test_plane(480, 640);
     let gauss = Pyramid::gaussian(frame.view(), 9);
+    let (half, quarter) = (test_plane(240, 320), test_plane(120, 160));
     let bank = OrientationBank::new(&OrientationFilter::default(), &[0.0, 45.0, 90.0, 135.0])
         .expect("default bank");
     let mut times = Vec::with_capacity(n);
@@ -40,6 +42,15 @@ fn main() {
         match what {
             "pyramid" => {
                 black_box(Pyramid::gaussian(black_box(frame.view()), 9));
+            }
+            "pyrdown" => {
+                let mut p = pyr_down(black_box(half.view()));
+                while p.dim() != (2, 3) {
+                    p = pyr_down(black_box(p.view()));
+                }
+                black_box(p);
+                let p = pyr_down(black_box(quarter.view()));
+                black_box(pyr_down(black_box(p.view())));
             }
             _ => {
                 black_box(

@@ -66,7 +66,7 @@ pub fn pyr_down_into(src: ArrayView2<'_, f32>, dst: &mut Plane) {
     }
     let src = contiguous(src);
     let s = as_slice(&src);
-    for_each_row_scratch(out, dw, w + w % 2, |yo, drow, buf| {
+    for_each_row_scratch(out, dw, scratch_len(w), |yo, drow, buf| {
         pyr_down_row(s, (h, w), yo, drow, buf);
     });
 }
@@ -83,7 +83,7 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
     }
     let src = contiguous(src);
     let s = as_slice(&src);
-    let scratch = w + w % 2;
+    let scratch = scratch_len(w);
     let pair = |yo: usize| &s[2 * yo * w..(2 * yo + 2).min(h) * w];
     let (level0, out) = if dh * dw >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1 {
         let mut out = vec![0.0f32; dh * dw];
@@ -114,7 +114,15 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
         }
         (copy.then_some(level0), out)
     } else {
-        let (level0, out) = dispatch(PyrDownSerial { s, h, w, copy });
+        let mut scratch = SCRATCH.take();
+        let (level0, out) = dispatch(PyrDownSerial {
+            s,
+            h,
+            w,
+            copy,
+            scratch: &mut scratch,
+        });
+        SCRATCH.set(scratch);
         (copy.then_some(level0), out)
     };
     (
@@ -130,6 +138,21 @@ struct PyrDownSerial<'a> {
     h: usize,
     w: usize,
     copy: bool,
+    /// Reused scratch (see [`SCRATCH`]), grown to [`scratch_len`]`(w)` samples as needed.
+    scratch: &'a mut Vec<f32>,
+}
+
+thread_local! {
+    /// The scratch rows of the one-thread [`pyr_down`], kept per thread between calls: the
+    /// saliency pipeline makes dozens of calls per frame, many on planes of a few samples,
+    /// where an allocation and zero-fill per call is a visible part of the cost.
+    static SCRATCH: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// Samples of scratch [`pyr_down_row`] and the one-thread kernel need for rows of `w`: two
+/// y-filtered rows plus their padded even and odd samples ([`split_padded`]).
+fn scratch_len(w: usize) -> usize {
+    4 * w + 8
 }
 
 impl Kernel for PyrDownSerial<'_> {
@@ -137,35 +160,54 @@ impl Kernel for PyrDownSerial<'_> {
 
     #[inline(always)]
     fn run(self) -> (Vec<f32>, Vec<f32>) {
-        let PyrDownSerial { s, h, w, copy } = self;
+        let PyrDownSerial {
+            s,
+            h,
+            w,
+            copy,
+            scratch,
+        } = self;
         let (dh, dw) = (SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w));
-        let scratch = w + w % 2;
         let pair = |yo: usize| &s[2 * yo * w..(2 * yo + 2).min(h) * w];
         let mut out = Vec::with_capacity(dh * dw);
         let mut level0 = Vec::with_capacity(if copy { h * w } else { 0 });
-        let mut buf = vec![0.0f32; 2 * scratch];
-        let (buf0, buf1) = buf.split_at_mut(scratch);
+        if scratch.len() < scratch_len(w) {
+            scratch.resize(scratch_len(w), 0.0);
+        }
+        let (buf0, rest) = scratch.split_at_mut(w);
+        let (buf1, rest) = rest.split_at_mut(w);
+        let (even0, rest) = rest.split_at_mut(dw + 2);
+        let (odd0, rest) = rest.split_at_mut(dw + 1);
+        let (even1, rest) = rest.split_at_mut(dw + 2);
+        let odd1 = &mut rest[..dw + 1];
+        let edge = XBorder::new(w);
         // Two output rows per step: their y passes share three of their five source rows.
-        // Outputs are appended (no zero-fill); each copied source row pair follows the y
-        // pass that loaded it (measured faster than copying ahead of it).
+        // Outputs are appended one zero-filled row pair at a time (hot in L1, cheaper than
+        // the whole plane); each copied source row pair follows the y pass that loaded it
+        // (measured faster than copying ahead of it).
         for yo in (0..dh).step_by(2) {
             if yo + 1 < dh {
-                y_pass_pair(s, (h, w), yo, [&mut *buf0, &mut *buf1]);
+                y_pass_pair(s, (h, w), yo, buf0, buf1);
                 if copy {
                     level0.extend_from_slice(pair(yo));
-                }
-                x_pass_append(w, dw, &mut out, buf0);
-                if copy {
                     level0.extend_from_slice(pair(yo + 1));
                 }
-                x_pass_append(w, dw, &mut out, buf1);
+                split_padded(buf0, even0, odd0, edge);
+                split_padded(buf1, even1, odd1, edge);
+                let start = out.len();
+                out.resize(start + 2 * dw, 0.0);
+                let (d0, d1) = out[start..].split_at_mut(dw);
+                x_pass_padded(d0, even0, odd0);
+                x_pass_padded(d1, even1, odd1);
             } else {
                 if copy {
                     level0.extend_from_slice(pair(yo));
                 }
-                // Zero-filling one row (hot in L1) is cheaper than the whole plane.
-                out.resize((yo + 1) * dw, 0.0);
-                pyr_down_row(s, (h, w), yo, &mut out[yo * dw..], buf0);
+                y_pass_row(s, (h, w), yo, buf0);
+                split_padded(buf0, even0, odd0, edge);
+                let start = out.len();
+                out.resize(start + dw, 0.0);
+                x_pass_padded(&mut out[start..], even0, odd0);
             }
         }
         (level0, out)
@@ -173,28 +215,64 @@ impl Kernel for PyrDownSerial<'_> {
 }
 
 /// Output row `yo` of [`pyr_down`] of the `(h, w)` row-major `s` into `drow` (`buf`: at least
-/// `w + w % 2` samples of scratch).
+/// [`scratch_len`]`(w)` samples of scratch).
 #[inline(always)]
 fn pyr_down_row(s: &[f32], (h, w): (usize, usize), yo: usize, drow: &mut [f32], buf: &mut [f32]) {
-    let row = |t: isize| source_row(s, (h, w), 2 * yo as isize + t);
-    let (r0, r1, r2, r3, r4) = (row(-2), row(-1), row(0), row(1), row(2));
+    let (row, rest) = buf.split_at_mut(w);
+    let (even, odd) = rest.split_at_mut(drow.len() + 2);
+    y_pass_row(s, (h, w), yo, row);
+    split_padded(row, even, odd, XBorder::new(w));
+    x_pass_padded(drow, even, odd);
+}
+
+/// The source rows `2yo − 2 .. 2yo − 2 + N` (mapped by reflect-101) of an image of `h` rows:
+/// consecutive inside the image, where the per-row mapping is skipped.
+#[inline(always)]
+fn window_rows<const N: usize>(h: usize, yo: usize) -> [usize; N] {
+    let y0 = 2 * yo as isize - 2;
+    let mut ys = [0; N];
+    if y0 >= 0 && y0 as usize + N <= h {
+        for (k, y) in ys.iter_mut().enumerate() {
+            *y = y0 as usize + k;
+        }
+    } else {
+        for (k, y) in ys.iter_mut().enumerate() {
+            // Invariant: reflect-101 always maps into 0..h.
+            *y = Border::Reflect101
+                .index(y0 + k as isize, h)
+                .expect("reflect-101 maps inside");
+        }
+    }
+    ys
+}
+
+/// The y-filtered row of output row `yo` of [`pyr_down`] into `buf[..w]`.
+#[inline(always)]
+fn y_pass_row(s: &[f32], (h, w): (usize, usize), yo: usize, buf: &mut [f32]) {
+    let ys = window_rows::<5>(h, yo);
+    let row = |k: usize| &s[ys[k] * w..][..w];
+    let (r0, r1, r2, r3, r4) = (row(0), row(1), row(2), row(3), row(4));
     let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
     for (b, ((((a0, a1), a2), a3), a4)) in buf[..w].iter_mut().zip(rows) {
         *b = (a0 + a4) + 4.0 * (a1 + a3) + 6.0 * a2;
     }
-    x_pass(w, drow, buf);
 }
 
 /// The y-filtered rows of output rows `yo` and `yo + 1` of [`pyr_down`] (as in two
-/// [`pyr_down_row`] calls) into `buf0` and `buf1`: one sweep over the seven source rows,
+/// [`y_pass_row`] calls) into `buf0` and `buf1`: one sweep over the seven source rows,
 /// each row by the same formula.
+///
+/// The rows are separate `&mut` arguments (not an array of them): only then does the inlined
+/// loop know that they alias neither each other nor `s`, and skip a runtime overlap check of
+/// nine slices (~120 instructions per row pair).
 #[inline(always)]
-fn y_pass_pair(s: &[f32], (h, w): (usize, usize), yo: usize, [buf0, buf1]: [&mut [f32]; 2]) {
-    let row = |t: isize| source_row(s, (h, w), 2 * yo as isize + t);
+fn y_pass_pair(s: &[f32], (h, w): (usize, usize), yo: usize, buf0: &mut [f32], buf1: &mut [f32]) {
+    let ys = window_rows::<7>(h, yo);
+    let row = |k: usize| &s[ys[k] * w..][..w];
     // (No `array::map` here: in the AVX2 copy it may stay an out-of-line call, and the
     // lengths it fixes would be lost to the loop below.)
-    let (r0, r1, r2, r3) = (&row(-2)[..w], &row(-1)[..w], &row(0)[..w], &row(1)[..w]);
-    let (r4, r5, r6) = (&row(2)[..w], &row(3)[..w], &row(4)[..w]);
+    let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+    let (r4, r5, r6) = (row(4), row(5), row(6));
     let (b0, b1) = (&mut buf0[..w], &mut buf1[..w]);
     for x in 0..w {
         let (a0, a1, a2, a3, a4, a5, a6) = (r0[x], r1[x], r2[x], r3[x], r4[x], r5[x], r6[x]);
@@ -203,79 +281,85 @@ fn y_pass_pair(s: &[f32], (h, w): (usize, usize), yo: usize, [buf0, buf1]: [&mut
     }
 }
 
-/// [`x_pass`] appending the `dw` outputs to `out` (no zero-fill of the row first).
-#[inline(always)]
-fn x_pass_append(w: usize, dw: usize, out: &mut Vec<f32>, buf: &mut [f32]) {
-    let inner = interior(dw, w, 2);
-    if inner.is_empty() {
-        let start = out.len();
-        out.resize(start + dw, 0.0);
-        x_pass(w, &mut out[start..], buf);
-        return;
-    }
-    let padded_w = w + w % 2;
-    let buf = &mut buf[..padded_w];
-    if padded_w > w {
-        buf[w] = 0.0; // never read: only the even half of the last pair is used
-    }
-    let b = &buf[..w];
-    let tap = |p: isize| Border::Reflect101.sample(b, p);
-    let edge = |xo: usize| {
-        let c = 2 * xo as isize;
-        ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c)) * (1.0 / 256.0)
-    };
-    out.extend((0..inner.start).map(edge));
-    // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1. (In the
-    // AVX2 copy of the caller this `extend` stays an out-of-line SSE loop, which measured
-    // faster than the AVX2 versions of it the compiler produced.)
-    let (pairs, _) = buf.as_chunks::<2>();
-    let p = &pairs[inner.start - 1..inner.end + 1];
-    let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
-    out.extend(
-        triples
-            .map(|((l, m), r)| ((l[0] + r[0]) + 4.0 * (l[1] + m[1]) + 6.0 * m[0]) * (1.0 / 256.0)),
-    );
-    out.extend((inner.end..dw).map(edge));
+/// The x-pass taps of a row of `w` samples that lie outside it, mapped by reflect-101: the
+/// padding of [`split_padded`], the same for every row of a plane.
+#[derive(Debug, Clone, Copy)]
+struct XBorder {
+    /// Samples for taps `−2`, `−1`, `2⌈w/2⌉` and `2⌈w/2⌉ − 1`.
+    left_even: usize,
+    left_odd: usize,
+    right_even: usize,
+    right_odd: usize,
 }
 
-/// Source row `y` (any index, mapped by reflect-101) of the `(h, w)` row-major `s`.
-#[inline(always)]
-fn source_row(s: &[f32], (h, w): (usize, usize), y: isize) -> &[f32] {
-    // Invariant: reflect-101 always maps into 0..h.
-    let sy = Border::Reflect101
-        .index(y, h)
-        .expect("reflect-101 maps inside");
-    &s[sy * w..(sy + 1) * w]
-}
-
-/// The x pass of [`pyr_down`]: `drow[xo]` from the y-filtered row `buf[..w]` (`buf` holds at
-/// least `w + w % 2` samples).
-#[inline(always)]
-fn x_pass(w: usize, drow: &mut [f32], buf: &mut [f32]) {
-    let dw = drow.len();
-    // The interior of the x pass: kept columns whose five taps all lie inside the row.
-    let inner = interior(dw, w, 2);
-    // The y-filtered row, padded to an even length so it splits into (even, odd) pairs.
-    let padded_w = w + w % 2;
-    let buf = &mut buf[..padded_w];
-    if padded_w > w {
-        buf[w] = 0.0; // never read: only the even half of the last pair is used
-    }
-    let b = &buf[..w];
-    let tap = |p: isize| Border::Reflect101.sample(b, p);
-    for xo in (0..inner.start).chain(inner.end..dw) {
-        let c = 2 * xo as isize;
-        drow[xo] = ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
-            * (1.0 / 256.0);
-    }
-    if !inner.is_empty() {
-        // Output xo reads pairs xo-1 (both), xo (both) and the even half of xo+1.
-        let (pairs, _) = buf.as_chunks::<2>();
-        let p = &pairs[inner.start - 1..inner.end + 1];
-        let triples = p.iter().zip(&p[1..]).zip(&p[2..]);
-        for (d, ((l, m), r)) in drow[inner.clone()].iter_mut().zip(triples) {
-            *d = ((l[0] + r[0]) + 4.0 * (l[1] + m[1]) + 6.0 * m[0]) * (1.0 / 256.0);
+impl XBorder {
+    #[inline(always)]
+    fn new(w: usize) -> Self {
+        let dw = w.div_ceil(2) as isize;
+        Self {
+            left_even: reflect101(-2, w),
+            left_odd: reflect101(-1, w),
+            right_even: reflect101(2 * dw, w),
+            right_odd: reflect101(2 * dw - 1, w),
         }
+    }
+}
+
+/// The even and odd samples of the y-filtered row `b` (`w ≥ 1` samples) for
+/// [`x_pass_padded`], padded by reflect-101: `even[k + 1] = b[2k]` for `k` in `−1..=⌈w/2⌉` and
+/// `odd[k + 1] = b[2k + 1]` for `k` in `−1..⌈w/2⌉`, each index mapped into the row.
+///
+/// (Separate `&mut` arguments, as in [`y_pass_pair`], so that the inlined loop needs no
+/// overlap checks.)
+#[inline(always)]
+fn split_padded(b: &[f32], even: &mut [f32], odd: &mut [f32], edge: XBorder) {
+    let dw = b.len().div_ceil(2);
+    let (even, odd) = (&mut even[..dw + 2], &mut odd[..dw + 1]);
+    let (pairs, _) = b.as_chunks::<2>();
+    let n = pairs.len();
+    for ((e, o), p) in even[1..][..n].iter_mut().zip(&mut odd[1..][..n]).zip(pairs) {
+        *e = p[0];
+        *o = p[1];
+    }
+    // The last even sample (the unpaired one of an odd `w`) and the padding.
+    even[dw] = b[2 * dw - 2];
+    even[0] = b[edge.left_even];
+    even[dw + 1] = b[edge.right_even];
+    odd[0] = b[edge.left_odd];
+    odd[dw] = b[edge.right_odd];
+}
+
+/// The x pass of [`pyr_down`]: `d[j]` (all `⌈w/2⌉` of them, border columns included) from the
+/// padded even samples `E` and odd samples `O` of [`split_padded`] as
+/// `((E[j−1] + E[j+1]) + 4 (O[j−1] + O[j]) + 6 E[j]) / 256`, which is
+/// `((b[c−2] + b[c+2]) + 4 (b[c−1] + b[c+1]) + 6 b[c]) / 256` at `c = 2j` with reflect-101
+/// taps, operation for operation; as a plain loop over contiguous slices it vectorises.
+#[inline(always)]
+fn x_pass_padded(d: &mut [f32], even: &[f32], odd: &[f32]) {
+    let n = d.len();
+    let (em, e0, ep) = (&even[..n], &even[1..][..n], &even[2..][..n]);
+    let (om, o0) = (&odd[..n], &odd[1..][..n]);
+    for j in 0..n {
+        d[j] = ((em[j] + ep[j]) + 4.0 * (om[j] + o0[j]) + 6.0 * e0[j]) * (1.0 / 256.0);
+    }
+}
+
+/// Reflect-101 index of `p` in `0..n` ([`Border::index`]'s result), without its division for
+/// the one reflection every tap of a row of at least 3 samples needs.
+#[inline(always)]
+fn reflect101(p: isize, n: usize) -> usize {
+    let ni = n as isize;
+    if (0..ni).contains(&p) {
+        p as usize
+    } else if n > 2 && -ni < p && p < 0 {
+        (-p) as usize
+    } else if n > 2 && ni <= p && p < 2 * ni - 1 {
+        (2 * ni - 2 - p) as usize
+    } else {
+        // Invariant: reflect-101 always maps inside.
+        Border::Reflect101
+            .index(p, n)
+            .expect("reflect-101 maps inside")
     }
 }
 
