@@ -431,7 +431,7 @@ impl GaborPlan {
                 |prods, (y, out_rows)| {
                     ctx.products_of_row(y, prods);
                     for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
-                        combine(prods, combo, orow);
+                        combine(prods, 0, combo, orow);
                     }
                 },
             );
@@ -441,19 +441,46 @@ impl GaborPlan {
             // Rows appended one by one: no zero-fill of planes that are overwritten.
             let mut planes: Vec<Vec<f32>> =
                 (0..n_pairs).map(|_| Vec::with_capacity(h * w)).collect();
-            // Every product row is overwritten before it is read: only rows that grow since the
-            // last call (a larger level) are zero-filled, and only in their new part.
+            // Rows whose windows lie inside the plane go in strips of up to `strip` rows (see
+            // [`RowPasses::products_of_strip`]), the others one by one.
+            let strip = if ctx.common {
+                (STRIP_SAMPLES / pitch).max(1)
+            } else {
+                1
+            };
+            let r = n_win / 2;
+            // Every product sample is overwritten before it is read: only buffers that grow
+            // since the last call (a larger level) are zero-filled, and only in their new part.
             prods.resize_with(n_products, Vec::new);
             for row in prods.iter_mut() {
-                row.resize(pitch, 0.0);
-            }
-            for y in 0..h {
-                ctx.products_of_row(y, prods);
-                for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
-                    // Zero-filling one row (hot in L1) is cheaper than the whole plane.
-                    plane.resize((y + 1) * w, 0.0);
-                    combine(prods, combo, &mut plane[y * w..]);
+                if row.len() < strip * pitch {
+                    row.resize(strip * pitch, 0.0);
                 }
+            }
+            let mut y = 0;
+            while y < h {
+                let n = if strip > 1 && y >= r && y + r < h {
+                    let n = strip.min(h - r - y);
+                    ctx.products_of_strip(y, n, prods);
+                    n
+                } else {
+                    ctx.products_of_row(y, prods);
+                    1
+                };
+                for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
+                    // Zero-filling a few rows (hot in cache) is cheaper than the whole plane.
+                    plane.resize((y + n) * w, 0.0);
+                    if w == pitch {
+                        // The strip's product rows and output rows have the same layout.
+                        combine(prods, 0, combo, &mut plane[y * w..]);
+                    } else {
+                        for k in 0..n {
+                            let out = &mut plane[(y + k) * w..(y + k + 1) * w];
+                            combine(prods, k * pitch, combo, out);
+                        }
+                    }
+                }
+                y += n;
             }
             planes
         }
@@ -536,13 +563,13 @@ impl RowPasses<'_> {
             if self.common {
                 let x_rows = &self.x_rows[xi * (h + 1)..(xi + 1) * (h + 1)];
                 if inside {
-                    self.run_pass(first, second, &x_rows[y - r..=y + r], prods);
+                    self.run_pass(first, second, &x_rows[y - r..=y + r], prods, pitch);
                 } else {
                     let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
                     for (slot, &at) in rows[..n_win].iter_mut().zip(&rows_at) {
                         *slot = x_rows[at];
                     }
-                    self.run_pass(first, second, &rows[..n_win], prods);
+                    self.run_pass(first, second, &rows[..n_win], prods, pitch);
                 }
             } else {
                 let plane = &self.x_planes[xi][..];
@@ -555,13 +582,40 @@ impl RowPasses<'_> {
                     self.plan.products[first].1.len(),
                     self.x_borders[xi],
                     const_row,
-                    |rows| self.run_pass(first, second, rows, prods),
+                    |rows| self.run_pass(first, second, rows, prods, pitch),
                 );
             }
         }
     }
 
-    /// Product `first` (and `second`, its partner on the same window) from the window `rows`.
+    /// Products of the `n` rows from `y` into `prods` (`n · pitch` samples each, rows one
+    /// after the other), when every window of them lies inside the plane: window row `t` of
+    /// the `n` rows is then one run of `n · pitch` samples of the x plane, so each pass is one
+    /// loop over the whole strip (the same samples as [`Self::products_of_row`] row by row,
+    /// without its per-row setup of every pass).
+    #[inline(always)]
+    fn products_of_strip(&self, y: usize, n: usize, prods: &mut [Vec<f32>]) {
+        let (pitch, n_win) = (self.pitch, self.n_win);
+        let r = n_win / 2;
+        let len = n * pitch;
+        for pass in &self.plan.passes {
+            let (first, second) = match *pass {
+                Pass::Single(i) => (i, None),
+                Pass::Pair(i, j) => (i, Some(j)),
+            };
+            let plane = &self.x_planes[self.plan.products[first].0][..];
+            let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
+            for (t, slot) in rows[..n_win].iter_mut().enumerate() {
+                // Invariant: r ≤ y and y + n − 1 + r < h (the caller's strip).
+                let start = (y + t - r) * pitch;
+                *slot = &plane[start..start + len];
+            }
+            self.run_pass(first, second, &rows[..n_win], prods, len);
+        }
+    }
+
+    /// Product `first` (and `second`, its partner on the same window) from the window `rows`,
+    /// into the first `len` samples of its buffer.
     #[inline(always)]
     fn run_pass(
         &self,
@@ -569,13 +623,14 @@ impl RowPasses<'_> {
         second: Option<usize>,
         rows: &[&[f32]],
         prods: &mut [Vec<f32>],
+        len: usize,
     ) {
         let products = &self.plan.products;
         match second {
-            None => products[first].1.dot_rows(rows, &mut prods[first]),
+            None => products[first].1.dot_rows(rows, &mut prods[first][..len]),
             Some(second) => {
                 let (lo, hi) = prods.split_at_mut(first.max(second));
-                let (a, b) = (&mut lo[first.min(second)], &mut hi[0]);
+                let (a, b) = (&mut lo[first.min(second)][..len], &mut hi[0][..len]);
                 let (ds, da) = if first < second { (a, b) } else { (b, a) };
                 let (ts, ta) = (&products[first].1, &products[second].1);
                 if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
@@ -724,19 +779,24 @@ struct Scratch {
 /// larger images are freed rather than held by the thread.
 const MAX_KEPT_PLANE: usize = 1 << 20;
 
+/// Samples per product buffer of a strip of rows in [`GaborPlan::energies`] (the rows of a
+/// strip: this over the row pitch): 8 KiB per product keeps a strip's products in L2.
+const STRIP_SAMPLES: usize = 2048;
+
 /// Most window rows the per-row shared window indices of [`GaborPlan::energies`] handle.
 const MAX_WIN: usize = 15;
 
-/// `out[x] = |Σ_even c_j P_j[x]| + |Σ_odd c_j P_j[x]|` for one pair over the product rows
-/// `prods` (each at least `out.len()` rounded up to [`LANES`] samples, the samples past
-/// `out.len()` finite filler), each sum accumulated from 0 in list order.
+/// `out[x] = |Σ_even c_j P_j[off + x]| + |Σ_odd c_j P_j[off + x]|` for one pair over the
+/// product rows `prods` (each at least `off` plus `out.len()` rounded up to [`LANES`] samples,
+/// the samples past `off + out.len()` finite filler), each sum accumulated from 0 in list
+/// order.
 #[inline(always)]
-fn combine(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
+fn combine(prods: &[Vec<f32>], off: usize, combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
     macro_rules! fixed {
         ($($e:literal, $d:literal);*) => {
             match (combo[0].len(), combo[1].len()) {
-                $(($e, $d) => combine_fixed::<$e, $d>(prods, combo, out),)*
-                _ => combine_blocks(prods, combo, out),
+                $(($e, $d) => combine_fixed::<$e, $d>(prods, off, combo, out),)*
+                _ => combine_blocks(prods, off, combo, out),
             }
         };
     }
@@ -753,6 +813,7 @@ fn combine(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) 
 #[inline(always)]
 fn combine_fixed<const E: usize, const D: usize>(
     prods: &[Vec<f32>],
+    off: usize,
     combo: &[Vec<(usize, f32)>; 2],
     out: &mut [f32],
 ) {
@@ -762,10 +823,10 @@ fn combine_fixed<const E: usize, const D: usize>(
     let mut te: [(&[f32], f32); E] = [(&[], 0.0); E];
     let mut td: [(&[f32], f32); D] = [(&[], 0.0); D];
     for (slot, &(j, c)) in te.iter_mut().zip(&combo[0]) {
-        *slot = (&prods[j][..pitch], c);
+        *slot = (&prods[j][off..off + pitch], c);
     }
     for (slot, &(j, c)) in td.iter_mut().zip(&combo[1]) {
-        *slot = (&prods[j][..pitch], c);
+        *slot = (&prods[j][off..off + pitch], c);
     }
     let full = w - w % LANES;
     for x in (0..full).step_by(LANES) {
@@ -821,12 +882,12 @@ fn block_sum<const N: usize>(terms: &[(&[f32], f32); N], x: usize) -> [f32; LANE
 /// [`combine`] for any list lengths, in blocks of [`LANES`] columns with both sums in
 /// registers.
 #[inline(always)]
-fn combine_blocks(prods: &[Vec<f32>], combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
+fn combine_blocks(prods: &[Vec<f32>], off: usize, combo: &[Vec<(usize, f32)>; 2], out: &mut [f32]) {
     let w = out.len();
     for x in (0..w).step_by(LANES) {
         let n = LANES.min(w - x);
-        let e = weighted_sum(prods, &combo[0], x);
-        let d = weighted_sum(prods, &combo[1], x);
+        let e = weighted_sum(prods, &combo[0], off + x);
+        let d = weighted_sum(prods, &combo[1], off + x);
         for l in 0..n {
             out[x + l] = e[l].abs() + d[l].abs();
         }
@@ -1051,6 +1112,28 @@ mod tests {
         for pairs in [&a, &b, &a, &c, &c, &a] {
             let fresh = GaborPlan::new(pairs).energies(src.view(), Border::Reflect101);
             assert_eq!(gabor_energies(src.view(), pairs, Border::Reflect101), fresh);
+        }
+    }
+
+    #[test]
+    fn strips_of_rows_match_rows_one_by_one() {
+        // The serial body sweeps interior rows in strips; the row-parallel body goes row by
+        // row: same bits, for rows as wide as the pitch and narrower.
+        let pairs: Vec<GaborPair> = [0.0, 45.0, 90.0, 135.0]
+            .iter()
+            .map(|&t| GaborPair::new(&GaborParams::with_theta(t)).unwrap())
+            .collect();
+        let plan = GaborPlan::new(&pairs);
+        for (h, w) in [(150, 32), (37, 21), (9, 16), (30, 48), (70, 160)] {
+            let src = Plane::from_shape_fn((h, w), |(y, x)| ((y * 29 + x * 13) % 31) as f32);
+            let s = src.as_slice().expect("standard layout");
+            for border in [Border::Reflect101, Border::Constant(7.0)] {
+                let body = |parallel| {
+                    let mut scratch = Scratch::default();
+                    plan.energies_body(s, h, w, border, false, parallel, &mut scratch)
+                };
+                assert_eq!(body(false), body(true), "{h}x{w} {border:?}");
+            }
         }
     }
 
