@@ -468,8 +468,12 @@ impl GaborPlan {
                     1
                 };
                 for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
-                    // Zero-filling a few rows (hot in cache) is cheaper than the whole plane.
-                    plane.resize((y + n) * w, 0.0);
+                    // Zero-filling a few rows (hot in cache) is cheaper than the whole plane; row by
+                    // row, each fill stays a short vector loop (a strip's fill at once was a
+                    // `rep stosb`, 330k steps per frame under callgrind and no faster).
+                    for k in 1..=n {
+                        plane.resize((y + k) * w, 0.0);
+                    }
                     if w == pitch {
                         // The strip's product rows and output rows have the same layout.
                         combine(prods, 0, combo, &mut plane[y * w..]);
