@@ -192,13 +192,11 @@ impl Kernel for PyrDownSerial<'_> {
                     level0.extend_from_slice(pair(yo));
                     level0.extend_from_slice(pair(yo + 1));
                 }
-                split_padded(buf0, even0, odd0, edge);
-                split_padded(buf1, even1, odd1, edge);
+                split_padded2(buf0, buf1, even0, odd0, even1, odd1, edge);
                 let start = out.len();
                 out.resize(start + 2 * dw, 0.0);
                 let (d0, d1) = out[start..].split_at_mut(dw);
-                x_pass_padded(d0, even0, odd0);
-                x_pass_padded(d1, even1, odd1);
+                x_pass_padded2(d0, d1, even0, odd0, even1, odd1);
             } else {
                 if copy {
                     level0.extend_from_slice(pair(yo));
@@ -341,6 +339,64 @@ fn x_pass_padded(d: &mut [f32], even: &[f32], odd: &[f32]) {
     let (om, o0) = (&odd[..n], &odd[1..][..n]);
     for j in 0..n {
         d[j] = ((em[j] + ep[j]) + 4.0 * (om[j] + o0[j]) + 6.0 * e0[j]) * (1.0 / 256.0);
+    }
+}
+
+/// [`split_padded`] of two rows in one loop.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn split_padded2(
+    b0: &[f32],
+    b1: &[f32],
+    even0: &mut [f32],
+    odd0: &mut [f32],
+    even1: &mut [f32],
+    odd1: &mut [f32],
+    edge: XBorder,
+) {
+    let w = b0.len();
+    let dw = w.div_ceil(2);
+    let (pairs0, _) = b0.as_chunks::<2>();
+    let (pairs1, _) = b1[..w].as_chunks::<2>();
+    let n = pairs0.len();
+    let (e0, o0) = (&mut even0[1..][..n], &mut odd0[1..][..n]);
+    let (e1, o1) = (&mut even1[1..][..n], &mut odd1[1..][..n]);
+    let (p0, p1) = (&pairs0[..n], &pairs1[..n]);
+    for k in 0..n {
+        e0[k] = p0[k][0];
+        o0[k] = p0[k][1];
+        e1[k] = p1[k][0];
+        o1[k] = p1[k][1];
+    }
+    for (b, even, odd) in [(b0, even0, odd0), (b1, even1, odd1)] {
+        let (even, odd) = (&mut even[..dw + 2], &mut odd[..dw + 1]);
+        even[dw] = b[2 * dw - 2];
+        even[0] = b[edge.left_even];
+        even[dw + 1] = b[edge.right_even];
+        odd[0] = b[edge.left_odd];
+        odd[dw] = b[edge.right_odd];
+    }
+}
+
+/// [`x_pass_padded`] of two rows in one loop.
+#[inline(always)]
+fn x_pass_padded2(
+    d0: &mut [f32],
+    d1: &mut [f32],
+    even0: &[f32],
+    odd0: &[f32],
+    even1: &[f32],
+    odd1: &[f32],
+) {
+    let n = d0.len();
+    let d1 = &mut d1[..n];
+    let (em, e0, ep) = (&even0[..n], &even0[1..][..n], &even0[2..][..n]);
+    let (om, o0) = (&odd0[..n], &odd0[1..][..n]);
+    let (fm, f0, fp) = (&even1[..n], &even1[1..][..n], &even1[2..][..n]);
+    let (pm, p0) = (&odd1[..n], &odd1[1..][..n]);
+    for j in 0..n {
+        d0[j] = ((em[j] + ep[j]) + 4.0 * (om[j] + o0[j]) + 6.0 * e0[j]) * (1.0 / 256.0);
+        d1[j] = ((fm[j] + fp[j]) + 4.0 * (pm[j] + p0[j]) + 6.0 * f0[j]) * (1.0 / 256.0);
     }
 }
 
