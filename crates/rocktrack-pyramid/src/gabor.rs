@@ -698,23 +698,27 @@ fn h_passes_shared_pad(
             plane.resize(h * pitch, 0.0);
         }
     }
-    if padded.len() < pitch + 2 * r_max {
-        padded.resize(pitch + 2 * r_max, 0.0);
+    // Every source row padded once, one after the other `stride` apart, then each kernel run
+    // over all rows in one call (its shape resolved once per call, not once per row).
+    let stride = pitch + 2 * r_max;
+    if padded.len() < h * stride {
+        padded.resize(h * stride, 0.0);
     }
-    let padded = &mut padded[..pitch + 2 * r_max];
-    for y in 0..h {
+    let padded = &mut padded[..h * stride];
+    for (y, prow) in padded.chunks_exact_mut(stride).enumerate() {
         pad_row_fast(
             &src[y * w..(y + 1) * w],
             r_max,
             border,
-            &mut padded[..w + 2 * r_max],
+            &mut prow[..w + 2 * r_max],
         );
         // The filler past the padded row must be finite; it only feeds filler outputs.
-        padded[w + 2 * r_max..].fill(0.0);
-        for (t, plane) in taps.iter().zip(planes.iter_mut()) {
-            let r = t.len() / 2;
-            t.correlate_valid(&padded[r_max - r..], &mut plane[y * pitch..(y + 1) * pitch]);
-        }
+        prow[w + 2 * r_max..].fill(0.0);
+    }
+    let padded = &padded[..];
+    for (t, plane) in taps.iter().zip(planes.iter_mut()) {
+        let r = t.len() / 2;
+        t.correlate_rows(padded, stride, r_max - r, h, &mut plane[..h * pitch], pitch);
     }
 }
 
@@ -769,7 +773,7 @@ fn pad_row_fast(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
 struct Scratch {
     /// Per x factor: the x-filtered plane, `h` rows of `pitch` samples (possibly longer).
     x_planes: Vec<Vec<f32>>,
-    /// The padded source row of [`h_passes_shared_pad`].
+    /// The padded source rows of [`h_passes_shared_pad`].
     padded: Vec<f32>,
     /// Per x factor: the border of its y passes.
     x_borders: Vec<Border>,

@@ -107,6 +107,42 @@ impl Taps {
         }
     }
 
+    /// [`Self::correlate_valid`] of `h` rows: row `y` of `dst` (`pitch` samples, rows one
+    /// after the other) from `src[y · stride + off..]` (each at least `pitch + n − 1` samples).
+    #[inline(always)]
+    pub(crate) fn correlate_rows(
+        &self,
+        src: &[f32],
+        stride: usize,
+        off: usize,
+        h: usize,
+        dst: &mut [f32],
+        pitch: usize,
+    ) {
+        if pitch.is_multiple_of(LANES) {
+            match self.fixed() {
+                Some(Fixed::Sym2(k)) => {
+                    return correlate_rows_fixed::<_, 5>(&k, src, stride, off, h, dst, pitch);
+                }
+                Some(Fixed::Sym4(k)) => {
+                    return correlate_rows_fixed::<_, 9>(&k, src, stride, off, h, dst, pitch);
+                }
+                Some(Fixed::Anti4(k)) => {
+                    return correlate_rows_fixed::<_, 9>(&k, src, stride, off, h, dst, pitch);
+                }
+                Some(Fixed::Ones9) => {
+                    return correlate_rows_fixed::<_, 9>(
+                        &Ones::<9>, src, stride, off, h, dst, pitch,
+                    );
+                }
+                None => {}
+            }
+        }
+        for (y, drow) in dst[..h * pitch].chunks_exact_mut(pitch).enumerate() {
+            self.correlate_valid(&src[y * stride + off..], drow);
+        }
+    }
+
     #[inline(always)]
     fn correlate_generic(&self, src: &[f32], dst: &mut [f32]) {
         let n = self.len();
@@ -460,6 +496,32 @@ fn correlate_fixed<K: BlockKernel, const N: usize>(
     }
     for (i, d) in dst[full..].iter_mut().enumerate() {
         *d = taps.eval(|t| src[full + i + t]);
+    }
+}
+
+/// [`Taps::correlate_rows`] for a kernel of `N` taps of fixed shape `k`, `pitch` a multiple
+/// of [`LANES`] (whole blocks only).
+#[inline(always)]
+fn correlate_rows_fixed<K: BlockKernel, const N: usize>(
+    k: &K,
+    src: &[f32],
+    stride: usize,
+    off: usize,
+    h: usize,
+    dst: &mut [f32],
+    pitch: usize,
+) {
+    for (y, drow) in dst[..h * pitch].chunks_exact_mut(pitch).enumerate() {
+        let s = &src[y * stride + off..][..pitch + N - 1];
+        for x in (0..pitch).step_by(LANES) {
+            let win = &s[x..x + LANES + N - 1];
+            let mut acc = [0.0f32; LANES];
+            k.apply(&mut acc, |t| {
+                // Invariant: t < N, so the window lies inside `win`.
+                <&[f32; LANES]>::try_from(&win[t..t + LANES]).expect("window of LANES")
+            });
+            drow[x..x + LANES].copy_from_slice(&acc);
+        }
     }
 }
 
