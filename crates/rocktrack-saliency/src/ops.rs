@@ -18,8 +18,14 @@ pub(crate) struct AxisMap {
     idx0: Vec<usize>,
     idx1: Vec<usize>,
     frac: Vec<f32>,
-    /// Maximal runs of outputs sharing one source pair: `(start, end, i0, i1)`.
-    runs: Vec<(usize, usize, usize, usize)>,
+    /// The maximal runs of outputs sharing one source pair as blocks of 8 outputs, in increasing order: `(start, i0, i1, fracs)` writes
+    /// outputs `start..start + 8` from pair `(i0, i1)`. A run shorter than 8 writes into the
+    /// runs after it, which later blocks overwrite; a longer one ends with a block
+    /// overlapping its previous one.
+    blocks: Vec<(usize, usize, usize, [f32; 8])>,
+    /// The outputs after the last block start that no block covers exactly: `(d, i0, i1)`,
+    /// written one by one after every block.
+    tail: Vec<(usize, usize, usize)>,
 }
 
 impl AxisMap {
@@ -66,6 +72,7 @@ impl AxisMap {
                 }
             }
         }
+        // Maximal runs of outputs sharing one source pair: `(start, end, i0, i1)`.
         let mut runs: Vec<(usize, usize, usize, usize)> = Vec::new();
         for (d, (&i0, &i1)) in idx0.iter().zip(&idx1).enumerate() {
             match runs.last_mut() {
@@ -73,11 +80,33 @@ impl AxisMap {
                 _ => runs.push((d, d + 1, i0, i1)),
             }
         }
+        let mut blocks = Vec::new();
+        let mut tail = Vec::new();
+        let block = |start: usize, a: usize, b: usize| {
+            let mut f = [0.0f32; 8];
+            f.copy_from_slice(&frac[start..start + 8]);
+            (start, a, b, f)
+        };
+        for &(start, end, a, b) in &runs {
+            if start + 8 > n_out {
+                tail.extend((start..end).map(|d| (d, a, b)));
+            } else if end - start <= 8 {
+                blocks.push(block(start, a, b));
+            } else {
+                let mut p = start;
+                while p + 8 < end {
+                    blocks.push(block(p, a, b));
+                    p += 8;
+                }
+                blocks.push(block(end - 8, a, b));
+            }
+        }
         Self {
             idx0,
             idx1,
             frac,
-            runs,
+            blocks,
+            tail,
         }
     }
 }
@@ -96,44 +125,114 @@ thread_local! {
         const { RefCell::new(Vec::new()) };
 }
 
-/// [`AxisMap::new`], memoised per thread.
-pub(crate) fn axis_map(n_in: usize, n_out: usize, interp: AcrossScaleInterpolation) -> Rc<AxisMap> {
+/// The `(x, y)` tables ([`AxisMap::new`], memoised per thread) of a resize from `(sh, sw)`
+/// to `(h, w)`, with one cache access.
+fn axis_maps(
+    (sh, sw): (usize, usize),
+    (h, w): (usize, usize),
+    interp: AcrossScaleInterpolation,
+) -> (Rc<AxisMap>, Rc<AxisMap>) {
     AXIS_CACHE.with(|cache| {
         let mut cache = cache.borrow_mut();
-        if let Some(e) = cache
-            .iter()
-            .find(|e| e.0 == n_in && e.1 == n_out && e.2 == interp)
-        {
-            return Rc::clone(&e.3);
-        }
-        let map = Rc::new(AxisMap::new(n_in, n_out, interp));
-        if cache.len() >= AXIS_CACHE_SIZE {
-            cache.remove(0);
-        }
-        cache.push((n_in, n_out, interp, Rc::clone(&map)));
-        map
+        let xm = cached_map(&mut cache, sw, w, interp);
+        let ym = cached_map(&mut cache, sh, h, interp);
+        (xm, ym)
     })
+}
+
+/// The table for `(n_in, n_out, interp)` from `cache`, built and inserted if missing.
+fn cached_map(
+    cache: &mut Vec<AxisCacheEntry>,
+    n_in: usize,
+    n_out: usize,
+    interp: AcrossScaleInterpolation,
+) -> Rc<AxisMap> {
+    if let Some(e) = cache
+        .iter()
+        .find(|e| e.0 == n_in && e.1 == n_out && e.2 == interp)
+    {
+        return Rc::clone(&e.3);
+    }
+    let map = Rc::new(AxisMap::new(n_in, n_out, interp));
+    if cache.len() >= AXIS_CACHE_SIZE {
+        cache.remove(0);
+    }
+    cache.push((n_in, n_out, interp, Rc::clone(&map)));
+    map
 }
 
 /// Every row of `src` resampled horizontally to `xm`'s output width `w`, row-major `sh × w`.
 fn resample_rows(src: ArrayView2<'_, f32>, xm: &AxisMap) -> Vec<f32> {
-    let w = xm.idx0.len();
     let (sh, sw) = src.dim();
-    let mut rows = vec![0.0f32; sh * w];
+    let mut rows = vec![0.0f32; sh * xm.idx0.len()];
     let mut scratch = Vec::new();
-    for (sy, dst) in rows.chunks_exact_mut(w).enumerate() {
-        let r = rocktrack_core::row_slice(src, sy, &mut scratch);
-        debug_assert_eq!(r.len(), sw);
-        // `r[a] + (r[b] − r[a])·fx` with the pair loaded once per run of outputs.
-        for &(start, end, a, b) in &xm.runs {
+    let src = contiguous(src, &mut scratch);
+    rocktrack_core::simd::dispatch(ResampleRows {
+        src,
+        sw,
+        xm,
+        rows: &mut rows,
+    });
+    rows
+}
+
+/// `src` as one row-major slice (copied into `scratch` unless it already is one).
+fn contiguous<'a>(src: ArrayView2<'a, f32>, scratch: &'a mut Vec<f32>) -> &'a [f32] {
+    match src.to_slice() {
+        Some(s) => s,
+        None => {
+            scratch.clear();
+            scratch.extend(src.iter().copied());
+            scratch
+        }
+    }
+}
+
+/// [`resample_rows_into`] as a dispatched kernel.
+struct ResampleRows<'a> {
+    src: &'a [f32],
+    sw: usize,
+    xm: &'a AxisMap,
+    rows: &'a mut [f32],
+}
+
+impl rocktrack_core::simd::Kernel for ResampleRows<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        resample_rows_into(self.src, self.sw, self.xm, self.rows);
+    }
+}
+
+/// Every row of the row-major `src` (`sw` wide) resampled horizontally into `rows`
+/// (`xm`'s output width `w`, row-major): output `d` of a row is `r[a] + (r[b] − r[a])·fx`.
+///
+/// Block by block of 8 outputs, each over every source row (the block's pair and weights
+/// stay in registers); each output's final value is that of its own run.
+#[inline(always)]
+fn resample_rows_into(src: &[f32], sw: usize, xm: &AxisMap, rows: &mut [f32]) {
+    let w = xm.idx0.len();
+    if w == 0 || sw == 0 {
+        return;
+    }
+    for &(start, a, b, fx) in &xm.blocks {
+        assert!(a < sw && b < sw && start + 8 <= w);
+        for (r, o) in src.chunks_exact(sw).zip(rows.chunks_exact_mut(w)) {
             let (ra, rb) = (r[a], r[b]);
             let diff = rb - ra;
-            for (d, &fx) in dst[start..end].iter_mut().zip(&xm.frac[start..end]) {
-                *d = ra + diff * fx;
+            let o: &mut [f32; 8] = (&mut o[start..start + 8]).try_into().expect("8 long");
+            for k in 0..8 {
+                o[k] = ra + diff * fx[k];
             }
         }
     }
-    rows
+    for &(d, a, b) in &xm.tail {
+        for (r, o) in src.chunks_exact(sw).zip(rows.chunks_exact_mut(w)) {
+            let (ra, rb) = (r[a], r[b]);
+            o[d] = ra + (rb - ra) * xm.frac[d];
+        }
+    }
 }
 
 /// Resizes `src` to `(h, w)` with OpenCV's `INTER_LINEAR` or `INTER_NEAREST` rule.
@@ -160,8 +259,7 @@ pub(crate) fn resize_apply(
 ) {
     let (h, w) = out.dim();
     let (sh, sw) = src.dim();
-    let xm = axis_map(sw, w, interp);
-    let ym = axis_map(sh, h, interp);
+    let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
     let rows = resample_rows(src, &xm);
     rocktrack_core::simd::dispatch(ApplyRows {
         rows: &rows,
@@ -218,23 +316,42 @@ pub(crate) fn resize_combine(
 ) -> Plane {
     let (h, w) = centre.dim();
     let (sh, sw) = surround.dim();
-    let xm = axis_map(sw, w, interp);
-    let ym = axis_map(sh, h, interp);
-    let rows = resample_rows(surround, &xm);
-    let data = rocktrack_core::simd::dispatch(CombineRows {
-        centre,
-        rows: &rows,
-        ym: &ym,
-        f,
+    let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
+    let mut copy = Vec::new();
+    let surround = contiguous(surround, &mut copy);
+    let data = COMBINE_ROWS.with(|buf| {
+        let mut buf = buf.borrow_mut();
+        if buf.len() < sh * w {
+            buf.resize(sh * w, 0.0);
+        }
+        rocktrack_core::simd::dispatch(CombineRows {
+            centre,
+            surround,
+            sw,
+            xm: &xm,
+            rows: &mut buf[..sh * w],
+            ym: &ym,
+            f,
+        })
     });
     // Invariant: one value per centre pixel, in standard order.
     Plane::from_shape_vec((h, w), data).expect("h · w values")
 }
 
-/// The vertical pass of [`resize_combine`].
+thread_local! {
+    /// The horizontally resampled surround rows of [`resize_combine`], reused: every value
+    /// is written before it is read.
+    static COMBINE_ROWS: RefCell<Vec<f32>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The passes of [`resize_combine`]: the surround rows resampled horizontally into `rows`,
+/// then each output row combined with the lerp of two of them.
 struct CombineRows<'a, 'b, F> {
     centre: ArrayView2<'a, f32>,
-    rows: &'b [f32],
+    surround: &'b [f32],
+    sw: usize,
+    xm: &'b AxisMap,
+    rows: &'b mut [f32],
     ym: &'b AxisMap,
     f: F,
 }
@@ -246,10 +363,15 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for CombineRows<'_, '_
     fn run(self) -> Vec<f32> {
         let Self {
             centre,
+            surround,
+            sw,
+            xm,
             rows,
             ym,
             f,
         } = self;
+        resample_rows_into(surround, sw, xm, rows);
+        let rows = &*rows;
         let (h, w) = centre.dim();
         let mut data = Vec::with_capacity(h * w);
         let mut scratch = Vec::new();
@@ -285,8 +407,7 @@ impl RowResizer {
         interp: AcrossScaleInterpolation,
     ) -> Self {
         let (sh, sw) = src.dim();
-        let xm = axis_map(sw, w, interp);
-        let ym = axis_map(sh, h, interp);
+        let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
         let rows = resample_rows(src, &xm);
         Self { ym, rows, w }
     }
@@ -676,6 +797,30 @@ mod tests {
             seed in 0u64..1000, base in -1.0e4f32..1.0e4, spread in 1.0e-4f32..1.0e3,
         ) {
             assert_extrema_agree(&noisy(sh, sw, seed, base, spread), (oh, ow));
+        }
+    }
+
+    #[test]
+    fn resample_rows_equals_per_output_lerp() {
+        for sw in [1usize, 2, 3, 5, 10, 20, 40] {
+            for w in [1usize, 3, 7, 8, 9, 15, 16, 17, 40, 80, 160, 13] {
+                let src = noisy(3, sw, (sw * 1000 + w) as u64, 1.0, 30.0);
+                for interp in INTERPS {
+                    let xm = AxisMap::new(sw, w, interp);
+                    let rows = resample_rows(src.view(), &xm);
+                    for y in 0..3 {
+                        for d in 0..w {
+                            let (ra, rb) = (src[[y, xm.idx0[d]]], src[[y, xm.idx1[d]]]);
+                            let want = ra + (rb - ra) * xm.frac[d];
+                            assert_eq!(
+                                rows[y * w + d].to_bits(),
+                                want.to_bits(),
+                                "{sw} -> {w} {interp:?} at ({y}, {d})"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 
