@@ -319,7 +319,14 @@ fn split_padded(b: &[f32], even: &mut [f32], odd: &mut [f32], edge: XBorder) {
         *e = p[0];
         *o = p[1];
     }
-    // The last even sample (the unpaired one of an odd `w`) and the padding.
+    pad_split(b, even, odd, edge);
+}
+
+/// The samples of [`split_padded`] outside its pair loop: the last even sample (the unpaired
+/// one of an odd `w`) and the reflect-101 padding.
+#[inline(always)]
+fn pad_split(b: &[f32], even: &mut [f32], odd: &mut [f32], edge: XBorder) {
+    let dw = b.len().div_ceil(2);
     even[dw] = b[2 * dw - 2];
     even[0] = b[edge.left_even];
     even[dw + 1] = b[edge.right_even];
@@ -369,12 +376,7 @@ fn split_padded2(
         o1[k] = p1[k][1];
     }
     for (b, even, odd) in [(b0, even0, odd0), (b1, even1, odd1)] {
-        let (even, odd) = (&mut even[..dw + 2], &mut odd[..dw + 1]);
-        even[dw] = b[2 * dw - 2];
-        even[0] = b[edge.left_even];
-        even[dw + 1] = b[edge.right_even];
-        odd[0] = b[edge.left_odd];
-        odd[dw] = b[edge.right_odd];
+        pad_split(&b[..w], &mut even[..dw + 2], &mut odd[..dw + 1], edge);
     }
 }
 
