@@ -473,6 +473,17 @@ impl<const N: usize> BlockKernel for Ones<N> {
     }
 }
 
+/// `LANES` outputs of the `N`-tap kernel `k` correlated with `win` (`LANES + N − 1` samples).
+#[inline(always)]
+fn correlate_block<K: BlockKernel, const N: usize>(k: &K, win: &[f32]) -> [f32; LANES] {
+    let mut acc = [0.0f32; LANES];
+    k.apply(&mut acc, |t| {
+        // Invariant: t < N, so the window lies inside `win`.
+        <&[f32; LANES]>::try_from(&win[t..t + LANES]).expect("window of LANES")
+    });
+    acc
+}
+
 /// [`Taps::correlate_valid`] for a kernel of `N` taps of fixed shape `k` (`taps` is the same
 /// kernel, for the tail).
 #[inline(always)]
@@ -486,13 +497,7 @@ fn correlate_fixed<K: BlockKernel, const N: usize>(
     let src = &src[..m + N - 1];
     let full = m - m % LANES;
     for x in (0..full).step_by(LANES) {
-        let s = &src[x..x + LANES + N - 1];
-        let mut acc = [0.0f32; LANES];
-        k.apply(&mut acc, |t| {
-            // Invariant: t < N, so the window lies inside `s`.
-            <&[f32; LANES]>::try_from(&s[t..t + LANES]).expect("window of LANES")
-        });
-        dst[x..x + LANES].copy_from_slice(&acc);
+        dst[x..x + LANES].copy_from_slice(&correlate_block::<K, N>(k, &src[x..x + LANES + N - 1]));
     }
     for (i, d) in dst[full..].iter_mut().enumerate() {
         *d = taps.eval(|t| src[full + i + t]);
@@ -514,13 +519,8 @@ fn correlate_rows_fixed<K: BlockKernel, const N: usize>(
     for (y, drow) in dst[..h * pitch].chunks_exact_mut(pitch).enumerate() {
         let s = &src[y * stride + off..][..pitch + N - 1];
         for x in (0..pitch).step_by(LANES) {
-            let win = &s[x..x + LANES + N - 1];
-            let mut acc = [0.0f32; LANES];
-            k.apply(&mut acc, |t| {
-                // Invariant: t < N, so the window lies inside `win`.
-                <&[f32; LANES]>::try_from(&win[t..t + LANES]).expect("window of LANES")
-            });
-            drow[x..x + LANES].copy_from_slice(&acc);
+            drow[x..x + LANES]
+                .copy_from_slice(&correlate_block::<K, N>(k, &s[x..x + LANES + N - 1]));
         }
     }
 }
