@@ -1,33 +1,44 @@
 //! A small driver for instruction counting (`valgrind --tool=callgrind`) of the benchmarked
-//! path: `profile_detect [iterations] [size]` runs the default detector on a parity frame and
-//! prints the minimum and median time per run.
+//! path: `profile_detect [iterations] [size] [stage]` runs the default detector on a parity
+//! frame and prints the minimum and median time per run. `stage` is `detect` (the default:
+//! frame → ROIs) or `rois` (only the ROI extraction of that frame's saliency map).
 
 use std::hint::black_box;
 use std::path::Path;
 
 use rocktrack_io::{ReadOptions, read_frame};
-use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
+use rocktrack_saliency::{SaliencyDetector, SaliencyParams, extract_rois};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let size = args.get(2).map_or("640x480", String::as_str);
+    let stage = args.get(3).map_or("detect", String::as_str);
     let path = format!(
         "{}/../../fixtures/opencv/saliency/frames/terrain_{size}_000.png",
         env!("CARGO_MANIFEST_DIR")
     );
     let frame = read_frame(Path::new(&path), &ReadOptions::default()).expect("fixture frame");
     let det = SaliencyDetector::new(SaliencyParams::default()).expect("defaults are valid");
+    let saliency = det.saliency(&frame).saliency;
     // Per-iteration wall times: the minimum is the figure least disturbed by a noisy machine
     // (criterion's medians remain the reported numbers).
     let mut times = Vec::with_capacity(n);
     for _ in 0..n {
         let start = std::time::Instant::now();
-        black_box(det.detect(black_box(&frame)));
+        if stage == "rois" {
+            black_box(extract_rois(
+                black_box(saliency.view()),
+                frame.dim(),
+                &det.params().roi,
+            ));
+        } else {
+            black_box(det.detect(black_box(&frame)));
+        }
         times.push(start.elapsed().as_secs_f64() * 1e6);
     }
     times.sort_by(f64::total_cmp);
     if let (Some(min), Some(median)) = (times.first(), times.get(n / 2)) {
-        eprintln!("{size}: min {min:.1} µs, median {median:.1} µs over {n} runs");
+        eprintln!("{size} {stage}: min {min:.1} µs, median {median:.1} µs over {n} runs");
     }
 }
