@@ -1,9 +1,11 @@
 //! A small driver for instruction counting (`valgrind --tool=callgrind`) of the benchmarked
-//! kernels: `profile_kernels pyramid|owned|pyrdown|gabor [iterations] [--time]`
+//! kernels: `profile_kernels pyramid|owned|pyrdown|gabor [iterations] [--time] [--level L]`
 //! (`owned`: [`Pyramid::gaussian_from_plane`] of a fresh clone) on a 640×480 pseudo-random
 //! plane; `pyrdown`: the saliency pipeline's [`pyr_down`] calls of one plane, a chain from
-//! 320×240 down to 3×2 plus 160×120 → 80×60 → 40×30 (many small calls: per-call cost counts). With `--time` it prints the median and minimum wall time per iteration (a quick A/B
-//! check; criterion in `benches/` is the reference).
+//! 320×240 down to 3×2 plus 160×120 → 80×60 → 40×30 (many small calls: per-call cost
+//! counts); `gabor`: the orientation energies of levels 2..=8 of its Gaussian pyramid (with
+//! `--level L`, of level L alone). With `--time` it prints the median and minimum wall time
+//! per iteration (a quick A/B check; criterion in `benches/` is the reference).
 
 use std::hint::black_box;
 
@@ -25,6 +27,17 @@ fn main() {
     let what = args.get(1).map_or("gabor", String::as_str);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10);
     let time = args.iter().any(|a| a == "--time");
+    // `--level L`: the Gabor energies of level L alone (per-level instruction counts).
+    let levels = match args.iter().position(|a| a == "--level") {
+        Some(i) => {
+            let l: usize = args
+                .get(i + 1)
+                .and_then(|s| s.parse().ok())
+                .expect("--level takes a level 2..=8");
+            l..=l
+        }
+        None => 2..=8,
+    };
     let frame = test_plane(480, 640);
     let gauss = Pyramid::gaussian(frame.view(), 9);
     let (half, quarter) = (test_plane(240, 320), test_plane(120, 160));
@@ -54,7 +67,7 @@ fn main() {
             }
             _ => {
                 black_box(
-                    bank.pyramids(black_box(&gauss), 2..=8)
+                    bank.pyramids(black_box(&gauss), levels.clone())
                         .expect("levels exist"),
                 );
             }

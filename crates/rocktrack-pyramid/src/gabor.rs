@@ -27,9 +27,8 @@ use rocktrack_core::Plane;
 
 use crate::convolve::{
     PAR_MIN_SAMPLES, as_slice, collect_rows, contiguous, pad_row, plane_from_vec, row_border,
-    with_window_rows,
 };
-use crate::lanes::{LANES, Taps};
+use crate::lanes::{LANES, RowGroup, Taps, correlate_rows_grouped, row_groups};
 use crate::{Border, Kernel2d, PyramidError};
 use rocktrack_core::simd::{Kernel, dispatch};
 
@@ -191,6 +190,10 @@ pub fn gabor_energies(src: ArrayView2<'_, f32>, pairs: &[GaborPair], border: Bor
 pub(crate) struct GaborPlan {
     /// Distinct x factors; each is one x pass.
     x: Vec<Taps>,
+    /// How the x passes share sweeps over the rows.
+    x_groups: Vec<RowGroup>,
+    /// Largest radius of the y factors: the border rows of every x plane.
+    y_radius: usize,
     /// Distinct products `(x factor index, y factor)`; each is one y pass.
     products: Vec<(usize, Taps)>,
     /// Per pair, per phase: `(product index, weight)`, summed in this order.
@@ -296,8 +299,11 @@ impl GaborPlan {
         }
         let products: Vec<(usize, Taps)> =
             products.iter().map(|(xi, y)| (*xi, Taps::new(y))).collect();
+        let x: Vec<Taps> = x_taps.iter().map(|t| Taps::new(t)).collect();
         Self {
-            x: x_taps.iter().map(|t| Taps::new(t)).collect(),
+            x_groups: row_groups(&x),
+            y_radius: products.iter().map(|(_, t)| t.len() / 2).max().unwrap_or(0),
+            x,
             passes: plan_passes(&products),
             products,
             combos,
@@ -365,53 +371,24 @@ impl GaborPlan {
         // Internal rows have a pitch rounded up to whole blocks, so every pass runs in full
         // vectorised blocks; the samples past `w` are finite filler that no output reads.
         let pitch = w.next_multiple_of(LANES);
+        let r = self.y_radius;
         let Scratch {
             x_planes,
             padded,
-            x_borders,
-            const_rows,
             prods,
         } = scratch;
-        if x_parallel {
-            *x_planes = self
-                .x
-                .iter()
-                .map(|t| h_pass_pitched(s, h, w, pitch, t, border))
-                .collect();
-        } else {
-            h_passes_shared_pad(s, h, w, pitch, &self.x, border, x_planes, padded);
-        }
-        x_borders.clear();
-        x_borders.extend(self.x.iter().map(|t| row_border(border, t)));
-        const_rows.resize_with(self.x.len(), Vec::new);
-        for (row, b) in const_rows.iter_mut().zip(x_borders.iter()) {
-            row.clear();
-            row.resize(pitch, crate::convolve::constant_of(*b));
-        }
-        // Every window of the plan has the same number of rows (the kernel side): the row
-        // indices of a window are then computed once per output row for all passes.
-        let n_win = self.products.first().map_or(0, |(_, t)| t.len());
-        // Every row of every x plane as a slice, then its constant row: a window is a run of
-        // `x_rows` (borrowed as is for the rows whose window lies inside the plane), rather
-        // than nine slices formed and bounds-checked for every pass of every row.
-        // (Extended plane by plane: a `flat_map` collect pushed slice by slice with a
-        // capacity check each.)
-        let mut x_rows: Vec<&[f32]> = Vec::with_capacity(x_planes.len() * (h + 1));
-        for (plane, c) in x_planes.iter().zip(const_rows.iter()) {
-            x_rows.extend(plane[..h * pitch].chunks_exact(pitch));
-            x_rows.push(&c[..]);
-        }
+        let x = XPasses {
+            taps: &self.x,
+            groups: &self.x_groups,
+            border,
+            r_y: r,
+        };
+        x.run(s, h, w, pitch, x_parallel, x_planes, padded);
         let ctx = RowPasses {
             plan: self,
-            x_rows: &x_rows,
             x_planes,
-            x_borders,
-            const_rows,
-            h,
             pitch,
-            border,
-            n_win,
-            common: self.products.iter().all(|(_, t)| t.len() == n_win) && n_win <= MAX_WIN,
+            r,
         };
         let n_products = self.products.len();
         let new_prods =
@@ -429,7 +406,7 @@ impl GaborPlan {
             rows_by_y.par_iter_mut().enumerate().for_each_init(
                 new_prods,
                 |prods, (y, out_rows)| {
-                    ctx.products_of_row(y, prods);
+                    ctx.products_of_strip(y, 1, prods);
                     for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
                         combine(prods, 0, combo, orow);
                     }
@@ -441,14 +418,9 @@ impl GaborPlan {
             // Rows appended one by one: no zero-fill of planes that are overwritten.
             let mut planes: Vec<Vec<f32>> =
                 (0..n_pairs).map(|_| Vec::with_capacity(h * w)).collect();
-            // Rows whose windows lie inside the plane go in strips of up to `strip` rows (see
-            // [`RowPasses::products_of_strip`]), the others one by one.
-            let strip = if ctx.common {
-                (STRIP_SAMPLES / pitch).max(1)
-            } else {
-                1
-            };
-            let r = n_win / 2;
+            // The rows go in strips of up to `strip` rows (see
+            // [`RowPasses::products_of_strip`]).
+            let strip = (STRIP_SAMPLES / pitch).max(1);
             // Every product sample is overwritten before it is read: only buffers that grow
             // since the last call (a larger level) are zero-filled, and only in their new part.
             prods.resize_with(n_products, Vec::new);
@@ -459,14 +431,8 @@ impl GaborPlan {
             }
             let mut y = 0;
             while y < h {
-                let n = if strip > 1 && y >= r && y + r < h {
-                    let n = strip.min(h - r - y);
-                    ctx.products_of_strip(y, n, prods);
-                    n
-                } else {
-                    ctx.products_of_row(y, prods);
-                    1
-                };
+                let n = strip.min(h - y);
+                ctx.products_of_strip(y, n, prods);
                 for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
                     // Zero-filling a few rows (hot in cache) is cheaper than the whole plane; row by
                     // row, each fill stays a short vector loop (a strip's fill at once was a
@@ -518,103 +484,50 @@ impl Kernel for SerialEnergies<'_> {
     }
 }
 
-/// The y passes of one output row of [`GaborPlan::energies`].
+/// The y passes of [`GaborPlan::energies`].
 struct RowPasses<'a> {
     plan: &'a GaborPlan,
-    /// Per x factor: its `h` rows (`pitch` samples each), then its constant row; `h + 1`
-    /// slices per x factor.
-    x_rows: &'a [&'a [f32]],
-    /// Per x factor: the x-filtered plane, `h` rows of `pitch` samples.
+    /// Per x factor: the x-filtered plane, `h + 2r` rows of `pitch` samples (see
+    /// [`XPasses`]).
     x_planes: &'a [Vec<f32>],
-    /// Per x factor: the border of its y passes.
-    x_borders: &'a [Border],
-    /// Per x factor: the row outside a constant border.
-    const_rows: &'a [Vec<f32>],
-    h: usize,
     pitch: usize,
-    border: Border,
-    /// Rows of every window when `common`.
-    n_win: usize,
-    /// Whether every product has `n_win <= MAX_WIN` taps.
-    common: bool,
+    /// Rows of border above and below the image in every x plane.
+    r: usize,
 }
 
 impl RowPasses<'_> {
-    /// Products of row `y` into `prods` (one buffer of `pitch` samples per product).
-    #[inline(always)]
-    fn products_of_row(&self, y: usize, prods: &mut [Vec<f32>]) {
-        let (h, pitch, n_win) = (self.h, self.pitch, self.n_win);
-        let r = n_win / 2;
-        // A window inside the plane is rows `y - r ..= y + r` as they are (every border maps
-        // an index inside the plane to itself).
-        let inside = y >= r && y + r < h;
-        // Otherwise: the row of each window row through the border (`h`: the constant row).
-        let mut rows_at = [h; MAX_WIN];
-        if self.common && !inside {
-            for (t, at) in rows_at[..n_win].iter_mut().enumerate() {
-                if let Some(sy) = border_index(self.border, y as isize + t as isize - r as isize, h)
-                {
-                    *at = sy;
-                }
-            }
-        }
-        for pass in &self.plan.passes {
-            let (first, second) = match *pass {
-                Pass::Single(i) => (i, None),
-                Pass::Pair(i, j) => (i, Some(j)),
-            };
-            let xi = self.plan.products[first].0;
-            if self.common {
-                let x_rows = &self.x_rows[xi * (h + 1)..(xi + 1) * (h + 1)];
-                if inside {
-                    self.run_pass(first, second, &x_rows[y - r..=y + r], prods, pitch);
-                } else {
-                    let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
-                    for (slot, &at) in rows[..n_win].iter_mut().zip(&rows_at) {
-                        *slot = x_rows[at];
-                    }
-                    self.run_pass(first, second, &rows[..n_win], prods, pitch);
-                }
-            } else {
-                let plane = &self.x_planes[xi][..];
-                let const_row = &self.const_rows[xi][..];
-                with_window_rows(
-                    plane,
-                    h,
-                    pitch,
-                    y,
-                    self.plan.products[first].1.len(),
-                    self.x_borders[xi],
-                    const_row,
-                    |rows| self.run_pass(first, second, rows, prods, pitch),
-                );
-            }
-        }
-    }
-
     /// Products of the `n` rows from `y` into `prods` (`n · pitch` samples each, rows one
-    /// after the other), when every window of them lies inside the plane: window row `t` of
-    /// the `n` rows is then one run of `n · pitch` samples of the x plane, so each pass is one
-    /// loop over the whole strip (the same samples as [`Self::products_of_row`] row by row,
-    /// without its per-row setup of every pass).
+    /// after the other). With the border rows stored in the x planes, window row `t` of the
+    /// `n` rows is one run of `n · pitch` samples of an x plane, so each pass is one loop over
+    /// the whole strip, border rows included.
     #[inline(always)]
     fn products_of_strip(&self, y: usize, n: usize, prods: &mut [Vec<f32>]) {
-        let (pitch, n_win) = (self.pitch, self.n_win);
-        let r = n_win / 2;
+        let pitch = self.pitch;
         let len = n * pitch;
         for pass in &self.plan.passes {
             let (first, second) = match *pass {
                 Pass::Single(i) => (i, None),
                 Pass::Pair(i, j) => (i, Some(j)),
             };
-            let plane = &self.x_planes[self.plan.products[first].0][..];
-            let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
-            for (t, slot) in rows[..n_win].iter_mut().enumerate() {
-                // Invariant: r ≤ y and y + n − 1 + r < h (the caller's strip).
-                let start = (y + t - r) * pitch;
-                *slot = &plane[start..start + len];
+            let (xi, taps) = &self.plan.products[first];
+            let plane = &self.x_planes[*xi][..];
+            let n_win = taps.len();
+            // Padded row of the window's first row (image row y − n_win / 2).
+            let top = y + self.r - n_win / 2;
+            let row = |t: usize| -> &[f32] {
+                let start = (top + t) * pitch;
+                &plane[start..start + len]
+            };
+            if n_win <= MAX_WIN {
+                let mut rows: [&[f32]; MAX_WIN] = [&[]; MAX_WIN];
+                for (t, slot) in rows[..n_win].iter_mut().enumerate() {
+                    *slot = row(t);
+                }
+                self.run_pass(first, second, &rows[..n_win], prods, len);
+            } else {
+                let rows: Vec<&[f32]> = (0..n_win).map(row).collect();
+                self.run_pass(first, second, &rows, prods, len);
             }
-            self.run_pass(first, second, &rows[..n_win], prods, len);
         }
     }
 
@@ -648,77 +561,128 @@ impl RowPasses<'_> {
 
 // ---------------------------------------------------------------------------------------------
 
-/// [`h_pass`](crate::convolve::h_pass) into rows of `pitch ≥ w` samples (a multiple of
-/// [`LANES`]); samples `w..pitch` of each row are filler.
-fn h_pass_pitched(
-    src: &[f32],
-    h: usize,
-    w: usize,
-    pitch: usize,
-    taps: &Taps,
+/// The x passes of [`GaborPlan::energies`], into planes of `h + 2 r_y` rows of `pitch`
+/// samples: the `h` x-filtered image rows from row `r_y` on, and above and below them the
+/// `r_y` rows every y window reaches beyond the image, through the y border (copies of image
+/// rows, or the x-filtered constant row), so that the y passes need no border cases.
+struct XPasses<'a> {
+    taps: &'a [Taps],
+    /// How the kernels share sweeps (see [`row_groups`]).
+    groups: &'a [RowGroup],
     border: Border,
-) -> Vec<f32> {
-    let r = taps.len() / 2;
-    collect_rows(h, pitch, pitch + 2 * r, |y, drow, padded| {
-        pad_row(
-            &src[y * w..(y + 1) * w],
-            r,
-            border,
-            &mut padded[..w + 2 * r],
-        );
-        // The filler past the padded row must be finite; it only feeds filler outputs.
-        padded[w + 2 * r..].fill(0.0);
-        taps.correlate_valid(padded, drow);
-    })
+    r_y: usize,
 }
 
-/// [`h_pass_pitched`] for every kernel of `taps` in one sweep over the rows: each source row
-/// is padded once (for the largest radius) and filtered by every kernel while hot. Same
-/// samples as separate [`h_pass_pitched`] calls (the padded samples are identical).
-///
-/// The planes go to `planes` (one per kernel, each at least `h * pitch` samples; buffers of an
-/// earlier call are reused and only zero-filled where they grow, since every sample read
-/// later is written here first), the padded row to the scratch `padded`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn h_passes_shared_pad(
-    src: &[f32],
-    h: usize,
-    w: usize,
-    pitch: usize,
-    taps: &[Taps],
-    border: Border,
-    planes: &mut Vec<Vec<f32>>,
-    padded: &mut Vec<f32>,
-) {
-    let r_max = taps.iter().map(|t| t.len() / 2).max().unwrap_or(0);
-    planes.resize_with(taps.len(), Vec::new);
-    for plane in planes.iter_mut() {
-        if plane.len() < h * pitch {
-            plane.resize(h * pitch, 0.0);
+impl XPasses<'_> {
+    /// One thread: every source row is padded once (for the largest radius), then all
+    /// kernels run over all rows in shared sweeps ([`correlate_rows_grouped`]), and the border
+    /// rows are copied. If `parallel`: each plane on its own, its rows (border rows included,
+    /// each filtered from its source row) in parallel. Same samples either way; samples
+    /// `w..pitch` of each row are filler.
+    ///
+    /// The planes go to `planes` (one per kernel, each at least `(h + 2 r_y) · pitch`
+    /// samples; buffers of an earlier call are reused and only zero-filled where they grow,
+    /// since every sample read later is written here first), the padded rows to the scratch
+    /// `padded`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &self,
+        src: &[f32],
+        h: usize,
+        w: usize,
+        pitch: usize,
+        parallel: bool,
+        planes: &mut Vec<Vec<f32>>,
+        padded: &mut Vec<f32>,
+    ) {
+        let (taps, border, r_y) = (self.taps, self.border, self.r_y);
+        if parallel {
+            *planes = taps
+                .iter()
+                .map(|t| self.plane_by_rows(src, h, w, pitch, t))
+                .collect();
+            return;
+        }
+        let r_max = taps.iter().map(|t| t.len() / 2).max().unwrap_or(0);
+        let plane_len = (h + 2 * r_y) * pitch;
+        planes.resize_with(taps.len(), Vec::new);
+        for plane in planes.iter_mut() {
+            if plane.len() < plane_len {
+                plane.resize(plane_len, 0.0);
+            }
+        }
+        // Every source row padded once, one after the other `stride` apart, then the kernels
+        // run over all rows in one call per sweep (shapes resolved once per call, not once per
+        // row).
+        let stride = pitch + 2 * r_max;
+        if padded.len() < h * stride {
+            padded.resize(h * stride, 0.0);
+        }
+        let padded = &mut padded[..h * stride];
+        for (y, prow) in padded.chunks_exact_mut(stride).enumerate() {
+            pad_row_fast(
+                &src[y * w..(y + 1) * w],
+                r_max,
+                border,
+                &mut prow[..w + 2 * r_max],
+            );
+            // The filler past the padded row must be finite; it only feeds filler outputs.
+            prow[w + 2 * r_max..].fill(0.0);
+        }
+        correlate_rows_grouped(
+            self.groups,
+            taps,
+            padded,
+            stride,
+            r_max,
+            h,
+            planes,
+            r_y * pitch,
+            pitch,
+        );
+        for (plane, t) in planes.iter_mut().zip(taps) {
+            self.border_rows(&mut plane[..plane_len], h, pitch, row_border(border, t));
         }
     }
-    // Every source row padded once, one after the other `stride` apart, then each kernel run
-    // over all rows in one call (its shape resolved once per call, not once per row).
-    let stride = pitch + 2 * r_max;
-    if padded.len() < h * stride {
-        padded.resize(h * stride, 0.0);
-    }
-    let padded = &mut padded[..h * stride];
-    for (y, prow) in padded.chunks_exact_mut(stride).enumerate() {
-        pad_row_fast(
-            &src[y * w..(y + 1) * w],
-            r_max,
-            border,
-            &mut prow[..w + 2 * r_max],
-        );
-        // The filler past the padded row must be finite; it only feeds filler outputs.
-        prow[w + 2 * r_max..].fill(0.0);
-    }
-    let padded = &padded[..];
-    for (t, plane) in taps.iter().zip(planes.iter_mut()) {
+
+    /// The plane of kernel `t` row by row (in parallel for large planes): row `q` is the x
+    /// pass of source row `q − r_y` through the y border, or the x-filtered constant row.
+    fn plane_by_rows(&self, src: &[f32], h: usize, w: usize, pitch: usize, t: &Taps) -> Vec<f32> {
+        let (border, r_y) = (self.border, self.r_y);
+        let y_border = row_border(border, t);
         let r = t.len() / 2;
-        t.correlate_rows(padded, stride, r_max - r, h, &mut plane[..h * pitch], pitch);
+        collect_rows(h + 2 * r_y, pitch, pitch + 2 * r, |q, drow, padded| {
+            match border_index(y_border, q as isize - r_y as isize, h) {
+                Some(sy) => {
+                    pad_row(
+                        &src[sy * w..(sy + 1) * w],
+                        r,
+                        border,
+                        &mut padded[..w + 2 * r],
+                    );
+                    // The filler past the padded row must be finite; it only feeds filler
+                    // outputs.
+                    padded[w + 2 * r..].fill(0.0);
+                    t.correlate_valid(padded, drow);
+                }
+                None => drow.fill(crate::convolve::constant_of(y_border)),
+            }
+        })
+    }
+
+    /// Fills the `r_y` rows above and below the image rows of `plane` through the border
+    /// `border` of its y passes.
+    #[inline(always)]
+    fn border_rows(&self, plane: &mut [f32], h: usize, pitch: usize, border: Border) {
+        let r = self.r_y;
+        for q in (0..r).chain(r + h..h + 2 * r) {
+            let dst = q * pitch;
+            match border_index(border, q as isize - r as isize, h) {
+                Some(sy) => plane.copy_within((r + sy) * pitch..(r + sy + 1) * pitch, dst),
+                None => plane[dst..dst + pitch].fill(crate::convolve::constant_of(border)),
+            }
+        }
     }
 }
 
@@ -771,15 +735,12 @@ fn pad_row_fast(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
 /// entry are unspecified; each call writes every sample it reads.
 #[derive(Default)]
 struct Scratch {
-    /// Per x factor: the x-filtered plane, `h` rows of `pitch` samples (possibly longer).
+    /// Per x factor: the x-filtered plane with its border rows (see [`XPasses`]), possibly
+    /// longer.
     x_planes: Vec<Vec<f32>>,
-    /// The padded source rows of [`h_passes_shared_pad`].
+    /// The padded source rows of [`XPasses::run`].
     padded: Vec<f32>,
-    /// Per x factor: the border of its y passes.
-    x_borders: Vec<Border>,
-    /// Per x factor: the row outside a constant border, `pitch` samples.
-    const_rows: Vec<Vec<f32>>,
-    /// Per product: one row of `pitch` samples.
+    /// Per product: a strip of rows of `pitch` samples.
     prods: Vec<Vec<f32>>,
 }
 
@@ -791,7 +752,7 @@ const MAX_KEPT_PLANE: usize = 1 << 20;
 /// strip: this over the row pitch): 8 KiB per product keeps a strip's products in L2.
 const STRIP_SAMPLES: usize = 2048;
 
-/// Most window rows the per-row shared window indices of [`GaborPlan::energies`] handle.
+/// Most window rows of a y pass kept on the stack (longer windows go in a `Vec`).
 const MAX_WIN: usize = 15;
 
 /// `out[x] = |Σ_even c_j P_j[off + x]| + |Σ_odd c_j P_j[off + x]|` for one pair over the
@@ -1125,20 +1086,32 @@ mod tests {
 
     #[test]
     fn strips_of_rows_match_rows_one_by_one() {
-        // The serial body sweeps interior rows in strips; the row-parallel body goes row by
-        // row: same bits, for rows as wide as the pitch and narrower.
+        // The serial body runs the x passes in shared sweeps and the rows in strips (border
+        // rows copied into the x planes); the parallel body runs each x pass on its own (border
+        // rows filtered from their source rows) and the rows one by one: same bits, for rows
+        // as wide as the pitch and narrower, images shorter than the kernel, every border.
         let pairs: Vec<GaborPair> = [0.0, 45.0, 90.0, 135.0]
             .iter()
             .map(|&t| GaborPair::new(&GaborParams::with_theta(t)).unwrap())
             .collect();
         let plan = GaborPlan::new(&pairs);
-        for (h, w) in [(150, 32), (37, 21), (9, 16), (30, 48), (70, 160)] {
+        for (h, w) in [
+            (150, 32),
+            (37, 21),
+            (9, 16),
+            (30, 48),
+            (70, 160),
+            (1, 5),
+            (2, 3),
+            (3, 40),
+            (5, 17),
+        ] {
             let src = Plane::from_shape_fn((h, w), |(y, x)| ((y * 29 + x * 13) % 31) as f32);
             let s = src.as_slice().expect("standard layout");
-            for border in [Border::Reflect101, Border::Constant(7.0)] {
+            for border in [Border::Reflect101, Border::Replicate, Border::Constant(7.0)] {
                 let body = |parallel| {
                     let mut scratch = Scratch::default();
-                    plan.energies_body(s, h, w, border, false, parallel, &mut scratch)
+                    plan.energies_body(s, h, w, border, parallel, parallel, &mut scratch)
                 };
                 assert_eq!(body(false), body(true), "{h}x{w} {border:?}");
             }

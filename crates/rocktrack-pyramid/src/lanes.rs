@@ -551,6 +551,260 @@ fn dot_rows_fixed<K: BlockKernel, const N: usize>(
     }
 }
 
+/// How [`correlate_rows_grouped`] sweeps a list of kernels over the same rows.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum RowGroup {
+    /// 9-tap kernels run in one sweep (see [`correlate_rows_grouped`]): at most one box and
+    /// [`MAX_SHARED_SYM`] symmetric and [`MAX_SHARED_ANTI`] antisymmetric kernels, by index.
+    Shared9 {
+        ones: Option<usize>,
+        sym: Vec<usize>,
+        anti: Vec<usize>,
+    },
+    /// One kernel alone ([`Taps::correlate_rows`]).
+    Single(usize),
+}
+
+/// Most symmetric kernels of one [`RowGroup::Shared9`] sweep.
+const MAX_SHARED_SYM: usize = 3;
+/// Most antisymmetric kernels of one [`RowGroup::Shared9`] sweep.
+const MAX_SHARED_ANTI: usize = 2;
+
+/// Groups `taps` for [`correlate_rows_grouped`]: the 9-tap box, symmetric and antisymmetric
+/// kernels into shared sweeps (in index order, as many per sweep as it takes), every other
+/// kernel alone.
+pub(crate) fn row_groups(taps: &[Taps]) -> Vec<RowGroup> {
+    let (mut ones, mut sym, mut anti, mut single) = (vec![], vec![], vec![], vec![]);
+    for (i, t) in taps.iter().enumerate() {
+        match t.fixed() {
+            Some(Fixed::Ones9) => ones.push(i),
+            Some(Fixed::Sym4(_)) => sym.push(i),
+            Some(Fixed::Anti4(_)) => anti.push(i),
+            _ => single.push(i),
+        }
+    }
+    let mut groups = Vec::new();
+    let (mut ones, mut sym, mut anti) = (&ones[..], &sym[..], &anti[..]);
+    while !(ones.is_empty() && sym.is_empty() && anti.is_empty()) {
+        let take = |v: &mut &[usize], n: usize| -> Vec<usize> {
+            let (a, b) = v.split_at(n.min(v.len()));
+            *v = b;
+            a.to_vec()
+        };
+        let (o, s, a) = (
+            take(&mut ones, 1),
+            take(&mut sym, MAX_SHARED_SYM),
+            take(&mut anti, MAX_SHARED_ANTI),
+        );
+        if o.len() + s.len() + a.len() == 1 {
+            single.extend(o.iter().chain(&s).chain(&a));
+        } else {
+            groups.push(RowGroup::Shared9 {
+                ones: o.first().copied(),
+                sym: s,
+                anti: a,
+            });
+        }
+    }
+    groups.extend(single.into_iter().map(RowGroup::Single));
+    groups
+}
+
+/// [`Taps::correlate_rows`] of every kernel of `taps` over the same `h` rows of `src`
+/// (`stride` apart, each padded by `r_max ≥` every kernel's radius): kernel `k` writes row
+/// `y` to `planes[k][base + y · pitch..][..pitch]` from `src[y · stride + r_max − r_k..]`,
+/// `pitch` a multiple of [`LANES`]. The kernels of a [`RowGroup::Shared9`] group are run in
+/// one sweep: each window is loaded once, and the mirrored sums (differences) of a window
+/// are formed once for all its symmetric (antisymmetric) kernels. Every output is the value
+/// of [`Taps::eval`] as in a separate pass: the same operations on the same operands, in the
+/// same order.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn correlate_rows_grouped(
+    groups: &[RowGroup],
+    taps: &[Taps],
+    src: &[f32],
+    stride: usize,
+    r_max: usize,
+    h: usize,
+    planes: &mut [Vec<f32>],
+    base: usize,
+    pitch: usize,
+) {
+    for group in groups {
+        match group {
+            RowGroup::Single(k) => {
+                let t = &taps[*k];
+                let dst = &mut planes[*k][base..base + h * pitch];
+                t.correlate_rows(src, stride, r_max - t.len() / 2, h, dst, pitch);
+            }
+            RowGroup::Shared9 { ones, sym, anti } => {
+                let rows = SharedRows {
+                    src: &src[..(h - 1) * stride + pitch + 2 * r_max],
+                    stride,
+                    off: r_max - 4,
+                    h,
+                    base,
+                    pitch,
+                };
+                macro_rules! shared {
+                    ($($b:literal, $s:literal, $a:literal);*) => {
+                        match (usize::from(ones.is_some()), sym.len(), anti.len()) {
+                            $(($b, $s, $a) => rows.run::<$b, $s, $a>(
+                                taps, *ones, sym, anti, planes
+                            ),)*
+                            // Invariant: `row_groups` forms only the shapes above.
+                            _ => unreachable!("shared sweep of an unplanned shape"),
+                        }
+                    };
+                }
+                shared!(
+                    1, 3, 2; 1, 3, 1; 1, 3, 0; 1, 2, 2; 1, 2, 1; 1, 2, 0; 1, 1, 2; 1, 1, 1;
+                    1, 1, 0; 1, 0, 2; 1, 0, 1; 0, 3, 2; 0, 3, 1; 0, 3, 0; 0, 2, 2; 0, 2, 1;
+                    0, 2, 0; 0, 1, 2; 0, 1, 1; 0, 0, 2
+                )
+            }
+        }
+    }
+}
+
+/// The rows of one [`RowGroup::Shared9`] sweep of [`correlate_rows_grouped`].
+struct SharedRows<'a> {
+    src: &'a [f32],
+    stride: usize,
+    /// Offset of each kernel's window in a source row.
+    off: usize,
+    h: usize,
+    base: usize,
+    pitch: usize,
+}
+
+/// Outputs per block of a shared sweep: one AVX register (the window of a block, its sums
+/// and differences stay in registers; blocks of [`LANES`] would not fit).
+const SHARED_LANES: usize = 8;
+
+impl SharedRows<'_> {
+    /// The sweep of `B` (0 or 1) box, `S` symmetric and `A` antisymmetric kernels.
+    #[inline(always)]
+    fn run<const B: usize, const S: usize, const A: usize>(
+        &self,
+        taps: &[Taps],
+        ones: Option<usize>,
+        sym: &[usize],
+        anti: &[usize],
+        planes: &mut [Vec<f32>],
+    ) {
+        const V: usize = SHARED_LANES;
+        let mut ks: [Sym<4>; S] = [const {
+            Sym {
+                centre: 0.0,
+                half: [0.0; 4],
+            }
+        }; S];
+        let mut ka: [Anti<4>; A] = [const { Anti { half: [0.0; 4] } }; A];
+        for (k, &i) in ks.iter_mut().zip(sym) {
+            if let Some(Fixed::Sym4(t)) = taps[i].fixed() {
+                *k = t;
+            }
+        }
+        for (k, &i) in ka.iter_mut().zip(anti) {
+            if let Some(Fixed::Anti4(t)) = taps[i].fixed() {
+                *k = t;
+            }
+        }
+        // The output planes of the group, rows `base..` of `h · pitch` samples.
+        let len = self.h * self.pitch;
+        let mut db: [&mut [f32]; B] = std::array::from_fn(|_| <&mut [f32]>::default());
+        let mut ds: [&mut [f32]; S] = std::array::from_fn(|_| <&mut [f32]>::default());
+        let mut da: [&mut [f32]; A] = std::array::from_fn(|_| <&mut [f32]>::default());
+        for (i, plane) in planes.iter_mut().enumerate() {
+            let slot = if ones == Some(i) {
+                db.first_mut()
+            } else if let Some(k) = sym.iter().position(|&j| j == i) {
+                ds.get_mut(k)
+            } else if let Some(k) = anti.iter().position(|&j| j == i) {
+                da.get_mut(k)
+            } else {
+                None
+            };
+            if let Some(slot) = slot {
+                *slot = &mut plane[self.base..self.base + len];
+            }
+        }
+        let nb = self.pitch / V;
+        for y in 0..self.h {
+            let s = &self.src[y * self.stride + self.off..][..self.pitch + 8];
+            let o = y * self.pitch;
+            // This row of every output, as blocks (exactly `nb` each).
+            let mut rb: [&mut [[f32; V]]; B] = std::array::from_fn(|_| <&mut [_]>::default());
+            let mut rs: [&mut [[f32; V]]; S] = std::array::from_fn(|_| <&mut [_]>::default());
+            let mut ra: [&mut [[f32; V]]; A] = std::array::from_fn(|_| <&mut [_]>::default());
+            for (r, d) in rb.iter_mut().zip(db.iter_mut()) {
+                *r = d[o..o + nb * V].as_chunks_mut().0;
+            }
+            for (r, d) in rs.iter_mut().zip(ds.iter_mut()) {
+                *r = d[o..o + nb * V].as_chunks_mut().0;
+            }
+            for (r, d) in ra.iter_mut().zip(da.iter_mut()) {
+                *r = d[o..o + nb * V].as_chunks_mut().0;
+            }
+            for b in 0..nb {
+                let x = b * V;
+                // Invariant: x + V ≤ pitch, and the row holds pitch + 8 samples.
+                let wnd: &[f32; V + 8] = s[x..x + V + 8].try_into().expect("window");
+                // Window row `t` borrowed in place (copied into an array of windows, the loads
+                // became shuffles of one wide load).
+                let win = |t: usize| -> &[f32; V] {
+                    // Invariant: t ≤ 8.
+                    wnd[t..t + V].try_into().expect("window of V")
+                };
+                if let Some(r) = rb.first_mut() {
+                    // `Ones::<9>` (`s0 + s1 + … + s8`).
+                    let mut acc = *win(0);
+                    for t in 1..9 {
+                        let w = win(t);
+                        for l in 0..V {
+                            acc[l] += w[l];
+                        }
+                    }
+                    r[b] = acc;
+                }
+                // The mirrored sums and differences of `Sym`'s and `Anti`'s formulas.
+                let (mut sum, mut dif) = ([[0.0f32; V]; 4], [[0.0f32; V]; 4]);
+                for t in 0..4 {
+                    let (a, c) = (win(t), win(8 - t));
+                    for l in 0..V {
+                        sum[t][l] = a[l] + c[l];
+                        dif[t][l] = a[l] - c[l];
+                    }
+                }
+                let centre = win(4);
+                for (k, r) in ks.iter().zip(rs.iter_mut()) {
+                    let mut acc = [0.0f32; V];
+                    for l in 0..V {
+                        acc[l] = k.centre * centre[l];
+                    }
+                    for (&kt, st) in k.half.iter().zip(&sum) {
+                        for l in 0..V {
+                            acc[l] += kt * st[l];
+                        }
+                    }
+                    r[b] = acc;
+                }
+                for (k, r) in ka.iter().zip(ra.iter_mut()) {
+                    let mut acc = [0.0f32; V];
+                    for (&kt, dt) in k.half.iter().zip(&dif) {
+                        for l in 0..V {
+                            acc[l] += kt * dt[l];
+                        }
+                    }
+                    r[b] = acc;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -616,5 +870,73 @@ mod tests {
                 assert!((f64::from(*v) - exact).abs() < 1e-5, "{k:?}");
             }
         }
+    }
+
+    #[test]
+    fn shared_sweeps_match_separate_passes() {
+        // Every subset of these kernels, grouped by `row_groups` (shared sweeps of each shape,
+        // kernels alone), gives the planes of one `correlate_rows` per kernel, bit for bit.
+        let kernels: Vec<Taps> = [
+            vec![1.0; 9],
+            vec![0.2, -0.4, 0.7, 0.9, 1.0, 0.9, 0.7, -0.4, 0.2],
+            vec![-0.1, 0.3, -0.5, 0.6, 1.3, 0.6, -0.5, 0.3, -0.1],
+            vec![0.05, 0.1, 0.2, 0.4, -0.8, 0.4, 0.2, 0.1, 0.05],
+            vec![0.3, 0.3, 0.3, 0.3, 0.25, 0.3, 0.3, 0.3, 0.3],
+            vec![0.3, -0.7, 0.2, 0.9, 0.0, -0.9, -0.2, 0.7, -0.3],
+            vec![-0.6, 0.1, 0.5, -0.2, 0.0, 0.2, -0.5, -0.1, 0.6],
+            vec![0.11, 0.22, 0.33, 0.44, 0.0, -0.44, -0.33, -0.22, -0.11],
+            vec![0.25, 0.5, 1.0, 0.5, 0.25],
+            vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
+        ]
+        .iter()
+        .map(|k| Taps::new(k))
+        .collect();
+        let (h, pitch, r_max, base) = (3, 32, 4, 5);
+        let stride = pitch + 2 * r_max;
+        let src: Vec<f32> = (0..h * stride)
+            .map(|i| ((i * 37) % 29) as f32 * 0.37 - 4.0)
+            .collect();
+        let mut shapes = std::collections::BTreeSet::new();
+        for mask in 1u32..1 << kernels.len() {
+            let taps: Vec<Taps> = (0..kernels.len())
+                .filter(|i| mask >> i & 1 == 1)
+                .map(|i| kernels[i].clone())
+                .collect();
+            let groups = row_groups(&taps);
+            let mut covered = vec![0; taps.len()];
+            for g in &groups {
+                match g {
+                    RowGroup::Single(k) => covered[*k] += 1,
+                    RowGroup::Shared9 { ones, sym, anti } => {
+                        shapes.insert((ones.is_some(), sym.len(), anti.len()));
+                        for k in ones.iter().chain(sym).chain(anti) {
+                            covered[*k] += 1;
+                        }
+                    }
+                }
+            }
+            assert!(covered.iter().all(|&c| c == 1), "{groups:?}");
+            let mut planes = vec![vec![f32::NAN; base + h * pitch + 3]; taps.len()];
+            correlate_rows_grouped(
+                &groups,
+                &taps,
+                &src,
+                stride,
+                r_max,
+                h,
+                &mut planes,
+                base,
+                pitch,
+            );
+            for (t, plane) in taps.iter().zip(&planes) {
+                let mut want = vec![0.0; h * pitch];
+                t.correlate_rows(&src, stride, r_max - t.len() / 2, h, &mut want, pitch);
+                let got = &plane[base..base + h * pitch];
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(got), bits(&want), "mask {mask:b} {t:?}");
+            }
+        }
+        // Every shape of the shared sweep was run.
+        assert_eq!(shapes.len(), 20, "{shapes:?}");
     }
 }
