@@ -147,7 +147,10 @@ fn itti1998(
     }
     let (h, w) = map.dim();
     let scale = NORM_RANGE / range;
-    let v0 = raw_threshold(lo, hi, |v| (v - lo) * scale >= threshold);
+    // The boundary is near `lo + threshold/scale`.
+    let v0 = raw_threshold(lo, hi, lo + threshold / scale, |v| {
+        (v - lo) * scale >= threshold
+    });
     let mut n_maxima = 0usize;
     let mut sum = 0.0f64;
     // Raster index of the first detected maximum equal to `hi`.
@@ -170,8 +173,10 @@ fn itti1998(
     let first_global = if include_global_max || n_maxima < 2 {
         None
     } else {
+        // Invariant: standard layout (above).
+        let d = map.as_slice().expect("standard layout");
         first_hi
-            .filter(|&g| !border_before_equals(map, g, hi))
+            .filter(|&g| !border_before_equals(d, w, g, hi))
             .map(|_| f64::from((hi - lo) * scale))
     };
     let m = f64::from(NORM_RANGE);
@@ -218,6 +223,7 @@ fn itti1998(
 /// AVX2 loop adds every pixel's stretched value or `+0` to its lane of one `f32x8`, in the
 /// same order and without branches (maxima are a few percent of the pixels, too many to visit
 /// one by one cheaply).
+#[derive(Clone, Copy)]
 struct LocalMaxima<'a> {
     d: &'a [f32],
     w: usize,
@@ -233,7 +239,7 @@ impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> (usize, f64, Option<usize>) {
-        use rocktrack_core::simd::pulp::{cast, f32x8, m32x8, u32x8};
+        use rocktrack_core::simd::pulp::cast;
         let Self {
             d,
             w,
@@ -242,86 +248,82 @@ impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
             hi,
             scale,
         } = self;
-        let h = d.len() / w;
         let n = w - 2;
+        if n < 8 {
+            // No full group of eight: nothing to vectorise.
+            return self.portable();
+        }
+        let h = d.len() / w;
         let n8 = n / 8 * 8;
-        let (zero, v0s, los, scales, his) = (
-            simd.splat_f32x8(0.0),
-            simd.splat_f32x8(v0),
-            simd.splat_f32x8(lo),
-            simd.splat_f32x8(scale),
-            simd.splat_f32x8(hi),
-        );
-        let load = |s: &[f32; 8]| -> f32x8 { cast(*s) };
-        let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
+        let n16 = n8 / 16 * 16;
+        // The tail `n8..n` is scanned as the last eight interior pixels `n − 8..n`, of which
+        // only these lanes are new.
+        let tail_bits = (0xffu32 << (8 - (n - n8))) & 0xff;
+        let k = Avx2Groups::new(simd, v0, lo, scale);
+        let mut acc = Avx2Acc::new(simd);
+        let mut tail_count = 0usize;
+        let (mut sum, mut first_hi) = (0.0f64, None);
         for y in 1..h - 1 {
-            let row = |dy: usize, dx: usize| &d[(y + dy - 1) * w + dx..][..n];
-            let (c, u, dn, l, r) = (row(1, 1), row(0, 1), row(2, 1), row(1, 0), row(1, 2));
-            let is_max = |i: usize| {
-                let v = c[i];
-                (v >= u[i]) & (v >= dn[i]) & (v >= l[i]) & (v >= r[i]) & (v >= v0)
-            };
-            let mut lanes = zero;
-            let mut count: u32x8 = simd.splat_u32x8(0);
-            let mut hits: m32x8 = cast(simd.splat_u32x8(0));
-            let chunks = c[..n8]
-                .as_chunks::<8>()
-                .0
-                .iter()
-                .zip(u[..n8].as_chunks::<8>().0)
-                .zip(dn[..n8].as_chunks::<8>().0)
-                .zip(
-                    l[..n8]
-                        .as_chunks::<8>()
-                        .0
-                        .iter()
-                        .zip(r[..n8].as_chunks::<8>().0),
-                );
-            for (((c8, u8), d8), (l8, r8)) in chunks {
-                let v = load(c8);
-                let m = simd.and_m32x8(
-                    simd.and_m32x8(
-                        simd.and_m32x8(
-                            simd.cmp_ge_f32x8(v, load(u8)),
-                            simd.cmp_ge_f32x8(v, load(d8)),
-                        ),
-                        simd.and_m32x8(
-                            simd.cmp_ge_f32x8(v, load(l8)),
-                            simd.cmp_ge_f32x8(v, load(r8)),
-                        ),
-                    ),
-                    simd.cmp_ge_f32x8(v, v0s),
-                );
-                let stretched = simd.mul_f32x8(simd.sub_f32x8(v, los), scales);
-                lanes = simd.add_f32x8(lanes, simd.select_f32x8(m, stretched, zero));
-                // A true mask lane is all ones, i.e. −1.
-                count = simd.wrapping_sub_u32x8(count, cast(m));
-                // A maximum equal to `hi` in this row: then the row is scanned for the first.
-                hits = simd.or_m32x8(hits, simd.and_m32x8(m, simd.cmp_eq_f32x8(v, his)));
+            let rows = &d[(y - 1) * w..(y + 2) * w];
+            let (up, rest) = rows.split_at(w);
+            let (mid, down) = rest.split_at(w);
+            let (c, u, dn, l, r) = (&mid[1..=n], &up[1..=n], &down[1..=n], &mid[..n], &mid[2..]);
+            acc.start_row();
+            // Two groups per iteration (the loop overhead is a sixth of a group's work).
+            let pairs = |s| group_pairs(s, n16);
+            for (((c16, u16), d16), (l16, r16)) in pairs(c)
+                .zip(pairs(u))
+                .zip(pairs(dn))
+                .zip(pairs(l).zip(pairs(r)))
+            {
+                let [c0, c1] = halves(c16);
+                let [u0, u1] = halves(u16);
+                let [d0, d1] = halves(d16);
+                let [l0, l1] = halves(l16);
+                let [r0, r1] = halves(r16);
+                k.step(&mut acc, c0, u0, d0, l0, r0);
+                k.step(&mut acc, c1, u1, d1, l1, r1);
             }
-            let mut lane_sum: [f32; 8] = cast(lanes);
-            let counts: [u32; 8] = cast(count);
-            let hit_lanes: [u32; 8] = cast(hits);
-            let mut row_n: usize = counts.iter().map(|&k| k as usize).sum();
-            let mut hit = hit_lanes.iter().any(|&b| b != 0);
-            for (t, &v) in c[n8..].iter().enumerate() {
-                let i = n8 + t;
-                if is_max(i) {
+            if n16 < n8 {
+                let g = |s| group_at(s, n16);
+                k.step(&mut acc, g(c), g(u), g(dn), g(l), g(r));
+            }
+            let mut lane_sum: [f32; 8] = cast(acc.lanes);
+            let mut hit = acc.row_reached(hi);
+            if n8 < n {
+                let t = n - 8;
+                let g = |s| group_at(s, t);
+                let mut bits = k.max_bits(g(c), g(u), g(dn), g(l), g(r)) & tail_bits;
+                tail_count += bits.count_ones() as usize;
+                // In index order into lane 0, as the plain definition adds the tail.
+                while bits != 0 {
+                    let v = c[t + bits.trailing_zeros() as usize];
                     lane_sum[0] += (v - lo) * scale;
-                    row_n += 1;
                     hit |= v == hi;
+                    bits &= bits - 1;
                 }
             }
-            if row_n > 0 {
-                n_maxima += row_n;
-                sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
-            }
+            // A row without maxima adds +0 to the non-negative sum: no change, no test. The
+            // lanes are widened two vectors at a time (exact), then added in lane order.
+            let [l4, h4]: [core::arch::x86_64::__m128; 2] = cast(lane_sum);
+            let wide: [f64; 8] = cast([simd.avx._mm256_cvtps_pd(l4), simd.avx._mm256_cvtps_pd(h4)]);
+            sum += wide.iter().sum::<f64>();
             if hit && first_hi.is_none() {
                 first_hi = (0..n)
-                    .find(|&i| is_max(i) && c[i] == hi)
+                    .find(|&i| {
+                        let v = c[i];
+                        (v >= u[i])
+                            & (v >= dn[i])
+                            & (v >= l[i])
+                            & (v >= r[i])
+                            & (v >= v0)
+                            & (v == hi)
+                    })
                     .map(|i| y * w + i + 1);
             }
         }
+        let counts: [u32; 8] = cast(acc.count);
+        let n_maxima = counts.iter().map(|&k| k as usize).sum::<usize>() + tail_count;
         (n_maxima, sum, first_hi)
     }
 
@@ -387,6 +389,152 @@ impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
             }
         });
         (n_maxima, sum, first_hi)
+    }
+}
+
+/// The first `n16` values of `s` as groups of sixteen.
+#[inline(always)]
+fn group_pairs(s: &[f32], n16: usize) -> core::slice::Iter<'_, [f32; 16]> {
+    s[..n16].as_chunks::<16>().0.iter()
+}
+
+/// The eight values of `s` from `at`.
+#[inline(always)]
+fn group_at(s: &[f32], at: usize) -> &[f32; 8] {
+    s[at..].first_chunk().expect("eight values from `at`")
+}
+
+#[inline(always)]
+fn halves(p: &[f32; 16]) -> [&[f32; 8]; 2] {
+    let (a, b) = p.as_chunks::<8>().0.split_at(1);
+    [&a[0], &b[0]]
+}
+
+/// The per-group work of [`LocalMaxima`]'s AVX2 loop. Methods rather than closures, so that
+/// they are certainly inlined into the AVX2 copy.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx2Groups {
+    simd: rocktrack_core::simd::pulp::x86::V3,
+    v0: core::arch::x86_64::__m256,
+    lo: core::arch::x86_64::__m256,
+    scale: core::arch::x86_64::__m256,
+}
+
+/// What [`Avx2Groups::step`] accumulates: the row's eight lane sums and lane maxima (it holds
+/// `hi` iff some pixel of the row's groups is `hi`), and the per-lane maxima counts of all
+/// rows (the order of integer sums is free).
+#[cfg(target_arch = "x86_64")]
+struct Avx2Acc {
+    simd: rocktrack_core::simd::pulp::x86::V3,
+    lanes: core::arch::x86_64::__m256,
+    row_max: core::arch::x86_64::__m256,
+    count: core::arch::x86_64::__m256i,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2Acc {
+    #[inline(always)]
+    fn new(simd: rocktrack_core::simd::pulp::x86::V3) -> Self {
+        Self {
+            simd,
+            lanes: simd.avx._mm256_setzero_ps(),
+            row_max: simd.avx._mm256_setzero_ps(),
+            count: simd.avx._mm256_setzero_si256(),
+        }
+    }
+
+    #[inline(always)]
+    fn start_row(&mut self) {
+        self.lanes = self.simd.avx._mm256_setzero_ps();
+        self.row_max = self.lanes;
+    }
+
+    /// Whether some pixel of the row's groups equals `hi` (> 0).
+    #[inline(always)]
+    fn row_reached(&self, hi: f32) -> bool {
+        use rocktrack_core::simd::pulp::cast;
+        let simd = self.simd;
+        let eq = simd.cmp_eq_f32x8(cast(self.row_max), simd.splat_f32x8(hi));
+        simd.avx._mm256_movemask_ps(cast(eq)) != 0
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2Groups {
+    #[inline(always)]
+    fn new(simd: rocktrack_core::simd::pulp::x86::V3, v0: f32, lo: f32, scale: f32) -> Self {
+        let avx = simd.avx;
+        Self {
+            simd,
+            v0: avx._mm256_set1_ps(v0),
+            lo: avx._mm256_set1_ps(lo),
+            scale: avx._mm256_set1_ps(scale),
+        }
+    }
+
+    /// Lanes of the pixels `c` that are ≥ their four neighbours and ≥ `v0`, all ones.
+    ///
+    /// `v ≥ max(v0, l)` is `v ≥ v0 && v ≥ l`: `maxps` returns its second operand when either
+    /// is NaN, so a NaN `l` still fails (`v0` is never NaN).
+    #[inline(always)]
+    fn mask(
+        &self,
+        v: core::arch::x86_64::__m256,
+        u: &[f32; 8],
+        dn: &[f32; 8],
+        l: &[f32; 8],
+        r: &[f32; 8],
+    ) -> core::arch::x86_64::__m256 {
+        use core::arch::x86_64::{__m256, _CMP_GE_OQ};
+        use rocktrack_core::simd::pulp::cast;
+        let avx = self.simd.avx;
+        let ge = |b: __m256| avx._mm256_cmp_ps::<_CMP_GE_OQ>(v, b);
+        let l0 = avx._mm256_max_ps(self.v0, cast(*l));
+        avx._mm256_and_ps(
+            avx._mm256_and_ps(ge(cast(*u)), ge(cast(*dn))),
+            avx._mm256_and_ps(ge(l0), ge(cast(*r))),
+        )
+    }
+
+    /// The [`mask`](Self::mask) of eight pixels as bits (pixel `i` in bit `i`).
+    #[inline(always)]
+    fn max_bits(
+        &self,
+        c: &[f32; 8],
+        u: &[f32; 8],
+        dn: &[f32; 8],
+        l: &[f32; 8],
+        r: &[f32; 8],
+    ) -> u32 {
+        use rocktrack_core::simd::pulp::cast;
+        let m = self.mask(cast(*c), u, dn, l, r);
+        self.simd.avx._mm256_movemask_ps(m) as u32
+    }
+
+    /// One group of eight pixels: each maximum's stretched value `(v − lo)·scale` (or +0) into
+    /// its lane of the row's sums, in index order.
+    #[inline(always)]
+    fn step(
+        &self,
+        acc: &mut Avx2Acc,
+        c: &[f32; 8],
+        u: &[f32; 8],
+        dn: &[f32; 8],
+        l: &[f32; 8],
+        r: &[f32; 8],
+    ) {
+        use rocktrack_core::simd::pulp::cast;
+        let (avx, avx2) = (self.simd.avx, self.simd.avx2);
+        let v = cast(*c);
+        let m = self.mask(v, u, dn, l, r);
+        let stretched = avx._mm256_mul_ps(avx._mm256_sub_ps(v, self.lo), self.scale);
+        // A true mask lane is all ones: `m & stretched` is the stretched value or +0.
+        acc.lanes = avx._mm256_add_ps(acc.lanes, avx._mm256_and_ps(m, stretched));
+        // A true mask lane is −1.
+        acc.count = avx2._mm256_sub_epi32(acc.count, cast(m));
+        // `maxps` keeps its second operand, never NaN, when `v` is NaN.
+        acc.row_max = avx._mm256_max_ps(v, acc.row_max);
     }
 }
 
@@ -469,18 +617,50 @@ impl rocktrack_core::simd::Kernel for AddStretched<'_> {
 /// The smallest `v` in `[lo, hi]` with `pass(v)` (`∞` if none), for a `pass` that is
 /// monotone on `[lo, hi]`, `hi ≥ lo ≥ 0` finite: binary search over the bit patterns, which
 /// order non-negative floats. Then `v ≥ result ⇔ pass(v)` for every `v` in `[lo, hi]`.
-fn raw_threshold(lo: f32, hi: f32, pass: impl Fn(f32) -> bool) -> f32 {
+///
+/// `guess` (any float) only narrows the search: the bracket is first shrunk around it with
+/// steps of 1, 2, 4, … patterns, so a guess a few ulps off takes a handful of `pass` calls
+/// instead of some thirty. The smallest passing pattern is unique, so the result does not
+/// depend on the guess.
+fn raw_threshold(lo: f32, hi: f32, guess: f32, pass: impl Fn(f32) -> bool) -> f32 {
     if pass(lo) {
         return lo;
     }
     if !pass(hi) {
         return f32::INFINITY;
     }
-    // A zero `lo` may be -0.0; +0.0 has the smallest pattern.
+    // Invariant: `pass` fails at `fail` and holds at `ok`. A zero `lo` may be -0.0; +0.0 has
+    // the smallest pattern.
     let (mut fail, mut ok) = (if lo == 0.0 { 0 } else { lo.to_bits() }, hi.to_bits());
+    let pass_bits = |b: u32| pass(f32::from_bits(b));
+    let g = guess.to_bits();
+    if guess >= 0.0 && fail < g && g < ok {
+        let mut step = 1;
+        if pass_bits(g) {
+            ok = g;
+            while ok - fail > step {
+                if !pass_bits(ok - step) {
+                    fail = ok - step;
+                    break;
+                }
+                ok -= step;
+                step *= 2;
+            }
+        } else {
+            fail = g;
+            while ok - fail > step {
+                if pass_bits(fail + step) {
+                    ok = fail + step;
+                    break;
+                }
+                fail += step;
+                step *= 2;
+            }
+        }
+    }
     while ok - fail > 1 {
         let mid = fail + (ok - fail) / 2;
-        if pass(f32::from_bits(mid)) {
+        if pass_bits(mid) {
             ok = mid;
         } else {
             fail = mid;
@@ -489,14 +669,18 @@ fn raw_threshold(lo: f32, hi: f32, pass: impl Fn(f32) -> bool) -> f32 {
     f32::from_bits(ok)
 }
 
-/// Whether a border pixel before raster index `g` (an interior pixel) equals `hi`: all of
-/// row 0, both end columns of the rows above `g`'s, and column 0 of its row.
-fn border_before_equals(map: &Plane, g: usize, hi: f32) -> bool {
-    let (_, w) = map.dim();
-    let (gy, _) = (g / w, g % w);
-    map.row(0).iter().any(|&v| v == hi)
-        || (1..gy).any(|y| map[[y, 0]] == hi || map[[y, w - 1]] == hi)
-        || map[[gy, 0]] == hi
+/// Whether a border pixel before raster index `g` (an interior pixel) of the standard-layout
+/// map `d` of width `w` equals `hi`: all of row 0, both end columns of the rows above `g`'s,
+/// and column 0 of its row.
+fn border_before_equals(d: &[f32], w: usize, g: usize, hi: f32) -> bool {
+    let gy = g / w;
+    // Branch-free per group of eight, so that it vectorises.
+    let row0 = d[..w]
+        .chunks(8)
+        .any(|c| c.iter().fold(false, |a, &v| a | (v == hi)));
+    row0 || d[w..gy * w + 1]
+        .chunks(w)
+        .any(|row| row[0] == hi || (row.len() == w && row[w - 1] == hi))
 }
 
 /// The plain single-pass Itti 1998 N(·) the fast [`itti1998`] must reproduce bit for bit.
@@ -673,7 +857,7 @@ fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
 /// when available) and only a zero extremum is recomputed in the defining order.
 pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
     if let Some(s) = map.as_slice() {
-        let (lo, hi) = rocktrack_core::simd::dispatch(WideMinMax(s));
+        let (lo, hi) = rocktrack_core::simd::dispatch_avx2(WideMinMax(s));
         if lo != 0.0 && hi != 0.0 {
             return if lo > hi { (0.0, 0.0) } else { (lo, hi) };
         }
@@ -682,13 +866,55 @@ pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
 }
 
 /// Minimum and maximum of a slice in 32 lanes (`(∞, −∞)` if empty or all NaN).
+///
+/// The AVX2 loop takes both in one pass (one load per vector for the two; the compiler keeps
+/// the portable selects in separate loops to turn them into `minps`/`maxps`).
 struct WideMinMax<'a>(&'a [f32]);
 
-impl rocktrack_core::simd::Kernel for WideMinMax<'_> {
+impl rocktrack_core::simd::Avx2Kernel for WideMinMax<'_> {
     type Output = (f32, f32);
 
+    #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn run(self) -> (f32, f32) {
+    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> (f32, f32) {
+        use core::arch::x86_64::__m256;
+        use rocktrack_core::simd::pulp::cast;
+        let s = self.0;
+        let avx = simd.avx;
+        // `minps(v, a)` is `v < a ? v : a` and `maxps(v, a)` is `v > a ? v : a`: the selects
+        // of the portable loop (a NaN `v` keeps the accumulator, which is never NaN).
+        let mut lo: [__m256; 4] = [avx._mm256_set1_ps(f32::INFINITY); 4];
+        let mut hi: [__m256; 4] = [avx._mm256_set1_ps(f32::NEG_INFINITY); 4];
+        let (chunks, rest) = s.as_chunks::<32>();
+        for c in chunks {
+            let vs: [[f32; 8]; 4] = cast(*c);
+            for k in 0..4 {
+                let v: __m256 = cast(vs[k]);
+                lo[k] = avx._mm256_min_ps(v, lo[k]);
+                hi[k] = avx._mm256_max_ps(v, hi[k]);
+            }
+        }
+        // Any order gives the same non-NaN extremes (and only a zero one's sign depends on
+        // the order, which the caller recomputes).
+        let lo: [f32; 8] = cast(avx._mm256_min_ps(
+            avx._mm256_min_ps(lo[0], lo[1]),
+            avx._mm256_min_ps(lo[2], lo[3]),
+        ));
+        let hi: [f32; 8] = cast(avx._mm256_max_ps(
+            avx._mm256_max_ps(hi[0], hi[1]),
+            avx._mm256_max_ps(hi[2], hi[3]),
+        ));
+        let (mut l, mut h) = (f32::INFINITY, f32::NEG_INFINITY);
+        for &v in lo.iter().chain(rest) {
+            l = if v < l { v } else { l };
+        }
+        for &v in hi.iter().chain(rest) {
+            h = if v > h { v } else { h };
+        }
+        (l, h)
+    }
+
+    fn portable(self) -> (f32, f32) {
         const L: usize = 32;
         let s = self.0;
         let mut lo = [f32::INFINITY; L];
@@ -909,20 +1135,28 @@ mod tests {
                 // The maximum reached again inside, in the tail columns too.
                 m[[h / 2, w / 2]] = hi;
                 m[[h - 2, w - 2]] = hi;
-                let d = m.as_slice().expect("standard layout");
-                for v0 in [lo, (lo + hi) / 2.0, hi, f32::INFINITY] {
-                    let kernel = || LocalMaxima {
-                        d,
-                        w,
-                        v0,
-                        lo,
-                        hi,
-                        scale: NORM_RANGE / (hi - lo),
-                    };
-                    let (n_a, sum_a, first_a) = dispatch_avx2(kernel());
-                    let (n_p, sum_p, first_p) = dispatch_portable(kernel());
-                    assert_eq!((n_a, first_a), (n_p, first_p), "{h}x{w} v0 {v0}");
-                    assert_eq!(sum_a.to_bits(), sum_p.to_bits(), "{h}x{w} v0 {v0}");
+                // NaN neighbours (a NaN `l` must fail `v ≥ max(v0, l)`) and a NaN pixel.
+                let mut with_nan = m.clone();
+                with_nan[[h / 2, w / 2 - 1]] = f32::NAN;
+                with_nan[[h - 2, w - 3]] = f32::NAN;
+                with_nan[[1, w - 2]] = f32::NAN;
+                with_nan[[h - 2, 1]] = f32::NAN;
+                for m in [&m, &with_nan] {
+                    let d = m.as_slice().expect("standard layout");
+                    for v0 in [lo, (lo + hi) / 2.0, hi, f32::INFINITY] {
+                        let kernel = || LocalMaxima {
+                            d,
+                            w,
+                            v0,
+                            lo,
+                            hi,
+                            scale: NORM_RANGE / (hi - lo),
+                        };
+                        let (n_a, sum_a, first_a) = dispatch_avx2(kernel());
+                        let (n_p, sum_p, first_p) = dispatch_portable(kernel());
+                        assert_eq!((n_a, first_a), (n_p, first_p), "{h}x{w} v0 {v0}");
+                        assert_eq!(sum_a.to_bits(), sum_p.to_bits(), "{h}x{w} v0 {v0}");
+                    }
                 }
             }
         }
@@ -1090,15 +1324,117 @@ mod tests {
     }
 
     #[test]
+    fn wide_min_max_paths_agree() {
+        use rocktrack_core::simd::{dispatch_avx2, dispatch_portable};
+        for len in [0, 1, 7, 31, 32, 33, 64, 100, 131] {
+            let base: Vec<f32> = (0..len).map(|i| ((i * 37) % 23) as f32 - 11.5).collect();
+            let mut cases = vec![base.clone()];
+            // NaN first, last and in every vector lane position; infinities; all NaN.
+            let mut v = base.clone();
+            for i in (0..len).step_by(5) {
+                v[i] = f32::NAN;
+            }
+            if let Some(x) = v.last_mut() {
+                *x = f32::NAN;
+            }
+            cases.push(v);
+            let mut v = base.clone();
+            if len > 2 {
+                v[len / 2] = f32::INFINITY;
+                v[len / 3] = f32::NEG_INFINITY;
+            }
+            cases.push(v);
+            cases.push(vec![f32::NAN; len]);
+            // The extremes only in the tail after the 32-lane blocks.
+            let mut v = vec![1.0; len];
+            if let Some(x) = v.last_mut() {
+                *x = 9.0;
+            }
+            if len > 1 {
+                v[len - 2] = -9.0;
+            }
+            cases.push(v);
+            for c in &cases {
+                let (a, b) = dispatch_avx2(WideMinMax(c));
+                let (pa, pb) = dispatch_portable(WideMinMax(c));
+                assert_eq!(
+                    (a.to_bits(), b.to_bits()),
+                    (pa.to_bits(), pb.to_bits()),
+                    "{c:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn raw_threshold_is_the_first_passing_value() {
         let (lo, hi) = (0.3f32, 7.9f32);
         let scale = NORM_RANGE / (hi - lo);
         let pass = |v: f32| (v - lo) * scale >= 1.0;
-        let t = raw_threshold(lo, hi, pass);
+        let t = raw_threshold(lo, hi, f32::NAN, pass);
         assert!(pass(t));
         assert!(!pass(f32::from_bits(t.to_bits() - 1)));
-        assert_eq!(raw_threshold(0.0, 1.0, |_| true), 0.0);
-        assert_eq!(raw_threshold(0.0, 1.0, |_| false), f32::INFINITY);
-        assert_eq!(raw_threshold(-0.0, 1.0, |v| v >= 0.5), 0.5);
+        assert_eq!(raw_threshold(0.0, 1.0, 0.5, |_| true), 0.0);
+        assert_eq!(raw_threshold(0.0, 1.0, 0.5, |_| false), f32::INFINITY);
+        assert_eq!(raw_threshold(-0.0, 1.0, 0.3, |v| v >= 0.5), 0.5);
+        // Any guess (exact, a few ulps either side, far off, outside the range, not a number)
+        // gives the result of the plain bisection.
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % 1_000_000) as f32 / 1000.0
+        };
+        for _ in 0..300 {
+            let (a, b) = (next(), next());
+            let (lo, hi) = if a < b { (a, b) } else { (b, a + 1.0) };
+            let scale = NORM_RANGE / (hi - lo);
+            let pass = |v: f32| (v - lo) * scale >= 1.0;
+            let want = raw_threshold(lo, hi, f32::NAN, pass);
+            let near = lo + 1.0 / scale;
+            let ulps = |k: i32| f32::from_bits(near.to_bits().wrapping_add_signed(k));
+            for guess in [
+                near,
+                ulps(1),
+                ulps(-1),
+                ulps(3),
+                ulps(-5),
+                ulps(40),
+                ulps(-1000),
+                want,
+                lo,
+                hi,
+                (lo + hi) / 2.0,
+                -1.0,
+                hi + 5.0,
+                f32::INFINITY,
+            ] {
+                assert_eq!(
+                    raw_threshold(lo, hi, guess, pass).to_bits(),
+                    want.to_bits(),
+                    "{lo} {hi} {guess}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn border_before_equals_matches_its_definition() {
+        for (h, w) in [(3, 3), (4, 9), (7, 5), (6, 12)] {
+            let m = plateau_map(h, w, 11, 4, 0.0);
+            let d = m.as_slice().expect("standard layout");
+            for hi in [0.0, 0.75, 1.5, 2.25, 9.0] {
+                for gy in 1..h - 1 {
+                    for gx in 1..w - 1 {
+                        let want = m.row(0).iter().any(|&v| v == hi)
+                            || (1..gy).any(|y| m[[y, 0]] == hi || m[[y, w - 1]] == hi)
+                            || m[[gy, 0]] == hi;
+                        let got = border_before_equals(d, w, gy * w + gx, hi);
+                        assert_eq!(got, want, "{h}x{w} ({gy}, {gx}) {hi}");
+                    }
+                }
+            }
+        }
     }
 }
