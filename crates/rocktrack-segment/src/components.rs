@@ -10,7 +10,7 @@
 use ndarray::{Array2, ArrayView2, Axis, Slice};
 use serde::{Deserialize, Serialize};
 
-use rocktrack_core::{BBox, Detection, Point};
+use rocktrack_core::{BBox, Detection, Mask, Point};
 
 /// Pixel adjacency of foreground components.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -168,8 +168,40 @@ pub fn connected_components(mask: ArrayView2<'_, bool>, conn: Connectivity) -> C
 /// Connected components of `mask` as labelled runs and blob statistics, without building a
 /// label image.
 pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponents {
-    let (height, width) = mask.dim();
-    let (mut runs, mut parent) = rocktrack_core::simd::dispatch(RunsAndUnions { mask, conn });
+    let (runs, parent) = rocktrack_core::simd::dispatch(RunsAndUnions { mask, conn });
+    resolve(runs, parent, mask.dim())
+}
+
+impl RunComponents {
+    /// The foreground mask `levels > level` (OpenCV `THRESH_BINARY`) and its connected
+    /// components: the same as `label_runs` of `binarize_above(levels, level)`, in one pass
+    /// over the levels (the rows' bit sets come from vector compares of the levels, not from
+    /// re-reading the mask).
+    pub fn of_levels_above(
+        levels: ArrayView2<'_, u8>,
+        level: u8,
+        conn: Connectivity,
+    ) -> (Mask, Self) {
+        let dim = levels.dim();
+        let Some(slice) = levels.as_slice() else {
+            let mask = levels.map(|&v| v > level);
+            let rc = label_runs(mask.view(), conn);
+            return (mask, rc);
+        };
+        let (fg, runs, parent) = rocktrack_core::simd::dispatch_avx2(LevelsAbove {
+            levels: slice,
+            dim,
+            level,
+            conn,
+        });
+        // Invariant: one flag per level, in standard order.
+        let mask = Mask::from_shape_vec(dim, fg).expect("one flag per level");
+        (mask, resolve(runs, parent, dim))
+    }
+}
+
+/// Pass two of [`label_runs`]: the runs' labels in canonical order and the blobs' statistics.
+fn resolve(mut runs: Vec<Run>, mut parent: Vec<u32>, dim: (usize, usize)) -> RunComponents {
     // Every parent index is ≤ its own index, so one forward pass flattens the forest and a
     // second assigns labels in order of the roots, i.e. in canonical order.
     let mut acc: Vec<Acc> = Vec::new();
@@ -191,16 +223,122 @@ pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponen
         .enumerate()
         .map(|(i, a)| a.blob(i as u32 + 1))
         .collect();
-    RunComponents {
-        runs,
-        blobs,
-        dim: (height, width),
+    RunComponents { runs, blobs, dim }
+}
+
+/// Pass one of [`RunComponents::of_levels_above`]: the mask and the runs and unions of its
+/// rows, `levels` in standard order.
+struct LevelsAbove<'a> {
+    levels: &'a [u8],
+    dim: (usize, usize),
+    level: u8,
+    conn: Connectivity,
+}
+
+impl rocktrack_core::simd::Avx2Kernel for LevelsAbove<'_> {
+    type Output = (Vec<bool>, Vec<Run>, Vec<u32>);
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> Self::Output {
+        let Self {
+            levels,
+            dim,
+            level,
+            conn,
+        } = self;
+        let mut rows = LevelRowsAvx2 {
+            simd,
+            levels,
+            fg: Vec::with_capacity(levels.len()),
+            width: dim.1,
+            level,
+        };
+        let (runs, parent) = runs_and_unions(&mut rows, dim, conn);
+        (rows.fg, runs, parent)
+    }
+
+    fn portable(self) -> Self::Output {
+        let Self {
+            levels,
+            dim,
+            level,
+            conn,
+        } = self;
+        let mut rows = LevelRows {
+            levels,
+            fg: Vec::with_capacity(levels.len()),
+            width: dim.1,
+            level,
+        };
+        let (runs, parent) = runs_and_unions(&mut rows, dim, conn);
+        (rows.fg, runs, parent)
     }
 }
 
-/// Pass one of [`label_runs`]: the runs of every row, each united with the touching runs of
-/// the row above; returns the runs and the union-find parents. Dispatched so that the bit
-/// packing of the rows runs with the widest vectors the CPU has (same results on any path).
+/// Rows of `levels > level`, each written to `fg` and packed from there.
+struct LevelRows<'a> {
+    levels: &'a [u8],
+    /// The mask so far, row by row (without zero-filling it first).
+    fg: Vec<bool>,
+    width: usize,
+    level: u8,
+}
+
+impl RowBits for LevelRows<'_> {
+    #[inline(always)]
+    fn pack_row(&mut self, y: usize, words: &mut [u64]) {
+        let w = self.width;
+        let row = &self.levels[y * w..(y + 1) * w];
+        let level = self.level;
+        self.fg.extend(row.iter().map(|&v| v > level));
+        let out = &self.fg[y * w..];
+        for (word, chunk) in words.iter_mut().zip(out.chunks(64)) {
+            *word = pack_bits(chunk);
+        }
+    }
+}
+
+/// [`LevelRows`] with the bit sets taken from AVX2 compares of the levels (`movemask`).
+#[cfg(target_arch = "x86_64")]
+struct LevelRowsAvx2<'a> {
+    simd: rocktrack_core::simd::pulp::x86::V3,
+    levels: &'a [u8],
+    /// The mask so far, row by row (without zero-filling it first).
+    fg: Vec<bool>,
+    width: usize,
+    level: u8,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RowBits for LevelRowsAvx2<'_> {
+    #[inline(always)]
+    fn pack_row(&mut self, y: usize, words: &mut [u64]) {
+        use core::arch::x86_64::__m256i;
+        use rocktrack_core::simd::pulp::{cast, u8x32};
+        let (simd, w, level) = (self.simd, self.width, self.level);
+        let row = &self.levels[y * w..(y + 1) * w];
+        self.fg.extend(row.iter().map(|&v| v > level));
+        let out = &self.fg[y * w..];
+        let threshold = simd.splat_u8x32(level);
+        let (pairs, _) = row.as_chunks::<32>().0.as_chunks::<2>();
+        for (word, [lo, hi]) in words.iter_mut().zip(pairs) {
+            let bits = |half: &[u8; 32]| -> u64 {
+                let m: __m256i = cast(simd.cmp_gt_u8x32(cast::<[u8; 32], u8x32>(*half), threshold));
+                u64::from(simd.avx2._mm256_movemask_epi8(m) as u32)
+            };
+            *word = bits(lo) | (bits(hi) << 32);
+        }
+        // The last partial word as the portable path packs it.
+        let full = pairs.len() * 64;
+        if full < w {
+            words[pairs.len()] = pack_bits(&out[full..]);
+        }
+    }
+}
+
+/// Pass one of [`label_runs`] over a `bool` mask. Dispatched so that the bit packing of the
+/// rows runs with the widest vectors the CPU has (same results on any path).
 struct RunsAndUnions<'a> {
     mask: ArrayView2<'a, bool>,
     conn: Connectivity,
@@ -212,46 +350,103 @@ impl rocktrack_core::simd::Kernel for RunsAndUnions<'_> {
     #[inline(always)]
     fn run(self) -> (Vec<Run>, Vec<u32>) {
         let Self { mask, conn } = self;
-        let height = mask.nrows();
-        let mut runs: Vec<Run> = Vec::new();
-        let mut parent: Vec<u32> = Vec::new();
-        // A run of the row above touches one of this row if their column ranges, widened by one
-        // for 8-connectivity, intersect.
-        let reach = usize::from(conn == Connectivity::Eight);
-        let mut prev = 0..0;
-        let mut scratch = Vec::new();
-        for y in 0..height {
-            let row = rocktrack_core::row_slice(mask, y, &mut scratch);
-            let start = runs.len();
-            push_runs(row, y, &mut runs, &mut parent);
-            let cur = start..runs.len();
-            let (mut i, mut j) = (prev.start, cur.start);
-            while i < prev.end && j < cur.end {
-                let (p, c) = (runs[i], runs[j]);
-                if p.x_start < c.x_end + reach && c.x_start < p.x_end + reach {
-                    union(&mut parent, i, j);
-                }
-                match p.x_end.cmp(&c.x_end) {
-                    std::cmp::Ordering::Less => i += 1,
-                    std::cmp::Ordering::Greater => j += 1,
-                    std::cmp::Ordering::Equal => {
-                        i += 1;
-                        j += 1;
-                    }
-                }
-            }
-            prev = cur;
-        }
-        (runs, parent)
+        let rows = BoolRows {
+            mask,
+            scratch: Vec::new(),
+        };
+        runs_and_unions(rows, mask.dim(), conn)
     }
 }
 
-/// Pushes the foreground runs of one row; each run starts as its own set.
-///
-/// The row is packed 64 pixels at a time into a bit set, and runs are read off it with
-/// `trailing_zeros`, so background and long runs cost a few operations per 64 pixels.
+/// The rows of pass one as bit sets: bit `i` of `words[k]` is pixel `64·k + i` of row `y`,
+/// bits past the end of the row are 0 (`words` holds `⌈width / 64⌉` words).
+trait RowBits {
+    fn pack_row(&mut self, y: usize, words: &mut [u64]);
+}
+
+impl<R: RowBits> RowBits for &mut R {
+    #[inline(always)]
+    fn pack_row(&mut self, y: usize, words: &mut [u64]) {
+        (**self).pack_row(y, words);
+    }
+}
+
+/// The rows of a `bool` mask, packed 64 pixels at a time.
+struct BoolRows<'a> {
+    mask: ArrayView2<'a, bool>,
+    scratch: Vec<bool>,
+}
+
+impl RowBits for BoolRows<'_> {
+    #[inline(always)]
+    fn pack_row(&mut self, y: usize, words: &mut [u64]) {
+        let row = rocktrack_core::row_slice(self.mask, y, &mut self.scratch);
+        for (word, chunk) in words.iter_mut().zip(row.chunks(64)) {
+            *word = pack_bits(chunk);
+        }
+    }
+}
+
+/// Pass one over rows from `rows`: the runs of every row, each united with the touching runs
+/// of the row above; returns the runs and the union-find parents.
 #[inline(always)]
+fn runs_and_unions(
+    mut rows: impl RowBits,
+    (height, width): (usize, usize),
+    conn: Connectivity,
+) -> (Vec<Run>, Vec<u32>) {
+    let mut runs: Vec<Run> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    // A run of the row above touches one of this row if their column ranges, widened by one
+    // for 8-connectivity, intersect.
+    let reach = usize::from(conn == Connectivity::Eight);
+    let mut prev = 0..0;
+    let mut words = vec![0u64; width.div_ceil(64)];
+    for y in 0..height {
+        rows.pack_row(y, &mut words);
+        let start = runs.len();
+        push_runs_words(&words, width, y, &mut runs, &mut parent);
+        let cur = start..runs.len();
+        let (mut i, mut j) = (prev.start, cur.start);
+        while i < prev.end && j < cur.end {
+            let (p, c) = (runs[i], runs[j]);
+            if p.x_start < c.x_end + reach && c.x_start < p.x_end + reach {
+                union(&mut parent, i, j);
+            }
+            match p.x_end.cmp(&c.x_end) {
+                std::cmp::Ordering::Less => i += 1,
+                std::cmp::Ordering::Greater => j += 1,
+                std::cmp::Ordering::Equal => {
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        prev = cur;
+    }
+    (runs, parent)
+}
+
+/// Pushes the foreground runs of one row; each run starts as its own set.
+#[cfg(test)]
 fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>) {
+    let words: Vec<u64> = row.chunks(64).map(pack_bits).collect();
+    push_runs_words(&words, row.len(), y, runs, parent);
+}
+
+/// Pushes the foreground runs of one row of `width` pixels, packed as [`RowBits`] packs it;
+/// each run starts as its own set.
+///
+/// Runs are read off the bit set with `trailing_zeros`, so background and long runs cost a
+/// few operations per 64 pixels.
+#[inline(always)]
+fn push_runs_words(
+    words: &[u64],
+    width: usize,
+    y: usize,
+    runs: &mut Vec<Run>,
+    parent: &mut Vec<u32>,
+) {
     let mut open: Option<usize> = None;
     let mut push = |x_start: usize, x_end: usize| {
         // Invariant: a frame holds fewer than 2^32 runs (it has fewer than 2^32 pixels).
@@ -263,16 +458,15 @@ fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>)
             label: 0,
         });
     };
-    for (word_idx, chunk) in row.chunks(64).enumerate() {
+    for (word_idx, &bits) in words.iter().enumerate() {
         let base = word_idx * 64;
-        let bits = pack_bits(chunk);
         let mut k = 0u32;
         while k < 64 {
             let from_k = u64::MAX << k;
             match open {
                 Some(start) => {
-                    // Bits past the end of a short chunk are 0, so a run reaching the end of
-                    // the row closes there.
+                    // Bits past the end of the row are 0, so a run reaching the end of the
+                    // row closes there.
                     let zeros = !bits & from_k;
                     if zeros == 0 {
                         break;
@@ -293,7 +487,7 @@ fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>)
         }
     }
     if let Some(start) = open {
-        push(start, row.len());
+        push(start, width);
     }
 }
 
@@ -517,6 +711,60 @@ mod tests {
                     assert_eq!(fast, plain, "{h}x{w} density {density} {conn:?}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn levels_above_match_binarize_then_label() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (h, w) in [
+            (1, 1),
+            (3, 63),
+            (5, 64),
+            (7, 65),
+            (13, 129),
+            (40, 200),
+            (9, 640),
+        ] {
+            // Noise (many short runs), smooth ramps (long runs across words) and a constant.
+            let noise = Array2::from_shape_fn((h, w), |_| (next() >> 56) as u8);
+            let ramp = Array2::from_shape_fn((h, w), |(y, x)| ((x * 3 + y * 5) % 256) as u8);
+            let flat = Array2::from_elem((h, w), 200u8);
+            for levels in [&noise, &ramp, &flat] {
+                for level in [0u8, 1, 100, 199, 200, 254, 255] {
+                    let mask = levels.map(|&v| v > level);
+                    for conn in [Connectivity::Four, Connectivity::Eight] {
+                        let want = label_runs(mask.view(), conn);
+                        let (got_mask, got) =
+                            RunComponents::of_levels_above(levels.view(), level, conn);
+                        assert_eq!(got_mask, mask, "{h}x{w} level {level}");
+                        assert_eq!(got, want, "{h}x{w} level {level} {conn:?}");
+                        let k = || LevelsAbove {
+                            // Invariant: a fresh array is in standard order.
+                            levels: levels.as_slice().expect("standard order"),
+                            dim: (h, w),
+                            level,
+                            conn,
+                        };
+                        let fast = rocktrack_core::simd::dispatch_avx2(k());
+                        let plain = rocktrack_core::simd::dispatch_portable(k());
+                        assert_eq!(fast, plain, "{h}x{w} level {level} {conn:?}");
+                        assert_eq!(plain.0, mask.iter().copied().collect::<Vec<_>>());
+                    }
+                }
+            }
+            // A view in another memory order takes the plain path.
+            let t = noise.t();
+            let (m, rc) = RunComponents::of_levels_above(t, 127, Connectivity::Eight);
+            let mask = t.map(|&v| v > 127);
+            assert_eq!(m, mask);
+            assert_eq!(rc, label_runs(mask.view(), Connectivity::Eight));
         }
     }
 
