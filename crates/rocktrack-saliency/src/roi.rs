@@ -4,7 +4,7 @@
 
 use ndarray::{Array2, ArrayView2};
 use rocktrack_core::{Detection, Mask, Plane, Point};
-use rocktrack_segment::{Connectivity, Histogram, label_runs, otsu_level};
+use rocktrack_segment::{Connectivity, Histogram, RunComponents, otsu_level};
 
 use crate::ops;
 use crate::params::{CentroidRule, Quantization, RoiConnectivity, RoiParams};
@@ -60,25 +60,20 @@ pub fn extract_rois(
     };
     let flat = hist.min_level() == hist.max_level();
     let level = if flat { 0 } else { otsu_level(&hist) };
-    let mask = if flat {
-        Mask::from_elem(frame_dim, false)
-    } else {
-        match u8_map.as_slice() {
-            Some(levels) => {
-                let fg = rocktrack_core::simd::dispatch(Foreground { levels, level });
-                // Invariant: one flag per level, in standard order.
-                Mask::from_shape_vec(frame_dim, fg).expect("one flag per level")
-            }
-            None => u8_map.map(|&v| v > level),
-        }
-    };
     let conn = match params.connectivity {
         RoiConnectivity::Four => Connectivity::Four,
         RoiConnectivity::Eight => Connectivity::Eight,
     };
-    let detections = label_runs(mask.view(), conn)
-        .blobs
+    // A flat map has no foreground and so no blob.
+    let (mask, components) = if flat {
+        (Mask::from_elem(frame_dim, false), None)
+    } else {
+        let (mask, rc) = RunComponents::of_levels_above(u8_map.view(), level, conn);
+        (mask, Some(rc))
+    };
+    let detections = components
         .iter()
+        .flat_map(|rc| &rc.blobs)
         .map(|b| {
             let mut d = b.to_detection();
             if params.centroid == CentroidRule::BBoxCentre {
@@ -214,22 +209,6 @@ impl rocktrack_core::simd::Kernel for QuantizeRows<'_> {
             hist.add(&data[start..]);
         }
         (data, hist)
-    }
-}
-
-/// `levels > level` as a mask vector.
-struct Foreground<'a> {
-    levels: &'a [u8],
-    level: u8,
-}
-
-impl rocktrack_core::simd::Kernel for Foreground<'_> {
-    type Output = Vec<bool>;
-
-    #[inline(always)]
-    fn run(self) -> Vec<bool> {
-        let level = self.level;
-        self.levels.iter().map(|&v| v > level).collect()
     }
 }
 
