@@ -152,7 +152,7 @@ fn quantize_streamed(
         return (Array2::zeros(frame_dim), Histogram::from_counts(counts));
     }
     let k = (255.0 / (f64::from(hi) - f64::from(lo))) as f32;
-    let (data, hist) = rocktrack_core::simd::dispatch(QuantizeRows {
+    let (data, hist) = rocktrack_core::simd::dispatch_avx2(QuantizeRows {
         rs: &rs,
         h,
         w,
@@ -166,6 +166,7 @@ fn quantize_streamed(
 
 /// The quantisation loop of [`quantize_streamed`]: every output row interpolated,
 /// quantised and counted.
+#[derive(Clone, Copy)]
 struct QuantizeRows<'a> {
     rs: &'a ops::RowResizer,
     h: usize,
@@ -174,16 +175,31 @@ struct QuantizeRows<'a> {
     k: f32,
 }
 
-impl rocktrack_core::simd::Kernel for QuantizeRows<'_> {
-    type Output = (Vec<u8>, LaneHistogram);
+/// `q + 1.5·2^23` holds round-half-even(q) in its low mantissa bits (|q| < 2^22).
+const MAGIC: f32 = 12_582_912.0;
 
+/// The level of one interpolated value `a + d·fy` (`d = b − a`), as [`quantize_minmax`]
+/// rounds it.
+///
+/// `lo` and `hi` are the exact extrema of these very values, so `(v − lo)·k` lies in
+/// `[0, 255·(1 + 3u)]` (NaN aside, which stays NaN either way): the clamp to `[0, 255]` of
+/// `quantize_minmax` cannot change the rounded level and is left out.
+#[inline(always)]
+fn level_of(a: f32, d: f32, fy: f32, lo: f32, k: f32) -> u8 {
+    let v = a + d * fy;
+    let q = (v - lo) * k;
+    ((q + MAGIC).to_bits() & 0xff) as u8
+}
+
+impl QuantizeRows<'_> {
+    /// Every output row through `row(a, d, fy, out, hist)`, which appends the row's levels
+    /// to `out` and counts them; `a` is the first source row, `d = b − a` (shared by the
+    /// rows of one band).
     #[inline(always)]
-    fn run(self) -> (Vec<u8>, LaneHistogram) {
-        const MAGIC: f32 = 12_582_912.0;
-        let Self { rs, h, w, lo, k } = self;
+    fn rows(self, mut row: impl RowLevels) -> (Vec<u8>, LaneHistogram) {
+        let Self { rs, h, w, .. } = self;
         let mut data: Vec<u8> = Vec::with_capacity(h * w);
         let mut hist = LaneHistogram::new();
-        // `b − a` of the current source row pair, shared by the rows of one band.
         let mut diff = vec![0.0f32; w];
         let mut diff_of = None;
         for y in 0..h {
@@ -195,57 +211,234 @@ impl rocktrack_core::simd::Kernel for QuantizeRows<'_> {
                 }
                 diff_of = Some((i0, i1));
             }
-            let start = data.len();
-            // `lo` and `hi` are the exact extrema of these very values, so `(v − lo)·k`
-            // lies in `[0, 255·(1 + 3u)]` (NaN aside, which stays NaN either way): the
-            // clamp to `[0, 255]` of `quantize_minmax` cannot change the rounded level and
-            // is left out.
-            data.extend(r0.iter().zip(&diff).map(|(&a, &d)| {
-                let v = a + d * fy;
-                let q = (v - lo) * k;
-                // q + 1.5·2^23 holds round-half-even(q) in its low mantissa bits.
-                ((q + MAGIC).to_bits() & 0xff) as u8
-            }));
-            hist.add(&data[start..]);
+            hist.reserve(w);
+            row.row(r0, &diff, fy, &mut data, &mut hist);
         }
         (data, hist)
+    }
+}
+
+/// One row of [`QuantizeRows::rows`].
+trait RowLevels {
+    fn row(&mut self, a: &[f32], d: &[f32], fy: f32, out: &mut Vec<u8>, hist: &mut LaneHistogram);
+}
+
+/// The plain loop: the compiler vectorises the levels, then they are counted from memory.
+struct PlainRow {
+    lo: f32,
+    k: f32,
+}
+
+impl RowLevels for PlainRow {
+    #[inline(always)]
+    fn row(&mut self, a: &[f32], d: &[f32], fy: f32, out: &mut Vec<u8>, hist: &mut LaneHistogram) {
+        let (lo, k) = (self.lo, self.k);
+        let start = out.len();
+        out.extend(a.iter().zip(d).map(|(&a, &d)| level_of(a, d, fy, lo, k)));
+        hist.add(&out[start..]);
+    }
+}
+
+/// 32 levels at a time in AVX2 registers, counted by pairs of neighbours.
+///
+/// Counting one level costs a counter read–modify–write plus the level's load, and that
+/// loop is bound by its memory operations. Neighbouring levels of the smooth upsampled map
+/// differ by less than 8 almost everywhere, so each pair `(p, q)` of pixels `2i, 2i + 1` is
+/// counted once in a table of pairs ([`LaneHistogram::add_pairs`]), indexed by `p` and
+/// `q − p`: half the read–modify–writes. A row with a steeper pair is counted level by
+/// level instead.
+#[cfg(target_arch = "x86_64")]
+struct Avx2Row {
+    simd: rocktrack_core::simd::pulp::x86::V3,
+    lo: f32,
+    k: f32,
+    /// The pair indices of one row.
+    pairs: Vec<[u16; 16]>,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RowLevels for Avx2Row {
+    #[inline(always)]
+    fn row(&mut self, a: &[f32], d: &[f32], fy: f32, out: &mut Vec<u8>, hist: &mut LaneHistogram) {
+        use core::arch::x86_64::__m256i;
+        use rocktrack_core::simd::pulp::{cast, f32x8, u32x8};
+        let (simd, lo, k) = (self.simd, self.lo, self.k);
+        let avx2 = simd.avx2;
+        let (fys, los, ks, magic) = (
+            simd.splat_f32x8(fy),
+            simd.splat_f32x8(lo),
+            simd.splat_f32x8(k),
+            simd.splat_f32x8(MAGIC),
+        );
+        let low_byte: __m256i = cast(simd.splat_u32x8(0xff));
+        let low_half: __m256i = cast(simd.splat_u16x16(0xff));
+        let offset: __m256i = cast(simd.splat_u16x16(PAIR_OFFSET));
+        // packus works within 128-bit lanes: dword j of the packed bytes holds levels
+        // 4·(j mod 4) + 16·(j / 4) + (0..4) of the four vectors; this puts them in order.
+        let order: __m256i = cast([0u32, 4, 1, 5, 2, 6, 3, 7]);
+        let (a32, a_tail) = a.as_chunks::<32>();
+        let (d32, d_tail) = d.as_chunks::<32>();
+        self.pairs.resize(a32.len(), [0; 16]);
+        let start = out.len();
+        // Sized up front (a row's worth of zeros, in the L1 cache): with no possible
+        // reallocation inside the loop, its vectors stay in registers.
+        out.resize(start + 32 * a32.len(), 0);
+        let (out32, _) = out[start..].as_chunks_mut::<32>();
+        // The OR of every pair's `q − p + 8`: bits above the low four mean a steep pair.
+        let mut steep: __m256i = cast(simd.splat_u16x16(0));
+        for (((ac, dc), pc), oc) in a32.iter().zip(d32).zip(self.pairs.iter_mut()).zip(out32) {
+            let (ac, dc): (&[[f32; 8]; 4], &[[f32; 8]; 4]) = (cast_ref(ac), cast_ref(dc));
+            let lane = |j: usize| -> __m256i {
+                let av: f32x8 = cast(ac[j]);
+                let dv: f32x8 = cast(dc[j]);
+                let v = simd.add_f32x8(av, simd.mul_f32x8(dv, fys));
+                let q = simd.mul_f32x8(simd.sub_f32x8(v, los), ks);
+                let bits: u32x8 = cast(simd.add_f32x8(q, magic));
+                avx2._mm256_and_si256(cast(bits), low_byte)
+            };
+            let p01 = avx2._mm256_packus_epi32(lane(0), lane(1));
+            let p23 = avx2._mm256_packus_epi32(lane(2), lane(3));
+            let packed = avx2._mm256_packus_epi16(p01, p23);
+            *oc = cast(avx2._mm256_permutevar8x32_epi32(packed, order));
+            // Each 16-bit lane of the packed bytes is a pair of neighbours (packus keeps
+            // groups of four consecutive levels together); the order of pairs does not
+            // matter to their counts.
+            let p = avx2._mm256_and_si256(packed, low_half);
+            let q = avx2._mm256_srli_epi16::<8>(packed);
+            let t = avx2._mm256_add_epi16(avx2._mm256_sub_epi16(q, p), offset);
+            steep = avx2._mm256_or_si256(steep, t);
+            *pc = cast(avx2._mm256_add_epi16(avx2._mm256_slli_epi16::<4>(p), t));
+        }
+        let steep: [u16; 16] = cast(steep);
+        if steep.iter().fold(0, |m, &t| m | t) < PAIR_DELTAS as u16 {
+            hist.add_pairs(&self.pairs);
+        } else {
+            hist.add(&out[start..]);
+        }
+        let start = out.len();
+        out.extend(
+            a_tail
+                .iter()
+                .zip(d_tail)
+                .map(|(&a, &d)| level_of(a, d, fy, lo, k)),
+        );
+        hist.add_tail(&out[start..]);
+    }
+}
+
+/// `&[f32; 32]` as four rows of eight.
+#[inline(always)]
+fn cast_ref(c: &[f32; 32]) -> &[[f32; 8]; 4] {
+    c.as_chunks::<8>().0.try_into().expect("32 = 4 · 8")
+}
+
+impl rocktrack_core::simd::Avx2Kernel for QuantizeRows<'_> {
+    type Output = (Vec<u8>, LaneHistogram);
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> (Vec<u8>, LaneHistogram) {
+        let (lo, k) = (self.lo, self.k);
+        self.rows(Avx2Row {
+            simd,
+            lo,
+            k,
+            pairs: Vec::new(),
+        })
+    }
+
+    fn portable(self) -> (Vec<u8>, LaneHistogram) {
+        let (lo, k) = (self.lo, self.k);
+        self.rows(PlainRow { lo, k })
     }
 }
 
 /// Per-lane histograms of 8-bit levels, `LANES` interleaved tables so that runs of equal
 /// levels (the upsampled map is smooth) do not chain read–modify–writes of one counter.
 struct LaneHistogram {
-    sub: Vec<[u32; 256]>,
+    sub: Box<[[u32; 256]; LANES]>,
+    /// Pairs of neighbours `(p, q)` with `q − p + PAIR_OFFSET < PAIR_DELTAS`, at index
+    /// `PAIR_DELTAS·p + q − p + PAIR_OFFSET`, in two interleaved tables (as `sub`) of 16-bit
+    /// counters, so that both stay in the L1 cache beside the rows being quantised.
+    pairs: Box<[[u16; PAIR_BINS]; 2]>,
+    /// Pairs added to each of `pairs` since their last flush.
+    pairs_pending: usize,
     /// Pixels added since the last flush (a u32 counter cannot overflow before `u32::MAX`).
     pending: u64,
     counts: [u64; 256],
 }
 
 const LANES: usize = 8;
+/// Differences `q − p` of the pair table: `−PAIR_OFFSET ..= PAIR_DELTAS − 1 − PAIR_OFFSET`.
+const PAIR_DELTAS: usize = 16;
+const PAIR_OFFSET: u16 = 8;
+const PAIR_BINS: usize = 256 * PAIR_DELTAS;
 
 impl LaneHistogram {
     fn new() -> Self {
         Self {
-            sub: vec![[0u32; 256]; LANES],
+            sub: Box::new([[0u32; 256]; LANES]),
+            pairs: Box::new([[0u16; PAIR_BINS]; 2]),
+            pairs_pending: 0,
             pending: 0,
             counts: [0; 256],
         }
     }
 
+    /// Makes room for `n` more pixels in the sub-tables' counters.
     #[inline(always)]
-    fn add(&mut self, row: &[u8]) {
-        if self.pending + row.len() as u64 > u64::from(u32::MAX) {
+    fn reserve(&mut self, n: usize) {
+        if self.pending + n as u64 > u64::from(u32::MAX) {
             self.flush();
         }
-        self.pending += row.len() as u64;
+        self.pending += n as u64;
+    }
+
+    /// Counts `row` (after [`Self::reserve`]).
+    #[inline(always)]
+    fn add(&mut self, row: &[u8]) {
         let mut chunks = row.chunks_exact(LANES);
-        let sub: &mut [[u32; 256]] = &mut self.sub;
+        let sub: &mut [[u32; 256]; LANES] = &mut self.sub;
         for c in &mut chunks {
             for (k, &q) in c.iter().enumerate() {
                 sub[k][q as usize] += 1;
             }
         }
-        for &q in chunks.remainder() {
+        self.add_tail(chunks.remainder());
+    }
+
+    /// Counts pairs of levels by their indices in the pair table (after [`Self::reserve`] of
+    /// both levels of every pair).
+    #[inline(always)]
+    fn add_pairs(&mut self, pairs: &[[u16; 16]]) {
+        let n = 16 * pairs.len().div_ceil(2);
+        if self.pairs_pending + n > usize::from(u16::MAX) {
+            self.flush_pairs();
+        }
+        self.pairs_pending += n;
+        let [even, odd] = &mut *self.pairs;
+        let (twos, rest) = pairs.as_chunks::<2>();
+        // Lane by lane: consecutive increments are 32 pixels apart, so they seldom hit the
+        // same counter (in order, runs of equal pairs would chain read–modify–writes of one
+        // counter through memory).
+        for lane in 0..16 {
+            for [c0, c1] in twos {
+                // The mask only spares a bounds check: indices are below PAIR_BINS.
+                even[c0[lane] as usize & (PAIR_BINS - 1)] += 1;
+                odd[c1[lane] as usize & (PAIR_BINS - 1)] += 1;
+            }
+        }
+        for c in rest {
+            for &i in c {
+                even[i as usize & (PAIR_BINS - 1)] += 1;
+            }
+        }
+    }
+
+    /// Counts a few levels into the totals (after [`Self::reserve`]).
+    #[inline(always)]
+    fn add_tail(&mut self, levels: &[u8]) {
+        for &q in levels {
             self.counts[q as usize] += 1;
         }
     }
@@ -254,10 +447,31 @@ impl LaneHistogram {
         for (i, c) in self.counts.iter_mut().enumerate() {
             *c += self.sub.iter().map(|s| u64::from(s[i])).sum::<u64>();
         }
-        for s in &mut self.sub {
+        for s in self.sub.iter_mut() {
             *s = [0; 256];
         }
+        self.flush_pairs();
         self.pending = 0;
+    }
+
+    /// Adds the pair tables to the totals and clears them.
+    fn flush_pairs(&mut self) {
+        for (i, (e, o)) in self.pairs[0].iter().zip(&self.pairs[1]).enumerate() {
+            let n = u64::from(*e) + u64::from(*o);
+            if n > 0 {
+                let p = i / PAIR_DELTAS;
+                // Invariant: only pairs of levels (`q` in 0..=255) were counted.
+                let q = (p + i % PAIR_DELTAS)
+                    .checked_sub(usize::from(PAIR_OFFSET))
+                    .expect("q ≥ 0");
+                self.counts[p] += n;
+                self.counts[q] += n;
+            }
+        }
+        for t in self.pairs.iter_mut() {
+            *t = [0; PAIR_BINS];
+        }
+        self.pairs_pending = 0;
     }
 
     fn finish(mut self) -> Histogram {
@@ -491,6 +705,50 @@ mod tests {
                     let stored = quantize_minmax(up.view());
                     assert_eq!(streamed, stored, "{:?} -> {dim:?} {upsample:?}", s.dim());
                     assert_eq!(hist, Histogram::from_u8(stored.view()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn dispatched_and_portable_quantisation_agree() {
+        use crate::params::AcrossScaleInterpolation as I;
+        // Smooth maps (pairs of neighbours within the pair table everywhere), maps with
+        // steep rows (a jump of the whole range within a few pixels: counted level by level)
+        // and a single spike; widths with and without partial 32-level chunks; 480 × 640
+        // flushes the 16-bit pair counters once mid-frame.
+        let maps = [
+            Plane::from_shape_fn((30, 40), |(y, x)| {
+                ((x as f32) * 0.3).sin() + y as f32 * 0.01
+            }),
+            Plane::from_shape_fn((6, 8), |(y, x)| ((x * 13 + y * 7) % 11) as f32 + 0.25),
+            Plane::from_shape_fn((5, 9), |(y, x)| if (x + y) % 3 == 0 { 1.0e3 } else { 0.0 }),
+            Plane::from_shape_fn((4, 4), |(y, x)| f32::from(u8::from(x == 2 && y == 1))),
+        ];
+        for s in &maps {
+            for upsample in [I::Bilinear, I::Nearest] {
+                for dim in [(1, 1), (3, 31), (7, 32), (5, 97), (64, 200), (480, 640)] {
+                    let rs = ops::RowResizer::new(s.view(), dim, upsample);
+                    let (lo, hi) = rs.extrema();
+                    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+                        continue;
+                    }
+                    let kernel = QuantizeRows {
+                        rs: &rs,
+                        h: dim.0,
+                        w: dim.1,
+                        lo,
+                        k: (255.0 / (f64::from(hi) - f64::from(lo))) as f32,
+                    };
+                    let (fast, fast_hist) = rocktrack_core::simd::dispatch_avx2(kernel);
+                    let (plain, plain_hist) = rocktrack_core::simd::dispatch_portable(kernel);
+                    let what = format!("{:?} -> {dim:?} {upsample:?}", s.dim());
+                    assert_eq!(fast, plain, "{what}");
+                    let naive = Histogram::from_u8(
+                        ndarray::ArrayView2::from_shape(dim, &plain).expect("h · w levels"),
+                    );
+                    assert_eq!(fast_hist.finish(), naive, "{what}");
+                    assert_eq!(plain_hist.finish(), naive, "{what}");
                 }
             }
         }
