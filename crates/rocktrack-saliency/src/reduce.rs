@@ -114,8 +114,8 @@ impl<const N: usize> FusedReduce<N> {
                 .collect(),
             cached: [usize::MAX; 5],
             tmp: vec![0.0f32; w],
-            even: Vec::with_capacity(w / 2 + 1),
-            odd: Vec::with_capacity(w / 2 + 1),
+            even: Vec::with_capacity(w.div_ceil(2) + 2),
+            odd: Vec::with_capacity(w.div_ceil(2) + 1),
         }
     }
 
@@ -155,54 +155,44 @@ impl<const N: usize> FusedReduce<N> {
 }
 
 /// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
+///
+/// The even and odd samples are split into `even`/`odd` with one reflected sample of padding
+/// on each side (`even[k] = row[2(k−1)]`, `odd[k] = row[2(k−1)+1]`, reflect-101 outside the
+/// row), so every output, the border ones included, is the same contiguous expression
+/// `((E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j])/16`: one loop that vectorises, with the
+/// taps and operations of the reflect-101 definition.
 #[inline(always)]
 fn hpass_even(row: &[f32], out: &mut [f32], even: &mut Vec<f32>, odd: &mut Vec<f32>) {
     let w = row.len();
-    let tap = |c: isize| row[reflect101(c, w)];
-    let at = |j: usize| {
-        let c = 2 * j as isize;
-        ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c)) * (1.0 / 16.0)
-    };
     let ow = out.len();
-    // Interior columns 2j − 2 ≥ 0 and 2j + 2 ≤ w − 1 read the row directly.
-    let j_lo = 1.min(ow);
-    let j_hi = if w >= 3 {
-        ((w - 3) / 2 + 1).clamp(j_lo, ow)
-    } else {
-        j_lo
-    };
-    for (j, o) in out.iter_mut().enumerate().take(j_lo) {
-        *o = at(j);
+    debug_assert_eq!(ow, w.div_ceil(2));
+    if w == 0 {
+        return;
     }
-    if j_hi > j_lo {
-        // out[j] = (E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j] with E, O the even and odd
-        // samples: contiguous slices, so the loop vectorises.
-        let n = j_hi - j_lo;
-        even.resize(row.len().div_ceil(2), 0.0);
-        odd.resize(row.len() / 2, 0.0);
-        for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(row.chunks_exact(2)) {
-            *e = pair[0];
-            *o = pair[1];
-        }
-        if row.len() % 2 == 1 {
-            even[row.len() / 2] = row[row.len() - 1];
-        }
-        let (em, e0, ep) = (&even[j_lo - 1..], &even[j_lo..], &even[j_lo + 1..]);
-        let (om, o0) = (&odd[j_lo - 1..], &odd[j_lo..]);
-        let it = out[j_lo..j_hi]
-            .iter_mut()
-            .zip(em)
-            .zip(e0)
-            .zip(ep)
-            .zip(om)
-            .zip(o0)
-            .take(n);
-        for (((((o, &em), &e0), &ep), &om), &o0) in it {
-            *o = ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 16.0);
-        }
+    let tap = |c: isize| row[reflect101(c, w)];
+    even.resize(ow + 2, 0.0);
+    odd.resize(ow + 1, 0.0);
+    for ((e, o), pair) in even[1..]
+        .iter_mut()
+        .zip(odd[1..].iter_mut())
+        .zip(row.chunks_exact(2))
+    {
+        *e = pair[0];
+        *o = pair[1];
     }
-    for (j, o) in out.iter_mut().enumerate().skip(j_hi) {
-        *o = at(j);
+    if w % 2 == 1 {
+        even[ow] = row[w - 1];
+        // Odd column w lies past the end: reflects to w − 2.
+        odd[ow] = tap(w as isize);
+    }
+    even[0] = tap(-2);
+    odd[0] = tap(-1);
+    even[ow + 1] = tap(2 * ow as isize);
+    let (em, e0, ep) = (&even[..ow], &even[1..=ow], &even[2..ow + 2]);
+    let (om, o0) = (&odd[..ow], &odd[1..=ow]);
+    let it = out.iter_mut().zip(em).zip(e0).zip(ep).zip(om).zip(o0);
+    for (((((o, &em), &e0), &ep), &om), &o0) in it {
+        *o = ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 16.0);
     }
 }
 
@@ -240,6 +230,32 @@ mod tests {
         let got: Vec<usize> = (-5..8).map(|i| reflect101(i, 3)).collect();
         assert_eq!(got, [1, 0, 1, 2, 1, 0, 1, 2, 1, 0, 1, 2, 1]);
         assert_eq!(reflect101(-3, 1), 0);
+    }
+
+    /// The padded horizontal pass against the reflect-101 definition, on every small width
+    /// (the border cases: odd and even widths, 1–3 samples) and with non-integer values, where
+    /// a tap or an operation out of order would change bits.
+    #[test]
+    fn hpass_even_matches_the_reflect101_definition() {
+        let (mut even, mut odd) = (Vec::new(), Vec::new());
+        for w in 1..40usize {
+            let row: Vec<f32> = (0..w)
+                .map(|x| ((x * 7 + 3) as f32 * 0.731).sin() * 9.1)
+                .collect();
+            let tap = |c: isize| row[reflect101(c, w)];
+            let want: Vec<u32> = (0..w.div_ceil(2))
+                .map(|j| {
+                    let c = 2 * j as isize;
+                    (((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
+                        * (1.0 / 16.0))
+                        .to_bits()
+                })
+                .collect();
+            let mut out = vec![0.0f32; w.div_ceil(2)];
+            hpass_even(&row, &mut out, &mut even, &mut odd);
+            let got: Vec<u32> = out.iter().map(|v| v.to_bits()).collect();
+            assert_eq!(got, want, "w={w}");
+        }
     }
 
     #[test]
