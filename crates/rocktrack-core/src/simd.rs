@@ -1,16 +1,92 @@
 //! Runtime dispatch of autovectorised loops to the widest instruction set the CPU has.
 //!
 //! The crates' hot loops are plain Rust written so that the compiler vectorises them. Built
-//! for baseline x86-64 that means SSE2 (4 `f32` lanes); [`dispatch`] compiles a [`Kernel`] a
-//! second time with AVX2 enabled and picks that copy at run time when the CPU has it (through
-//! [`pulp`], which keeps the dispatch safe: no `unsafe` in rocktrack, no `target-cpu` flag, and
-//! the binaries still run on any x86-64 or AArch64 machine).
+//! for baseline x86-64 that means SSE2 (4 `f32` lanes); [`dispatch`] compiles a [`Kernel`]
+//! again with AVX-512 (pulp's `x86-v4`: 16 lanes) and with AVX2 (8 lanes) enabled and picks
+//! the widest copy the CPU runs (through [`pulp`], which keeps the dispatch safe: no `unsafe`
+//! in rocktrack, no `target-cpu` flag, and the binaries still run on any x86-64 or AArch64
+//! machine). [`set_simd_cap`] (or the `ROCKTRACK_SIMD` environment variable) caps the width,
+//! for comparisons and for CPUs that slow their clock down for 512-bit code.
 //!
 //! **Outputs do not depend on the path taken.** Vectorising never reorders floating-point
 //! operations (Rust forbids the compiler to reassociate or to fuse a multiply and an add), so
 //! each lane performs the same IEEE-754 operations on the same values in the same order as
 //! the scalar code: the results are identical bit for bit on every machine. Reductions that
 //! must be vectorised are written with explicit lanes and a fixed combining order.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// The instruction sets [`dispatch`] can use, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SimdLevel {
+    /// The baseline of the build target (SSE2 on x86-64, NEON on AArch64).
+    Baseline,
+    /// AVX2 and FMA (pulp's `x86::V3`).
+    Avx2,
+    /// AVX-512 F/BW/CD/DQ/VL (pulp's `x86::V4`).
+    Avx512,
+}
+
+impl SimdLevel {
+    /// Parses `baseline`, `avx2` or `avx512` (the values of `ROCKTRACK_SIMD`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name.trim().to_ascii_lowercase().as_str() {
+            "baseline" | "portable" | "scalar" => Some(Self::Baseline),
+            "avx2" | "v3" => Some(Self::Avx2),
+            "avx512" | "v4" => Some(Self::Avx512),
+            _ => None,
+        }
+    }
+}
+
+/// The cap as `SimdLevel as u8`; `UNSET` until first read.
+static CAP: AtomicU8 = AtomicU8::new(UNSET);
+const UNSET: u8 = u8::MAX;
+
+/// Caps the instruction set of [`dispatch`] and [`dispatch_avx2`] (the CPU's widest set is
+/// used up to `level`). Results are the same at every level; only speed changes.
+pub fn set_simd_cap(level: SimdLevel) {
+    CAP.store(level as u8, Ordering::Relaxed);
+}
+
+/// The current cap: the last [`set_simd_cap`], else `ROCKTRACK_SIMD` when it names a level,
+/// else [`SimdLevel::Avx512`] (no cap).
+pub fn simd_cap() -> SimdLevel {
+    match CAP.load(Ordering::Relaxed) {
+        0 => SimdLevel::Baseline,
+        1 => SimdLevel::Avx2,
+        2 => SimdLevel::Avx512,
+        _ => {
+            let level = std::env::var("ROCKTRACK_SIMD")
+                .ok()
+                .and_then(|v| SimdLevel::from_name(&v))
+                .unwrap_or(SimdLevel::Avx512);
+            // A concurrent `set_simd_cap` wins over the environment.
+            let _ = CAP.compare_exchange(UNSET, level as u8, Ordering::Relaxed, Ordering::Relaxed);
+            simd_cap()
+        }
+    }
+}
+
+/// The widest level `dispatch` takes on this CPU under the current cap.
+pub fn simd_level() -> SimdLevel {
+    let cap = simd_cap();
+    #[cfg(target_arch = "x86_64")]
+    {
+        if cap >= SimdLevel::Avx512 && pulp::x86::V4::try_new().is_some() {
+            return SimdLevel::Avx512;
+        }
+        if cap >= SimdLevel::Avx2 && pulp::x86::V3::try_new().is_some() {
+            return SimdLevel::Avx2;
+        }
+        SimdLevel::Baseline
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = cap;
+        SimdLevel::Baseline
+    }
+}
 
 /// A loop to run through [`dispatch`]: its inputs as fields, the loop in [`Kernel::run`].
 ///
@@ -25,7 +101,8 @@ pub trait Kernel {
     fn run(self) -> Self::Output;
 }
 
-/// Runs `kernel`, compiled for AVX2 when the CPU supports it and for the baseline otherwise.
+/// Runs `kernel`, compiled for AVX-512 or AVX2 when the CPU supports them (up to
+/// [`simd_cap`]) and for the baseline otherwise.
 ///
 /// ```
 /// use rocktrack_core::simd::{Kernel, dispatch};
@@ -48,6 +125,22 @@ pub trait Kernel {
 /// ```
 #[inline(always)]
 pub fn dispatch<K: Kernel>(kernel: K) -> K::Output {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let cap = simd_cap();
+        if cap >= SimdLevel::Avx512
+            && let Some(simd) = pulp::x86::V4::try_new()
+        {
+            return pulp::Simd::vectorize(simd, Adapter(kernel));
+        }
+        if cap >= SimdLevel::Avx2
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            return pulp::Simd::vectorize(simd, Adapter(kernel));
+        }
+        kernel.run()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
     pulp::Arch::new().dispatch(Adapter(kernel))
 }
 
@@ -94,7 +187,9 @@ pub trait Avx2Kernel {
 #[inline(always)]
 pub fn dispatch_avx2<K: Avx2Kernel>(kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
+    if simd_cap() >= SimdLevel::Avx2
+        && let Some(simd) = pulp::x86::V3::try_new()
+    {
         return simd.vectorize(Avx2Call { kernel, simd });
     }
     kernel.portable()
@@ -173,6 +268,43 @@ mod tests {
         for (a, b) in fast.iter().zip(&plain) {
             assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn every_level_agrees_bit_for_bit() {
+        let src: Vec<f32> = (0..4133)
+            .map(|i| (i as f32 * 0.731).sin() * 300.0)
+            .chain([0.0, -0.0, f32::NAN, f32::INFINITY, -1e-40])
+            .collect();
+        struct Run<'a>(&'a [f32], &'a mut [f32]);
+        impl Kernel for Run<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run(self) {
+                kernel(self.0, self.1);
+            }
+        }
+        let mut plain = vec![0.0f32; src.len()];
+        dispatch_baseline(Run(&src, &mut plain));
+        for level in [SimdLevel::Baseline, SimdLevel::Avx2, SimdLevel::Avx512] {
+            set_simd_cap(level);
+            assert!(simd_level() <= level);
+            let mut fast = vec![0.0f32; src.len()];
+            dispatch(Run(&src, &mut fast));
+            for (a, b) in fast.iter().zip(&plain) {
+                assert_eq!(a.to_bits(), b.to_bits(), "{level:?}: {a} vs {b}");
+            }
+        }
+        set_simd_cap(SimdLevel::Avx512);
+    }
+
+    #[test]
+    fn level_names_parse() {
+        assert_eq!(SimdLevel::from_name(" AVX512 "), Some(SimdLevel::Avx512));
+        assert_eq!(SimdLevel::from_name("avx2"), Some(SimdLevel::Avx2));
+        assert_eq!(SimdLevel::from_name("baseline"), Some(SimdLevel::Baseline));
+        assert_eq!(SimdLevel::from_name("sse9"), None);
+        assert!(SimdLevel::Baseline < SimdLevel::Avx2 && SimdLevel::Avx2 < SimdLevel::Avx512);
     }
 
     /// Sums in eight lanes (`i mod 8`), the tail in lane 0, through both paths.

@@ -2,10 +2,13 @@
 //! path: `profile_detect [iterations] [size] [stage]` runs the default detector on a parity
 //! frame and prints the minimum and median time per run. `stage` is `detect` (the default:
 //! frame → ROIs) or `rois` (only the ROI extraction of that frame's saliency map).
+//! `profile_detect N SIZE STAGE avx2,avx512` alternates the SIMD levels run by run in one
+//! process (fair on a noisy machine) and prints the figures of each.
 
 use std::hint::black_box;
 use std::path::Path;
 
+use rocktrack_core::simd::{SimdLevel, set_simd_cap, simd_cap};
 use rocktrack_io::{ReadOptions, read_frame};
 use rocktrack_saliency::{SaliencyDetector, SaliencyParams, extract_rois};
 
@@ -14,6 +17,13 @@ fn main() {
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let size = args.get(2).map_or("640x480", String::as_str);
     let stage = args.get(3).map_or("detect", String::as_str);
+    let levels: Vec<SimdLevel> = match args.get(4) {
+        Some(list) => list
+            .split(',')
+            .map(|l| SimdLevel::from_name(l).expect("levels: baseline, avx2, avx512"))
+            .collect(),
+        None => vec![simd_cap()],
+    };
     let path = format!(
         "{}/../../fixtures/opencv/saliency/frames/terrain_{size}_000.png",
         env!("CARGO_MANIFEST_DIR")
@@ -23,8 +33,10 @@ fn main() {
     let saliency = det.saliency(&frame).saliency;
     // Per-iteration wall times: the minimum is the figure least disturbed by a noisy machine
     // (criterion's medians remain the reported numbers).
-    let mut times = Vec::with_capacity(n);
-    for _ in 0..n {
+    let mut times = vec![Vec::with_capacity(n); levels.len()];
+    for i in 0..n * levels.len() {
+        let k = i % levels.len();
+        set_simd_cap(levels[k]);
         let start = std::time::Instant::now();
         if stage == "rois" {
             black_box(extract_rois(
@@ -35,10 +47,14 @@ fn main() {
         } else {
             black_box(det.detect(black_box(&frame)));
         }
-        times.push(start.elapsed().as_secs_f64() * 1e6);
+        times[k].push(start.elapsed().as_secs_f64() * 1e6);
     }
-    times.sort_by(f64::total_cmp);
-    if let (Some(min), Some(median)) = (times.first(), times.get(n / 2)) {
-        eprintln!("{size} {stage}: min {min:.1} µs, median {median:.1} µs over {n} runs");
+    for (level, times) in levels.iter().zip(&mut times) {
+        times.sort_by(f64::total_cmp);
+        if let (Some(min), Some(median)) = (times.first(), times.get(n / 2)) {
+            eprintln!(
+                "{size} {stage} {level:?}: min {min:.1} µs, median {median:.1} µs over {n} runs"
+            );
+        }
     }
 }
