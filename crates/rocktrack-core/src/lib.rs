@@ -18,8 +18,9 @@
 //!   `x,y,w,h` convention without the old "+1" rule.
 //! * **Frames are numbered from 1** ([`FrameNumber`]), as in MOTChallenge files.
 //! * **Outputs never depend on the machine.** Hot loops may run through [`simd::dispatch`]
-//!   or [`simd::dispatch_avx2`] (AVX2 when available); they perform the same IEEE-754
-//!   operations in the same order, so results are bit-identical to the baseline build.
+//!   or [`simd::dispatch_avx2`] (AVX-512 or AVX2 when available); they perform the same
+//!   IEEE-754 operations in the same order, so results are bit-identical to the baseline
+//!   build.
 //!
 //! # Example
 //!
