@@ -62,12 +62,8 @@ pub(crate) fn pyr_down_fused<const N: usize>(
     let mut fused = FusedReduce::<N>::new(h, w);
     let mut outs: [Vec<f32>; N] = std::array::from_fn(|_| Vec::with_capacity(oh * ow));
     for i in 0..oh {
-        // Rows are appended as they are produced: no zero-fill of whole planes.
-        let rows: [&mut [f32]; N] = outs.each_mut().map(|o| {
-            o.resize((i + 1) * ow, 0.0);
-            &mut o[i * ow..]
-        });
-        fused.row(i, rows, &mut fill);
+        // Rows are appended as they are produced: no zero-fill of the planes.
+        fused.row(i, outs.each_mut(), &mut fill);
     }
     outs.map(|o| {
         // Invariant: exactly `oh · ow` samples were appended.
@@ -125,9 +121,9 @@ impl<const N: usize> FusedReduce<N> {
         [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, self.h))
     }
 
-    /// Output row `i` of every plane into `out` (each `⌈w/2⌉` samples).
+    /// Appends output row `i` of every plane to `out` (`⌈w/2⌉` samples each).
     #[inline(always)]
-    pub(crate) fn row(&mut self, i: usize, out: [&mut [f32]; N], fill: &mut impl RowFill<N>) {
+    pub(crate) fn row(&mut self, i: usize, out: [&mut Vec<f32>; N], fill: &mut impl RowFill<N>) {
         let rows = self.window(i);
         for &r in &rows {
             let slot = r % 5;
@@ -154,7 +150,8 @@ impl<const N: usize> FusedReduce<N> {
     }
 }
 
-/// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101.
+/// Horizontal `[1 4 6 4 1]/16` at the even columns of `row`, reflect-101, appended to `out`
+/// (`⌈w/2⌉` samples).
 ///
 /// The even and odd samples are split into `even`/`odd` with one reflected sample of padding
 /// on each side (`even[k] = row[2(k−1)]`, `odd[k] = row[2(k−1)+1]`, reflect-101 outside the
@@ -162,10 +159,9 @@ impl<const N: usize> FusedReduce<N> {
 /// `((E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j])/16`: one loop that vectorises, with the
 /// taps and operations of the reflect-101 definition.
 #[inline(always)]
-fn hpass_even(row: &[f32], out: &mut [f32], even: &mut Vec<f32>, odd: &mut Vec<f32>) {
+fn hpass_even(row: &[f32], out: &mut Vec<f32>, even: &mut Vec<f32>, odd: &mut Vec<f32>) {
     let w = row.len();
-    let ow = out.len();
-    debug_assert_eq!(ow, w.div_ceil(2));
+    let ow = w.div_ceil(2);
     if w == 0 {
         return;
     }
@@ -190,10 +186,10 @@ fn hpass_even(row: &[f32], out: &mut [f32], even: &mut Vec<f32>, odd: &mut Vec<f
     even[ow + 1] = tap(2 * ow as isize);
     let (em, e0, ep) = (&even[..ow], &even[1..=ow], &even[2..ow + 2]);
     let (om, o0) = (&odd[..ow], &odd[1..=ow]);
-    let it = out.iter_mut().zip(em).zip(e0).zip(ep).zip(om).zip(o0);
-    for (((((o, &em), &e0), &ep), &om), &o0) in it {
-        *o = ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 16.0);
-    }
+    let it = em.iter().zip(e0).zip(ep).zip(om).zip(o0);
+    out.extend(it.map(|((((&em, &e0), &ep), &om), &o0)| {
+        ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 16.0)
+    }));
 }
 
 #[cfg(test)]
@@ -251,8 +247,9 @@ mod tests {
                         .to_bits()
                 })
                 .collect();
-            let mut out = vec![0.0f32; w.div_ceil(2)];
+            let mut out = vec![-1.0f32];
             hpass_even(&row, &mut out, &mut even, &mut odd);
+            assert_eq!(out.remove(0), -1.0, "appends");
             let got: Vec<u32> = out.iter().map(|v| v.to_bits()).collect();
             assert_eq!(got, want, "w={w}");
         }
