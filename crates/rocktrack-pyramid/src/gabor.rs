@@ -198,8 +198,11 @@ pub(crate) struct GaborPlan {
     products: Vec<(usize, Taps)>,
     /// Per pair, per phase: `(product index, weight)`, summed in this order.
     combos: Vec<[Vec<(usize, f32)>; 2]>,
+    /// The combines in run order: every pair once, mirrored pairs together.
+    combine_steps: Vec<CombineStep>,
     /// The y passes in run order: one product, or a symmetric and an antisymmetric product
-    /// on the same x plane swept together (bit-identical to two separate passes).
+    /// on the same x plane swept together (the values of two separate passes, up to the sign
+    /// of a zero: see [`crate::lanes::dot_rows_sym_anti`]).
     passes: Vec<Pass>,
 }
 
@@ -245,6 +248,61 @@ fn plan_passes(products: &[(usize, Taps)]) -> Vec<Pass> {
         });
     }
     passes
+}
+
+/// One combine step of [`GaborPlan`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CombineStep {
+    /// One pair ([`combine`]).
+    Single(usize),
+    /// Two mirrored pairs, the first before the second in the pair list
+    /// ([`combine_mirror`]).
+    Mirror(usize, usize),
+}
+
+/// Most even terms of a [`CombineStep::Mirror`].
+const MAX_MIRROR_TERMS: usize = 3;
+
+/// Pairs the combines that [`combine_mirror`] can run together: those of θ and 180° − θ,
+/// whose even sums have the same terms but for the sign of the last weight (the y factor
+/// `G sin(ωy cos θ)` changes sign, the x factors stay), and whose odd sums of two terms
+/// differ in the sign of the first weight. Everything else is combined alone.
+fn plan_combines(combos: &[[Vec<(usize, f32)>; 2]]) -> Vec<CombineStep> {
+    let same = |a: &(usize, f32), b: &(usize, f32)| a.0 == b.0 && a.1.to_bits() == b.1.to_bits();
+    let negated =
+        |a: &(usize, f32), b: &(usize, f32)| a.0 == b.0 && a.1.to_bits() == (-b.1).to_bits();
+    let mirrored = |a: &[Vec<(usize, f32)>; 2], b: &[Vec<(usize, f32)>; 2]| {
+        let ((ea, da), (eb, db)) = ((&a[0], &a[1]), (&b[0], &b[1]));
+        let n = ea.len();
+        (1..=MAX_MIRROR_TERMS).contains(&n)
+            && eb.len() == n
+            && ea[..n - 1]
+                .iter()
+                .zip(&eb[..n - 1])
+                .all(|(x, y)| same(x, y))
+            && negated(&ea[n - 1], &eb[n - 1])
+            && da.len() == 2
+            && db.len() == 2
+            && negated(&da[0], &db[0])
+            && same(&da[1], &db[1])
+    };
+    let mut used = vec![false; combos.len()];
+    let mut steps = Vec::with_capacity(combos.len());
+    for i in 0..combos.len() {
+        if used[i] {
+            continue;
+        }
+        used[i] = true;
+        let partner = (i + 1..combos.len()).find(|&j| !used[j] && mirrored(&combos[i], &combos[j]));
+        steps.push(match partner {
+            Some(j) => {
+                used[j] = true;
+                CombineStep::Mirror(i, j)
+            }
+            None => CombineStep::Single(i),
+        });
+    }
+    steps
 }
 
 impl GaborPlan {
@@ -306,6 +364,7 @@ impl GaborPlan {
             x,
             passes: plan_passes(&products),
             products,
+            combine_steps: plan_combines(&combos),
             combos,
         }
     }
@@ -407,9 +466,7 @@ impl GaborPlan {
                 new_prods,
                 |prods, (y, out_rows)| {
                     ctx.products_of_strip(y, 1, prods);
-                    for (combo, orow) in self.combos.iter().zip(out_rows.iter_mut()) {
-                        combine(prods, 0, combo, orow);
-                    }
+                    self.combine_all(prods, 0, out_rows, 0, w);
                 },
             );
             drop(rows_by_y);
@@ -433,26 +490,52 @@ impl GaborPlan {
             while y < h {
                 let n = strip.min(h - y);
                 ctx.products_of_strip(y, n, prods);
-                for (combo, plane) in self.combos.iter().zip(planes.iter_mut()) {
+                for plane in planes.iter_mut() {
                     // Zero-filling a few rows (hot in cache) is cheaper than the whole plane; row by
                     // row, each fill stays a short vector loop (a strip's fill at once was a
                     // `rep stosb`, 330k steps per frame under callgrind and no faster).
                     for k in 1..=n {
                         plane.resize((y + k) * w, 0.0);
                     }
-                    if w == pitch {
-                        // The strip's product rows and output rows have the same layout.
-                        combine(prods, 0, combo, &mut plane[y * w..]);
-                    } else {
-                        for k in 0..n {
-                            let out = &mut plane[(y + k) * w..(y + k + 1) * w];
-                            combine(prods, k * pitch, combo, out);
-                        }
+                }
+                if w == pitch {
+                    // The strip's product rows and output rows have the same layout.
+                    self.combine_all(prods, 0, &mut planes, y * w, n * w);
+                } else {
+                    for k in 0..n {
+                        self.combine_all(prods, k * pitch, &mut planes, (y + k) * w, w);
                     }
                 }
                 y += n;
             }
             planes
+        }
+    }
+
+    /// Every pair's output samples `start..start + len` of `outs[pair]` from the product rows
+    /// `prods` at `off`, by [`Self::combine_steps`].
+    #[inline(always)]
+    fn combine_all<T: AsMut<[f32]>>(
+        &self,
+        prods: &[Vec<f32>],
+        off: usize,
+        outs: &mut [T],
+        start: usize,
+        len: usize,
+    ) {
+        for step in &self.combine_steps {
+            match *step {
+                CombineStep::Single(i) => {
+                    let out = &mut outs[i].as_mut()[start..start + len];
+                    combine(prods, off, &self.combos[i], out);
+                }
+                CombineStep::Mirror(i, j) => {
+                    let (lo, hi) = outs.split_at_mut(j);
+                    let a = &mut lo[i].as_mut()[start..start + len];
+                    let b = &mut hi[0].as_mut()[start..start + len];
+                    combine_mirror(prods, off, &self.combos[i], a, b);
+                }
+            }
         }
     }
 }
@@ -848,6 +931,115 @@ fn block_sum<const N: usize>(terms: &[(&[f32], f32); N], x: usize) -> [f32; LANE
     acc
 }
 
+/// [`combine`] of two mirrored pairs (see [`plan_combines`]; `combo` is the first one's)
+/// into `out_a` and `out_b`, sharing their products: with `u = c·P` the last even term of the
+/// first pair and `pre` the sum of its other terms, the even sums are `pre + u` and
+/// `pre − u` (`pre + (−c)·P` exactly: a product's sign is symmetric and `x − y` is
+/// `x + (−y)`), and with `v = c·Q`, `z = c'·Z` the odd ones are `v + z` and `(−v) + z`.
+#[inline(always)]
+fn combine_mirror(
+    prods: &[Vec<f32>],
+    off: usize,
+    combo: &[Vec<(usize, f32)>; 2],
+    out_a: &mut [f32],
+    out_b: &mut [f32],
+) {
+    match combo[0].len() {
+        1 => combine_mirror_fixed::<1>(prods, off, combo, out_a, out_b),
+        2 => combine_mirror_fixed::<2>(prods, off, combo, out_a, out_b),
+        3 => combine_mirror_fixed::<3>(prods, off, combo, out_a, out_b),
+        // Invariant: `plan_combines` pairs at most `MAX_MIRROR_TERMS` even terms.
+        _ => unreachable!("mirrored combine of an unplanned shape"),
+    }
+}
+
+/// [`combine_mirror`] for `E` even terms, in whole blocks as in [`combine_fixed`].
+#[inline(always)]
+fn combine_mirror_fixed<const E: usize>(
+    prods: &[Vec<f32>],
+    off: usize,
+    combo: &[Vec<(usize, f32)>; 2],
+    out_a: &mut [f32],
+    out_b: &mut [f32],
+) {
+    let w = out_a.len();
+    let out_b = &mut out_b[..w];
+    let pitch = w.next_multiple_of(LANES);
+    let mut te: [(&[f32], f32); E] = [(&[], 0.0); E];
+    let mut td: [(&[f32], f32); 2] = [(&[], 0.0); 2];
+    for (slot, &(j, c)) in te.iter_mut().zip(&combo[0]) {
+        *slot = (&prods[j][off..off + pitch], c);
+    }
+    for (slot, &(j, c)) in td.iter_mut().zip(&combo[1]) {
+        *slot = (&prods[j][off..off + pitch], c);
+    }
+    let full = w - w % LANES;
+    for x in (0..full).step_by(LANES) {
+        let (a, b) = mirror_block(&te, &td, x);
+        out_a[x..x + LANES].copy_from_slice(&a);
+        out_b[x..x + LANES].copy_from_slice(&b);
+    }
+    if full < w {
+        let (a, b) = mirror_block(&te, &td, full);
+        out_a[full..].copy_from_slice(&a[..w - full]);
+        out_b[full..].copy_from_slice(&b[..w - full]);
+    }
+}
+
+/// The [`LANES`] columns from `x` of both pairs of [`combine_mirror_fixed`].
+#[inline(always)]
+fn mirror_block<const E: usize>(
+    te: &[(&[f32], f32); E],
+    td: &[(&[f32], f32); 2],
+    x: usize,
+) -> ([f32; LANES], [f32; LANES]) {
+    let block = |p: &[f32]| -> [f32; LANES] {
+        // Invariant: x < w and every product row holds w rounded up to LANES samples.
+        p[x..x + LANES].try_into().expect("block of LANES")
+    };
+    let (p, c) = te[E - 1];
+    let p = block(p);
+    let mut u = [0.0f32; LANES];
+    for l in 0..LANES {
+        u[l] = c * p[l];
+    }
+    let (mut ea, mut eb) = (u, [0.0f32; LANES]);
+    if E == 1 {
+        for l in 0..LANES {
+            eb[l] = -u[l];
+        }
+    } else {
+        // `pre`, in the order of `block_sum`.
+        let (p, c) = te[0];
+        let p = block(p);
+        let mut pre = [0.0f32; LANES];
+        for l in 0..LANES {
+            pre[l] = c * p[l];
+        }
+        for &(p, c) in &te[1..E - 1] {
+            let p = block(p);
+            for l in 0..LANES {
+                pre[l] += c * p[l];
+            }
+        }
+        for l in 0..LANES {
+            ea[l] = pre[l] + u[l];
+            eb[l] = pre[l] - u[l];
+        }
+    }
+    let ((q, cq), (z, cz)) = (td[0], td[1]);
+    let (q, z) = (block(q), block(z));
+    let (mut a, mut b) = ([0.0f32; LANES], [0.0f32; LANES]);
+    for l in 0..LANES {
+        let (v, z) = (cq * q[l], cz * z[l]);
+        // `z − v` is `(−v) + z` (NaN payloads aside, which Rust leaves unspecified anyway).
+        let (da, db) = (v + z, z - v);
+        a[l] = ea[l].abs() + da.abs();
+        b[l] = eb[l].abs() + db.abs();
+    }
+    (a, b)
+}
+
 /// [`combine`] for any list lengths, in blocks of [`LANES`] columns with both sums in
 /// registers.
 #[inline(always)]
@@ -1156,6 +1348,60 @@ mod tests {
                         "theta {theta} {border:?}: {f} vs {want}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn mirrored_combines_match_pair_by_pair() {
+        // The default orientations pair 45° with 135°, nothing else.
+        let pairs: Vec<GaborPair> = [0.0, 45.0, 90.0, 135.0]
+            .iter()
+            .map(|&t| GaborPair::new(&GaborParams::with_theta(t)).unwrap())
+            .collect();
+        let plan = GaborPlan::new(&pairs);
+        use CombineStep::{Mirror, Single};
+        assert_eq!(plan.combine_steps, [Single(0), Mirror(1, 3), Single(2)]);
+        // `combine_mirror` gives both pairs' `combine` bit for bit, for 1 to 3 even terms,
+        // rows of whole and partial blocks, NaNs and signed zeros among the products.
+        let pitch = 48;
+        let prods: Vec<Vec<f32>> = (0..6)
+            .map(|j| {
+                (0..pitch)
+                    .map(|x| match (j * 7 + x) % 23 {
+                        _ if x % 11 == 2 && (j == 0 || j >= 4) => f32::NAN,
+                        0 => -0.0,
+                        1 => 0.0,
+                        v => (v as f32 - 11.0) * 0.37 + j as f32,
+                    })
+                    .collect()
+            })
+            .collect();
+        for e in 1..=3 {
+            let even_a: Vec<(usize, f32)> = (0..e).map(|k| (k, 0.3 - k as f32 * 0.7)).collect();
+            let mut even_b = even_a.clone();
+            even_b[e - 1].1 = -even_b[e - 1].1;
+            let a = [even_a, vec![(4, 0.45), (5, -1.3)]];
+            let b = [even_b, vec![(4, -0.45), (5, -1.3)]];
+            assert_eq!(
+                plan_combines(&[a.clone(), b.clone()]),
+                [Mirror(0, 1)],
+                "{e} even terms"
+            );
+            for w in [48, 37, 16, 5] {
+                let (mut got_a, mut got_b) = (vec![1.0; w], vec![1.0; w]);
+                combine_mirror(&prods, 0, &a, &mut got_a, &mut got_b);
+                let (mut want_a, mut want_b) = (vec![0.0; w], vec![0.0; w]);
+                combine(&prods, 0, &a, &mut want_a);
+                combine(&prods, 0, &b, &mut want_b);
+                // Bits, every NaN as one (Rust does not fix NaN payloads).
+                let bits = |v: &[f32]| {
+                    v.iter()
+                        .map(|x| if x.is_nan() { u32::MAX } else { x.to_bits() })
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&got_a), bits(&want_a), "{e} even terms, width {w}");
+                assert_eq!(bits(&got_b), bits(&want_b), "{e} even terms, width {w}");
             }
         }
     }

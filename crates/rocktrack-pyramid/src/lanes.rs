@@ -285,9 +285,12 @@ impl Taps {
 }
 
 /// A symmetric and an antisymmetric kernel of `2R + 1` taps applied to the same rows in one
-/// sweep (each window loaded once): `dst_s` and `dst_a` get exactly the values of
-/// `sym.dot_rows(rows, dst_s)` and `anti.dot_rows(rows, dst_a)`. `None` when the pair is not
-/// of that shape (then the caller runs the two passes separately).
+/// sweep (each window loaded once): `dst_s` gets exactly the values of
+/// `sym.dot_rows(rows, dst_s)`, `dst_a` those of `anti.dot_rows(rows, dst_a)` up to the sign
+/// of a zero (its sum starts at the first term instead of adding that to `0`, which only
+/// turns a `−0` into `+0`: for callers whose results go through an `abs`, such as the Gabor
+/// energies). `None` when the pair is not of that shape (then the caller runs the two passes
+/// separately).
 #[inline(always)]
 pub(crate) fn dot_rows_sym_anti(
     sym: &Taps,
@@ -333,8 +336,11 @@ fn dual_rows<const R: usize, const N: usize>(
     // A plain loop over x: the compiler vectorises it along x (same formula in every lane).
     for x in 0..m {
         let mut s_acc = centre * rows[R][x];
-        let mut a_acc = 0.0f32;
-        for t in 0..R {
+        // The antisymmetric sum starts at its first term, not at `0 +` it (see the docs).
+        let (a, b) = (rows[0][x], rows[2 * R][x]);
+        s_acc += hs[0] * (a + b);
+        let mut a_acc = ha[0] * (a - b);
+        for t in 1..R {
             let (a, b) = (rows[t][x], rows[2 * R - t][x]);
             s_acc += hs[t] * (a + b);
             a_acc += ha[t] * (a - b);
