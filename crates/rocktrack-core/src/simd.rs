@@ -233,6 +233,17 @@ mod tests {
         }
     }
 
+    /// [`kernel`] as a dispatchable loop.
+    struct Run<'a>(&'a [f32], &'a mut [f32]);
+
+    impl Kernel for Run<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn run(self) {
+            kernel(self.0, self.1);
+        }
+    }
+
     #[test]
     fn dispatched_and_baseline_agree_bit_for_bit() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -253,14 +264,6 @@ mod tests {
                 1e-40,
             ])
             .collect();
-        struct Run<'a>(&'a [f32], &'a mut [f32]);
-        impl Kernel for Run<'_> {
-            type Output = ();
-            #[inline(always)]
-            fn run(self) {
-                kernel(self.0, self.1);
-            }
-        }
         let mut fast = vec![0.0f32; src.len()];
         let mut plain = vec![0.0f32; src.len()];
         dispatch(Run(&src, &mut fast));
@@ -276,14 +279,6 @@ mod tests {
             .map(|i| (i as f32 * 0.731).sin() * 300.0)
             .chain([0.0, -0.0, f32::NAN, f32::INFINITY, -1e-40])
             .collect();
-        struct Run<'a>(&'a [f32], &'a mut [f32]);
-        impl Kernel for Run<'_> {
-            type Output = ();
-            #[inline(always)]
-            fn run(self) {
-                kernel(self.0, self.1);
-            }
-        }
         let mut plain = vec![0.0f32; src.len()];
         dispatch_baseline(Run(&src, &mut plain));
         for level in [SimdLevel::Baseline, SimdLevel::Avx2, SimdLevel::Avx512] {
