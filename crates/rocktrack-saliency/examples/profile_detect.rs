@@ -52,8 +52,14 @@ fn main() {
     for (level, times) in levels.iter().zip(&mut times) {
         times.sort_by(f64::total_cmp);
         if let (Some(min), Some(median)) = (times.first(), times.get(n / 2)) {
+            let q = |f: f64| times[((n as f64 * f) as usize).min(n - 1)];
             eprintln!(
-                "{size} {stage} {level:?}: min {min:.1} µs, median {median:.1} µs over {n} runs"
+                "{size} {stage} {level:?}: min {min:.1} µs, median {median:.1} µs over {n} runs \
+                 (p10 {:.1}, p25 {:.1}, p75 {:.1}, p90 {:.1})",
+                q(0.1),
+                q(0.25),
+                q(0.75),
+                q(0.9)
             );
         }
     }
