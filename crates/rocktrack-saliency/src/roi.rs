@@ -202,25 +202,43 @@ impl QuantizeRows<'_> {
         let mut hist = LaneHistogram::new();
         let mut diff = vec![0.0f32; w];
         let mut diff_of = None;
+        let mut finite = true;
         for y in 0..h {
             let (i0, i1, fy) = rs.source_rows(y);
             let r0 = rs.source_row(i0);
             if diff_of != Some((i0, i1)) {
+                finite = true;
                 for ((d, &a), &b) in diff.iter_mut().zip(r0).zip(rs.source_row(i1)) {
                     *d = b - a;
+                    finite &= d.is_finite();
                 }
                 diff_of = Some((i0, i1));
             }
             hist.reserve(w);
-            row.row(r0, &diff, fy, &mut data, &mut hist);
+            row.row(r0, &diff, fy, finite, &mut data, &mut hist);
         }
+        row.finish(&mut hist);
+        // Here rather than in `finish`, so that the flush runs with the kernel's vectors.
+        hist.flush();
         (data, hist)
     }
 }
 
 /// One row of [`QuantizeRows::rows`].
 trait RowLevels {
-    fn row(&mut self, a: &[f32], d: &[f32], fy: f32, out: &mut Vec<u8>, hist: &mut LaneHistogram);
+    /// `finite`: every `d` (and so every `a`) is finite, so no level is NaN.
+    fn row(
+        &mut self,
+        a: &[f32],
+        d: &[f32],
+        fy: f32,
+        finite: bool,
+        out: &mut Vec<u8>,
+        hist: &mut LaneHistogram,
+    );
+
+    /// Counts what the rows left uncounted.
+    fn finish(&mut self, _hist: &mut LaneHistogram) {}
 }
 
 /// The plain loop: the compiler vectorises the levels, then they are counted from memory.
@@ -231,7 +249,15 @@ struct PlainRow {
 
 impl RowLevels for PlainRow {
     #[inline(always)]
-    fn row(&mut self, a: &[f32], d: &[f32], fy: f32, out: &mut Vec<u8>, hist: &mut LaneHistogram) {
+    fn row(
+        &mut self,
+        a: &[f32],
+        d: &[f32],
+        fy: f32,
+        _finite: bool,
+        out: &mut Vec<u8>,
+        hist: &mut LaneHistogram,
+    ) {
         let (lo, k) = (self.lo, self.k);
         let start = out.len();
         out.extend(a.iter().zip(d).map(|(&a, &d)| level_of(a, d, fy, lo, k)));
@@ -239,27 +265,75 @@ impl RowLevels for PlainRow {
     }
 }
 
-/// 32 levels at a time in AVX2 registers, counted by pairs of neighbours.
+/// 32 levels at a time in AVX2 registers, counted by quads of neighbours.
 ///
 /// Counting one level costs a counter read–modify–write plus the level's load, and that
-/// loop is bound by its memory operations. Neighbouring levels of the smooth upsampled map
-/// differ by less than 8 almost everywhere, so each pair `(p, q)` of pixels `2i, 2i + 1` is
-/// counted once in a table of pairs ([`LaneHistogram::add_pairs`]), indexed by `p` and
-/// `q − p`: half the read–modify–writes. A row with a steeper pair is counted level by
-/// level instead.
+/// loop is bound by its memory operations. A quad of levels `x = 4i .. 4i + 4` lies inside
+/// one cell of the 16× bilinear upsampling (cells end at `x ≡ 8 mod 16`), where the map is
+/// affine in `x`: its steps `δ₁, δ₂, δ₃` differ by at most one almost everywhere. So each
+/// quad whose first step is small and whose others are within one of it is counted once in
+/// a table of quads ([`LaneHistogram::quads`]), a quarter of the read–modify–writes; the
+/// few other quads (3 % of a frame's, at steep edges) are counted level by level. The
+/// quads of a row are counted during the next row's vector loop, where the counters'
+/// memory operations overlap the vector arithmetic instead of following it.
 #[cfg(target_arch = "x86_64")]
 struct Avx2Row {
     simd: rocktrack_core::simd::pulp::x86::V3,
     lo: f32,
     k: f32,
-    /// The pair indices of one row.
-    pairs: Vec<[u16; 16]>,
+    /// The quad indices of this row and of the previous one (`256·code + l₀`, or
+    /// [`QUAD_OTHER`]).
+    quads: Vec<[u32; 8]>,
+    prev: Vec<[u32; 8]>,
+    /// One bit per quad of the row counted level by level, eight per 32 levels.
+    others: Vec<u8>,
 }
 
 #[cfg(target_arch = "x86_64")]
 impl RowLevels for Avx2Row {
     #[inline(always)]
-    fn row(&mut self, a: &[f32], d: &[f32], fy: f32, out: &mut Vec<u8>, hist: &mut LaneHistogram) {
+    fn row(
+        &mut self,
+        a: &[f32],
+        d: &[f32],
+        fy: f32,
+        finite: bool,
+        out: &mut Vec<u8>,
+        hist: &mut LaneHistogram,
+    ) {
+        if finite {
+            self.row_with::<true>(a, d, fy, out, hist);
+        } else {
+            self.row_with::<false>(a, d, fy, out, hist);
+        }
+    }
+
+    #[inline(always)]
+    fn finish(&mut self, hist: &mut LaneHistogram) {
+        self.finish_quads(hist);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2Row {
+    /// The last row's quads.
+    #[inline(always)]
+    fn finish_quads(&mut self, hist: &mut LaneHistogram) {
+        hist.add_quads(&self.prev);
+        self.prev.clear();
+    }
+
+    /// [`RowLevels::row`]; `CVT`: the levels are rounded by a conversion to integers,
+    /// which agrees with [`level_of`] for every value but NaN.
+    #[inline(always)]
+    fn row_with<const CVT: bool>(
+        &mut self,
+        a: &[f32],
+        d: &[f32],
+        fy: f32,
+        out: &mut Vec<u8>,
+        hist: &mut LaneHistogram,
+    ) {
         use core::arch::x86_64::__m256i;
         use rocktrack_core::simd::pulp::{cast, f32x8, u32x8};
         let (simd, lo, k) = (self.simd, self.lo, self.k);
@@ -271,49 +345,96 @@ impl RowLevels for Avx2Row {
             simd.splat_f32x8(MAGIC),
         );
         let low_byte: __m256i = cast(simd.splat_u32x8(0xff));
-        let low_half: __m256i = cast(simd.splat_u16x16(0xff));
-        let offset: __m256i = cast(simd.splat_u16x16(PAIR_OFFSET));
         // packus works within 128-bit lanes: dword j of the packed bytes holds levels
-        // 4·(j mod 4) + 16·(j / 4) + (0..4) of the four vectors; this puts them in order.
+        // 8·(j mod 4) + 4·(j / 4) + (0..4) of the four vectors; this puts them in order.
         let order: __m256i = cast([0u32, 4, 1, 5, 2, 6, 3, 7]);
+        // Per quad (one dword, bytes `l₀ l₁ l₂ l₃`) after the steps `δ = (l₀, δ₁, δ₂, δ₃)`:
+        // `(0, 0, δ₁, δ₁)` by a byte shuffle within each 128-bit lane, the offsets of
+        // `t = (l₀, δ₁ + 4, δ₂ − δ₁ + 1, δ₃ − δ₁ + 1)`, their limits (a quad fits if no
+        // byte exceeds them), and the weights of `9·t₁ + 3·t₂ + t₃`.
+        let first_step: __m256i = cast([
+            0x0101_8080u32,
+            0x0505_8080,
+            0x0909_8080,
+            0x0d0d_8080,
+            0x0101_8080,
+            0x0505_8080,
+            0x0909_8080,
+            0x0d0d_8080,
+        ]);
+        let t_offset: __m256i = cast(simd.splat_u32x8(0x0101_0400));
+        let t_limit: __m256i = cast(simd.splat_u32x8(0x0202_07ff));
+        let code_weights: __m256i = cast(simd.splat_u32x8(0x0103_0900));
+        let code_shift: __m256i = cast(simd.splat_u32x8(0x0100_0100));
+        let other: __m256i = cast(simd.splat_u32x8(QUAD_OTHER as u32));
+        let zero: __m256i = cast(simd.splat_u32x8(0));
         let (a32, a_tail) = a.as_chunks::<32>();
         let (d32, d_tail) = d.as_chunks::<32>();
-        self.pairs.resize(a32.len(), [0; 16]);
+        self.quads.resize(a32.len(), [0; 8]);
+        // The previous row's quads are counted in this row's loop, chunk by chunk, so that
+        // the counters' read–modify–writes overlap the vector work (first row: none).
+        self.prev.resize(a32.len(), [QUAD_OTHER as u32; 8]);
+        hist.reserve_quads(8 * a32.len());
+        let table: &mut [u16; QUAD_BINS + 1] = &mut hist.quads;
+        self.others.resize(a32.len().next_multiple_of(8), 0);
         let start = out.len();
         // Sized up front (a row's worth of zeros, in the L1 cache): with no possible
         // reallocation inside the loop, its vectors stay in registers.
         out.resize(start + 32 * a32.len(), 0);
         let (out32, _) = out[start..].as_chunks_mut::<32>();
-        // The OR of every pair's `q − p + 8`: bits above the low four mean a steep pair.
-        let mut steep: __m256i = cast(simd.splat_u16x16(0));
-        for (((ac, dc), pc), oc) in a32.iter().zip(d32).zip(self.pairs.iter_mut()).zip(out32) {
+        for (((((ac, dc), qc), oc), bits), pc) in a32
+            .iter()
+            .zip(d32)
+            .zip(self.quads.iter_mut())
+            .zip(out32)
+            .zip(self.others.iter_mut())
+            .zip(&self.prev)
+        {
+            for &i in pc {
+                table[i as usize] += 1;
+            }
             let (ac, dc): (&[[f32; 8]; 4], &[[f32; 8]; 4]) = (cast_ref(ac), cast_ref(dc));
             let lane = |j: usize| -> __m256i {
                 let av: f32x8 = cast(ac[j]);
                 let dv: f32x8 = cast(dc[j]);
                 let v = simd.add_f32x8(av, simd.mul_f32x8(dv, fys));
                 let q = simd.mul_f32x8(simd.sub_f32x8(v, los), ks);
-                let bits: u32x8 = cast(simd.add_f32x8(q, magic));
-                avx2._mm256_and_si256(cast(bits), low_byte)
+                if CVT {
+                    simd.avx._mm256_cvtps_epi32(cast(q))
+                } else {
+                    let bits: u32x8 = cast(simd.add_f32x8(q, magic));
+                    avx2._mm256_and_si256(cast(bits), low_byte)
+                }
             };
             let p01 = avx2._mm256_packus_epi32(lane(0), lane(1));
             let p23 = avx2._mm256_packus_epi32(lane(2), lane(3));
-            let packed = avx2._mm256_packus_epi16(p01, p23);
-            *oc = cast(avx2._mm256_permutevar8x32_epi32(packed, order));
-            // Each 16-bit lane of the packed bytes is a pair of neighbours (packus keeps
-            // groups of four consecutive levels together); the order of pairs does not
-            // matter to their counts.
-            let p = avx2._mm256_and_si256(packed, low_half);
-            let q = avx2._mm256_srli_epi16::<8>(packed);
-            let t = avx2._mm256_add_epi16(avx2._mm256_sub_epi16(q, p), offset);
-            steep = avx2._mm256_or_si256(steep, t);
-            *pc = cast(avx2._mm256_add_epi16(avx2._mm256_slli_epi16::<4>(p), t));
+            let levels =
+                avx2._mm256_permutevar8x32_epi32(avx2._mm256_packus_epi16(p01, p23), order);
+            *oc = cast(levels);
+            // Steps modulo 256: the table decodes its quads modulo 256 too, so a wrapped
+            // step (a jump by more than 127) still decodes to the right levels.
+            let steps = avx2._mm256_sub_epi8(levels, avx2._mm256_slli_epi32::<8>(levels));
+            let t = avx2._mm256_add_epi8(
+                avx2._mm256_sub_epi8(steps, avx2._mm256_shuffle_epi8(steps, first_step)),
+                t_offset,
+            );
+            let fits = avx2._mm256_cmpeq_epi32(avx2._mm256_subs_epu8(t, t_limit), zero);
+            // `256·(9·t₁ + 3·t₂ + t₃) + l₀`.
+            let code =
+                avx2._mm256_madd_epi16(avx2._mm256_maddubs_epi16(t, code_weights), code_shift);
+            let index = avx2._mm256_or_si256(code, avx2._mm256_and_si256(t, low_byte));
+            *qc = cast(avx2._mm256_blendv_epi8(other, index, fits));
+            *bits = !(simd.avx._mm256_movemask_ps(cast(fits)) as u8);
         }
-        let steep: [u16; 16] = cast(steep);
-        if steep.iter().fold(0, |m, &t| m | t) < PAIR_DELTAS as u16 {
-            hist.add_pairs(&self.pairs);
-        } else {
-            hist.add(&out[start..]);
+        std::mem::swap(&mut self.quads, &mut self.prev);
+        // Invariant: `others` holds whole words of eight chunks' bits.
+        for (w, word) in self.others.as_chunks::<8>().0.iter().enumerate() {
+            let mut bits = u64::from_le_bytes(*word);
+            while bits != 0 {
+                let x = 4 * (64 * w + bits.trailing_zeros() as usize);
+                hist.add_quad(&out[start + x..start + x + 4]);
+                bits &= bits - 1;
+            }
         }
         let start = out.len();
         out.extend(
@@ -343,7 +464,9 @@ impl rocktrack_core::simd::Avx2Kernel for QuantizeRows<'_> {
             simd,
             lo,
             k,
-            pairs: Vec::new(),
+            quads: Vec::new(),
+            prev: Vec::new(),
+            others: Vec::new(),
         })
     }
 
@@ -357,29 +480,35 @@ impl rocktrack_core::simd::Avx2Kernel for QuantizeRows<'_> {
 /// levels (the upsampled map is smooth) do not chain read–modify–writes of one counter.
 struct LaneHistogram {
     sub: Box<[[u32; 256]; LANES]>,
-    /// Pairs of neighbours `(p, q)` with `q − p + PAIR_OFFSET < PAIR_DELTAS`, at index
-    /// `PAIR_DELTAS·p + q − p + PAIR_OFFSET`, in two interleaved tables (as `sub`) of 16-bit
-    /// counters, so that both stay in the L1 cache beside the rows being quantised.
-    pairs: Box<[[u16; PAIR_BINS]; 2]>,
-    /// Pairs added to each of `pairs` since their last flush.
-    pairs_pending: usize,
+    /// Quads of neighbours `(l₀, l₁, l₂, l₃)` with steps (modulo 256) `−4 ≤ δ₁ < 4`,
+    /// `|δ₂ − δ₁| ≤ 1`, `|δ₃ − δ₁| ≤ 1`, at index `256·(9·t₁ + 3·t₂ + t₃) + l₀` with
+    /// `t = (δ₁ + 4, δ₂ − δ₁ + 1, δ₃ − δ₁ + 1)`, in 16-bit counters (37 KB, of which a
+    /// frame's rows touch a small part at a time), plus the slot [`QUAD_OTHER`] of the
+    /// quads counted level by level.
+    quads: Box<[u16; QUAD_BINS + 1]>,
+    /// Quads added to `quads` since its last flush.
+    quads_pending: usize,
     /// Pixels added since the last flush (a u32 counter cannot overflow before `u32::MAX`).
     pending: u64,
     counts: [u64; 256],
 }
 
 const LANES: usize = 8;
-/// Differences `q − p` of the pair table: `−PAIR_OFFSET ..= PAIR_DELTAS − 1 − PAIR_OFFSET`.
-const PAIR_DELTAS: usize = 16;
-const PAIR_OFFSET: u16 = 8;
-const PAIR_BINS: usize = 256 * PAIR_DELTAS;
+/// Quad codes `9·t₁ + 3·t₂ + t₃`: `t₁ < 8`, `t₂, t₃ < 3`.
+const QUAD_CODES: usize = 72;
+const QUAD_BINS: usize = 256 * QUAD_CODES;
+/// The table slot of quads that do not fit a code (never decoded).
+const QUAD_OTHER: usize = QUAD_BINS;
 
 impl LaneHistogram {
     fn new() -> Self {
         Self {
             sub: Box::new([[0u32; 256]; LANES]),
-            pairs: Box::new([[0u16; PAIR_BINS]; 2]),
-            pairs_pending: 0,
+            quads: vec![0u16; QUAD_BINS + 1]
+                .into_boxed_slice()
+                .try_into()
+                .expect("QUAD_BINS + 1 counters"),
+            quads_pending: 0,
             pending: 0,
             counts: [0; 256],
         }
@@ -407,30 +536,39 @@ impl LaneHistogram {
         self.add_tail(chunks.remainder());
     }
 
-    /// Counts pairs of levels by their indices in the pair table (after [`Self::reserve`] of
-    /// both levels of every pair).
+    /// Counts the four levels of one quad (after [`Self::reserve`]).
     #[inline(always)]
-    fn add_pairs(&mut self, pairs: &[[u16; 16]]) {
-        let n = 16 * pairs.len().div_ceil(2);
-        if self.pairs_pending + n > usize::from(u16::MAX) {
-            self.flush_pairs();
+    fn add_quad(&mut self, quad: &[u8]) {
+        for (s, &q) in self.sub.iter_mut().zip(quad) {
+            s[q as usize] += 1;
         }
-        self.pairs_pending += n;
-        let [even, odd] = &mut *self.pairs;
-        let (twos, rest) = pairs.as_chunks::<2>();
+    }
+
+    /// Makes room for `n` more quads in the quad table's counters.
+    #[inline(always)]
+    fn reserve_quads(&mut self, n: usize) {
+        if self.quads_pending + n > usize::from(u16::MAX) {
+            self.flush_quads();
+        }
+        self.quads_pending += n;
+    }
+
+    /// Counts quads by their indices in the quad table (after [`Self::reserve`] of their
+    /// levels; the quads at [`QUAD_OTHER`] are counted by the caller).
+    #[inline(always)]
+    fn add_quads(&mut self, quads: &[[u32; 8]]) {
+        let n = 8 * quads.len();
+        if self.quads_pending + n > usize::from(u16::MAX) {
+            self.flush_quads();
+        }
+        self.quads_pending += n;
+        let table: &mut [u16; QUAD_BINS + 1] = &mut self.quads;
         // Lane by lane: consecutive increments are 32 pixels apart, so they seldom hit the
-        // same counter (in order, runs of equal pairs would chain read–modify–writes of one
+        // same counter (in order, runs of equal quads would chain read–modify–writes of one
         // counter through memory).
-        for lane in 0..16 {
-            for [c0, c1] in twos {
-                // The mask only spares a bounds check: indices are below PAIR_BINS.
-                even[c0[lane] as usize & (PAIR_BINS - 1)] += 1;
-                odd[c1[lane] as usize & (PAIR_BINS - 1)] += 1;
-            }
-        }
-        for c in rest {
-            for &i in c {
-                even[i as usize & (PAIR_BINS - 1)] += 1;
+        for lane in 0..8 {
+            for c in quads {
+                table[c[lane] as usize] += 1;
             }
         }
     }
@@ -443,6 +581,7 @@ impl LaneHistogram {
         }
     }
 
+    #[inline(always)]
     fn flush(&mut self) {
         for (i, c) in self.counts.iter_mut().enumerate() {
             *c += self.sub.iter().map(|s| u64::from(s[i])).sum::<u64>();
@@ -450,33 +589,95 @@ impl LaneHistogram {
         for s in self.sub.iter_mut() {
             *s = [0; 256];
         }
-        self.flush_pairs();
+        self.flush_quads();
         self.pending = 0;
     }
 
-    /// Adds the pair tables to the totals and clears them.
-    fn flush_pairs(&mut self) {
-        for (i, (e, o)) in self.pairs[0].iter().zip(&self.pairs[1]).enumerate() {
-            let n = u64::from(*e) + u64::from(*o);
-            if n > 0 {
-                let p = i / PAIR_DELTAS;
-                // Invariant: only pairs of levels (`q` in 0..=255) were counted.
-                let q = (p + i % PAIR_DELTAS)
-                    .checked_sub(usize::from(PAIR_OFFSET))
-                    .expect("q ≥ 0");
-                self.counts[p] += n;
-                self.counts[q] += n;
+    /// Adds the quad table to the totals and clears it.
+    ///
+    /// Not entry by entry (a third of the table is in use): level `k` of the quads is
+    /// `l₀ + o` (modulo 256) with an offset `o` that depends on the code alone, so each
+    /// code's counts over all `l₀` are added to the counts of level `k` as one rotated
+    /// vector. Codes sharing an offset are summed first: level 1 depends on `t₁` alone,
+    /// level 2 on `(t₁, t₂)`, level 3 on `(t₁, t₂ + t₃)`. A flush covers at most
+    /// `u16::MAX` quads, so every sum of counts of one level fits in 16 bits.
+    #[inline(always)]
+    fn flush_quads(&mut self) {
+        if self.quads_pending == 0 {
+            return;
+        }
+        let (codes, _) = self.quads.as_chunks::<256>();
+        // The quads by their level 0, and their levels 1, 2 and 3.
+        let mut all = [0u16; 256];
+        let mut levels = [[0u16; 256]; 3];
+        let mut first = [0u16; 256];
+        let mut second = [[0u16; 256]; 3];
+        let mut third = [[0u16; 256]; 3];
+        for t1 in 0..8 {
+            // Invariant: 72 codes of 256 counters, nine per t₁.
+            let r: &[[u16; 256]; 9] = codes[9 * t1..9 * t1 + 9].try_into().expect("9 codes");
+            // Code 3·t₂ + t₃ of this t₁ is r[3·t₂ + t₃].
+            for i in 0..256 {
+                let (a, b, c) = (
+                    r[0][i] + r[1][i] + r[2][i],
+                    r[3][i] + r[4][i] + r[5][i],
+                    r[6][i] + r[7][i] + r[8][i],
+                );
+                second[0][i] = a;
+                second[1][i] = b;
+                second[2][i] = c;
+                first[i] = a + b + c;
+                // t₂ + t₃ = 1, 2, 3 (0 and 4 are r[0] and r[8]).
+                third[0][i] = r[1][i] + r[3][i];
+                third[1][i] = r[2][i] + r[4][i] + r[6][i];
+                third[2][i] = r[5][i] + r[7][i];
             }
+            let d1 = t1 as i32 - 4;
+            add_u16(&mut all, &first);
+            add_rotated(&mut levels[0], &first, d1);
+            for (t2, g) in second.iter().enumerate() {
+                add_rotated(&mut levels[1], g, 2 * d1 + t2 as i32 - 1);
+            }
+            add_rotated(&mut levels[2], &r[0], 3 * d1 - 2);
+            for (s, g) in third.iter().enumerate() {
+                add_rotated(&mut levels[2], g, 3 * d1 + s as i32 - 1);
+            }
+            add_rotated(&mut levels[2], &r[8], 3 * d1 + 2);
         }
-        for t in self.pairs.iter_mut() {
-            *t = [0; PAIR_BINS];
+        for (l, c) in self.counts.iter_mut().enumerate() {
+            *c += u64::from(all[l])
+                + u64::from(levels[0][l])
+                + u64::from(levels[1][l])
+                + u64::from(levels[2][l]);
         }
-        self.pairs_pending = 0;
+        self.quads.fill(0);
+        self.quads_pending = 0;
     }
 
     fn finish(mut self) -> Histogram {
         self.flush();
         Histogram::from_counts(self.counts)
+    }
+}
+
+/// `acc += n`, lane by lane.
+#[inline(always)]
+fn add_u16(acc: &mut [u16; 256], n: &[u16; 256]) {
+    for (a, &n) in acc.iter_mut().zip(n) {
+        *a += n;
+    }
+}
+
+/// `acc[(i + o) mod 256] += n[i]`.
+#[inline(always)]
+fn add_rotated(acc: &mut [u16; 256], n: &[u16; 256], o: i32) {
+    let o = o.rem_euclid(256) as usize;
+    let (before, after) = acc.split_at_mut(o);
+    for (a, &n) in after.iter_mut().zip(n) {
+        *a += n;
+    }
+    for (a, &n) in before.iter_mut().zip(&n[256 - o..]) {
+        *a += n;
     }
 }
 
@@ -713,10 +914,10 @@ mod tests {
     #[test]
     fn dispatched_and_portable_quantisation_agree() {
         use crate::params::AcrossScaleInterpolation as I;
-        // Smooth maps (pairs of neighbours within the pair table everywhere), maps with
-        // steep rows (a jump of the whole range within a few pixels: counted level by level)
-        // and a single spike; widths with and without partial 32-level chunks; 480 × 640
-        // flushes the 16-bit pair counters once mid-frame.
+        // Smooth maps (quads within the quad table almost everywhere), maps with steep
+        // rows (a jump of the whole range within a few pixels: quads counted level by
+        // level) and a single spike; widths with and without partial 32-level chunks;
+        // 480 × 640 flushes the 16-bit quad counters once mid-frame.
         let maps = [
             Plane::from_shape_fn((30, 40), |(y, x)| {
                 ((x as f32) * 0.3).sin() + y as f32 * 0.01
@@ -751,6 +952,104 @@ mod tests {
                     assert_eq!(plain_hist.finish(), naive, "{what}");
                 }
             }
+        }
+    }
+
+    /// The dispatched and portable kernels' levels and histograms for a map at frame size
+    /// (no upsampling, so that the levels are the quantised samples themselves).
+    fn quantise_both_ways(s: &Plane) -> (Vec<u8>, Histogram, Vec<u8>, Histogram) {
+        let rs = ops::RowResizer::new(
+            s.view(),
+            s.dim(),
+            crate::params::AcrossScaleInterpolation::Nearest,
+        );
+        let (lo, hi) = rs.extrema();
+        let kernel = QuantizeRows {
+            rs: &rs,
+            h: s.dim().0,
+            w: s.dim().1,
+            lo,
+            k: (255.0 / (f64::from(hi) - f64::from(lo))) as f32,
+        };
+        let (fast, fast_hist) = rocktrack_core::simd::dispatch_avx2(kernel);
+        let (plain, plain_hist) = rocktrack_core::simd::dispatch_portable(kernel);
+        (fast, fast_hist.finish(), plain, plain_hist.finish())
+    }
+
+    #[test]
+    fn every_quad_code_counts_its_levels() {
+        // Each row: quads of every code (t₁, t₂, t₃) from first levels at both ends of the
+        // range, so that many steps wrap modulo 256 (a quad 2, 254, 250, 246 has the code
+        // of steps −4, −4, −4); quads that fit no code (counted level by level) between
+        // them; a tail of 4 levels past the last 32-level chunk.
+        let firsts = [0u8, 1, 3, 4, 11, 128, 250, 251, 252, 254, 255];
+        let mut rows: Vec<Vec<u8>> = Vec::new();
+        for &l0 in &firsts {
+            let mut row = vec![0u8, 255, 7, 200];
+            for code in 0..QUAD_CODES {
+                let d1 = (code / 9) as i32 - 4;
+                let d2 = d1 + ((code / 3) % 3) as i32 - 1;
+                let d3 = d1 + (code % 3) as i32 - 1;
+                let l1 = (i32::from(l0) + d1).rem_euclid(256);
+                let l2 = (l1 + d2).rem_euclid(256);
+                let l3 = (l2 + d3).rem_euclid(256);
+                row.extend([l0, l1 as u8, l2 as u8, l3 as u8]);
+                if code % 5 == 0 {
+                    row.extend([l0, l0.wrapping_add(9), l0, l0.wrapping_sub(2)]);
+                    // A first step of 4, one past the codes'.
+                    row.extend([
+                        l0,
+                        l0.wrapping_add(4),
+                        l0.wrapping_add(8),
+                        l0.wrapping_add(12),
+                    ]);
+                }
+            }
+            rows.push(row);
+        }
+        let w = rows
+            .iter()
+            .map(Vec::len)
+            .max()
+            .expect("rows")
+            .next_multiple_of(32)
+            + 4;
+        let levels = Array2::from_shape_fn((rows.len(), w), |(y, x)| {
+            rows[y].get(x).copied().unwrap_or((x * 37 % 256) as u8)
+        });
+        let s = levels.mapv(f32::from);
+        let (fast, fast_hist, plain, plain_hist) = quantise_both_ways(&s);
+        assert_eq!(plain, levels.iter().copied().collect::<Vec<_>>());
+        assert_eq!(fast, plain);
+        assert_eq!(fast_hist, Histogram::from_u8(levels.view()));
+        assert_eq!(plain_hist, fast_hist);
+    }
+
+    #[test]
+    fn nan_samples_are_quantised_as_the_portable_path_does() {
+        // A NaN sample's level is the low byte of its payload (here 0x37), which the
+        // integer conversion of the finite rows would turn into 0.
+        let mut s = Plane::from_shape_fn((30, 40), |(y, x)| ((x as f32) * 0.3).sin() + y as f32);
+        s[[7, 11]] = f32::from_bits(0x7fc0_0037);
+        for dim in [(64, 200), (480, 640)] {
+            let rs = ops::RowResizer::new(
+                s.view(),
+                dim,
+                crate::params::AcrossScaleInterpolation::Bilinear,
+            );
+            let (lo, hi) = rs.extrema();
+            let kernel = QuantizeRows {
+                rs: &rs,
+                h: dim.0,
+                w: dim.1,
+                lo,
+                k: (255.0 / (f64::from(hi) - f64::from(lo))) as f32,
+            };
+            let (fast, fast_hist) = rocktrack_core::simd::dispatch_avx2(kernel);
+            let (plain, plain_hist) = rocktrack_core::simd::dispatch_portable(kernel);
+            assert!(plain.contains(&0x37), "{dim:?}");
+            assert_eq!(fast, plain, "{dim:?}");
+            assert_eq!(fast_hist.finish(), plain_hist.finish(), "{dim:?}");
         }
     }
 
