@@ -375,7 +375,7 @@ impl Avx2Row {
         // the counters' read–modify–writes overlap the vector work (first row: none).
         self.prev.resize(a32.len(), [QUAD_OTHER as u32; 8]);
         hist.reserve_quads(8 * a32.len());
-        let table: &mut [u16; QUAD_BINS + 1] = &mut hist.quads;
+        let table: &mut [u16; 1 << 16] = &mut hist.quads;
         self.others.resize(a32.len().next_multiple_of(8), 0);
         let start = out.len();
         // Sized up front (a row's worth of zeros, in the L1 cache): with no possible
@@ -390,8 +390,9 @@ impl Avx2Row {
             .zip(self.others.iter_mut())
             .zip(&self.prev)
         {
-            for &i in pc {
-                table[i as usize] += 1;
+            let pc = low_half(pc);
+            for lane in 0..8 {
+                table[usize::from(pc[2 * lane])] += 1;
             }
             let (ac, dc): (&[[f32; 8]; 4], &[[f32; 8]; 4]) = (cast_ref(ac), cast_ref(dc));
             let lane = |j: usize| -> __m256i {
@@ -484,8 +485,10 @@ struct LaneHistogram {
     /// `|δ₂ − δ₁| ≤ 1`, `|δ₃ − δ₁| ≤ 1`, at index `256·(9·t₁ + 3·t₂ + t₃) + l₀` with
     /// `t = (δ₁ + 4, δ₂ − δ₁ + 1, δ₃ − δ₁ + 1)`, in 16-bit counters (37 KB, of which a
     /// frame's rows touch a small part at a time), plus the slot [`QUAD_OTHER`] of the
-    /// quads counted level by level.
-    quads: Box<[u16; QUAD_BINS + 1]>,
+    /// quads counted level by level. The table has a counter for every 16-bit index, so
+    /// that counting needs no bounds checks (only the first `QUAD_BINS + 1` are used), and
+    /// is kept between calls in [`QUAD_TABLE`] (cleared), so that it is allocated once.
+    quads: Box<[u16; 1 << 16]>,
     /// Quads added to `quads` since its last flush.
     quads_pending: usize,
     /// Pixels added since the last flush (a u32 counter cannot overflow before `u32::MAX`).
@@ -500,14 +503,22 @@ const QUAD_BINS: usize = 256 * QUAD_CODES;
 /// The table slot of quads that do not fit a code (never decoded).
 const QUAD_OTHER: usize = QUAD_BINS;
 
+thread_local! {
+    /// A cleared quad table of [`LaneHistogram`] for the thread's next frame.
+    static QUAD_TABLE: std::cell::Cell<Option<Box<[u16; 1 << 16]>>> =
+        const { std::cell::Cell::new(None) };
+}
+
 impl LaneHistogram {
     fn new() -> Self {
         Self {
             sub: Box::new([[0u32; 256]; LANES]),
-            quads: vec![0u16; QUAD_BINS + 1]
-                .into_boxed_slice()
-                .try_into()
-                .expect("QUAD_BINS + 1 counters"),
+            quads: QUAD_TABLE.take().unwrap_or_else(|| {
+                vec![0u16; 1 << 16]
+                    .into_boxed_slice()
+                    .try_into()
+                    .expect("2^16 counters")
+            }),
             quads_pending: 0,
             pending: 0,
             counts: [0; 256],
@@ -562,13 +573,13 @@ impl LaneHistogram {
             self.flush_quads();
         }
         self.quads_pending += n;
-        let table: &mut [u16; QUAD_BINS + 1] = &mut self.quads;
+        let table: &mut [u16; 1 << 16] = &mut self.quads;
         // Lane by lane: consecutive increments are 32 pixels apart, so they seldom hit the
         // same counter (in order, runs of equal quads would chain read–modify–writes of one
         // counter through memory).
         for lane in 0..8 {
             for c in quads {
-                table[c[lane] as usize] += 1;
+                table[usize::from(low_half(c)[2 * lane])] += 1;
             }
         }
     }
@@ -650,14 +661,22 @@ impl LaneHistogram {
                 + u64::from(levels[1][l])
                 + u64::from(levels[2][l]);
         }
-        self.quads.fill(0);
+        self.quads[..=QUAD_OTHER].fill(0);
         self.quads_pending = 0;
     }
 
     fn finish(mut self) -> Histogram {
         self.flush();
+        // Invariant: flushed, the table is all zeros again.
+        QUAD_TABLE.set(Some(self.quads));
         Histogram::from_counts(self.counts)
     }
+}
+
+/// Quad indices as 16-bit halves: the even halves are the indices (all below 2^16).
+#[inline(always)]
+fn low_half(c: &[u32; 8]) -> [u16; 16] {
+    rocktrack_core::simd::pulp::cast(*c)
 }
 
 /// `acc += n`, lane by lane.
