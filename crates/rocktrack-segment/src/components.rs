@@ -437,8 +437,9 @@ fn push_runs(row: &[bool], y: usize, runs: &mut Vec<Run>, parent: &mut Vec<u32>)
 /// Pushes the foreground runs of one row of `width` pixels, packed as [`RowBits`] packs it;
 /// each run starts as its own set.
 ///
-/// Runs are read off the bit set with `trailing_zeros`, so background and long runs cost a
-/// few operations per 64 pixels.
+/// Runs are read off the word's transitions (bits that differ from the bit before them,
+/// with `trailing_zeros`), so a word without one — all background, or inside a run — costs
+/// a few operations and one branch.
 #[inline(always)]
 fn push_runs_words(
     words: &[u64],
@@ -447,7 +448,6 @@ fn push_runs_words(
     runs: &mut Vec<Run>,
     parent: &mut Vec<u32>,
 ) {
-    let mut open: Option<usize> = None;
     let mut push = |x_start: usize, x_end: usize| {
         // Invariant: a frame holds fewer than 2^32 runs (it has fewer than 2^32 pixels).
         parent.push(u32::try_from(runs.len()).expect("fewer than 2^32 runs"));
@@ -458,35 +458,27 @@ fn push_runs_words(
             label: 0,
         });
     };
+    // The last bit of the previous word, and the start of the open run if there is one.
+    let mut carry = 0u64;
+    let mut start = 0usize;
     for (word_idx, &bits) in words.iter().enumerate() {
+        let mut edges = bits ^ ((bits << 1) | carry);
+        carry = bits >> 63;
         let base = word_idx * 64;
-        let mut k = 0u32;
-        while k < 64 {
-            let from_k = u64::MAX << k;
-            match open {
-                Some(start) => {
-                    // Bits past the end of the row are 0, so a run reaching the end of the
-                    // row closes there.
-                    let zeros = !bits & from_k;
-                    if zeros == 0 {
-                        break;
-                    }
-                    k = zeros.trailing_zeros();
-                    push(start, base + k as usize);
-                    open = None;
-                }
-                None => {
-                    let ones = bits & from_k;
-                    if ones == 0 {
-                        break;
-                    }
-                    k = ones.trailing_zeros();
-                    open = Some(base + k as usize);
-                }
+        while edges != 0 {
+            let x = base + edges.trailing_zeros() as usize;
+            edges &= edges - 1;
+            // Edges alternate: a run starts where a set bit follows a clear one.
+            if bits >> (x - base) & 1 == 1 {
+                start = x;
+            } else {
+                push(start, x);
             }
         }
     }
-    if let Some(start) = open {
+    // Bits past the end of the row are 0, so a run reaching the end of a row that is not
+    // a whole number of words closes at its end edge; in a whole number, it is still open.
+    if carry == 1 {
         push(start, width);
     }
 }
