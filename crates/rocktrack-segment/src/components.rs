@@ -175,8 +175,8 @@ pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponen
 impl RunComponents {
     /// The foreground mask `levels > level` (OpenCV `THRESH_BINARY`) and its connected
     /// components: the same as `label_runs` of `binarize_above(levels, level)`, in one pass
-    /// over the levels (the rows' bit sets come from vector compares of the levels, not from
-    /// re-reading the mask).
+    /// over the levels (the rows' bit sets come from vector compares of the levels; the mask
+    /// is filled from the runs afterwards).
     pub fn of_levels_above(
         levels: ArrayView2<'_, u8>,
         level: u8,
@@ -188,15 +188,23 @@ impl RunComponents {
             let rc = label_runs(mask.view(), conn);
             return (mask, rc);
         };
-        let (fg, runs, parent) = rocktrack_core::simd::dispatch_avx2(LevelsAbove {
+        let (runs, parent) = rocktrack_core::simd::dispatch_avx2(LevelsAbove {
             levels: slice,
             dim,
             level,
             conn,
         });
+        let rc = resolve(runs, parent, dim);
+        // The mask from the runs: one zero fill and the foreground (a small part of a frame)
+        // instead of a flag written per pixel.
+        let w = dim.1;
+        let mut fg = vec![false; dim.0 * w];
+        for r in &rc.runs {
+            fg[r.y * w + r.x_start..r.y * w + r.x_end].fill(true);
+        }
         // Invariant: one flag per level, in standard order.
         let mask = Mask::from_shape_vec(dim, fg).expect("one flag per level");
-        (mask, resolve(runs, parent, dim))
+        (mask, rc)
     }
 }
 
@@ -226,8 +234,8 @@ fn resolve(mut runs: Vec<Run>, mut parent: Vec<u32>, dim: (usize, usize)) -> Run
     RunComponents { runs, blobs, dim }
 }
 
-/// Pass one of [`RunComponents::of_levels_above`]: the mask and the runs and unions of its
-/// rows, `levels` in standard order.
+/// Pass one of [`RunComponents::of_levels_above`]: the runs and unions of the rows of the
+/// mask, `levels` in standard order.
 struct LevelsAbove<'a> {
     levels: &'a [u8],
     dim: (usize, usize),
@@ -236,7 +244,7 @@ struct LevelsAbove<'a> {
 }
 
 impl rocktrack_core::simd::Avx2Kernel for LevelsAbove<'_> {
-    type Output = (Vec<bool>, Vec<Run>, Vec<u32>);
+    type Output = (Vec<Run>, Vec<u32>);
 
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
@@ -247,15 +255,13 @@ impl rocktrack_core::simd::Avx2Kernel for LevelsAbove<'_> {
             level,
             conn,
         } = self;
-        let mut rows = LevelRowsAvx2 {
+        let rows = LevelRowsAvx2 {
             simd,
             levels,
-            fg: Vec::with_capacity(levels.len()),
             width: dim.1,
             level,
         };
-        let (runs, parent) = runs_and_unions(&mut rows, dim, conn);
-        (rows.fg, runs, parent)
+        runs_and_unions(rows, dim, conn)
     }
 
     fn portable(self) -> Self::Output {
@@ -265,22 +271,20 @@ impl rocktrack_core::simd::Avx2Kernel for LevelsAbove<'_> {
             level,
             conn,
         } = self;
-        let mut rows = LevelRows {
+        let rows = LevelRows {
             levels,
-            fg: Vec::with_capacity(levels.len()),
+            row: Vec::new(),
             width: dim.1,
             level,
         };
-        let (runs, parent) = runs_and_unions(&mut rows, dim, conn);
-        (rows.fg, runs, parent)
+        runs_and_unions(rows, dim, conn)
     }
 }
 
-/// Rows of `levels > level`, each written to `fg` and packed from there.
+/// Rows of `levels > level`, each written to `row` and packed from there.
 struct LevelRows<'a> {
     levels: &'a [u8],
-    /// The mask so far, row by row (without zero-filling it first).
-    fg: Vec<bool>,
+    row: Vec<bool>,
     width: usize,
     level: u8,
 }
@@ -291,9 +295,9 @@ impl RowBits for LevelRows<'_> {
         let w = self.width;
         let row = &self.levels[y * w..(y + 1) * w];
         let level = self.level;
-        self.fg.extend(row.iter().map(|&v| v > level));
-        let out = &self.fg[y * w..];
-        for (word, chunk) in words.iter_mut().zip(out.chunks(64)) {
+        self.row.clear();
+        self.row.extend(row.iter().map(|&v| v > level));
+        for (word, chunk) in words.iter_mut().zip(self.row.chunks(64)) {
             *word = pack_bits(chunk);
         }
     }
@@ -304,8 +308,6 @@ impl RowBits for LevelRows<'_> {
 struct LevelRowsAvx2<'a> {
     simd: rocktrack_core::simd::pulp::x86::V3,
     levels: &'a [u8],
-    /// The mask so far, row by row (without zero-filling it first).
-    fg: Vec<bool>,
     width: usize,
     level: u8,
 }
@@ -318,8 +320,6 @@ impl RowBits for LevelRowsAvx2<'_> {
         use rocktrack_core::simd::pulp::{cast, u8x32};
         let (simd, w, level) = (self.simd, self.width, self.level);
         let row = &self.levels[y * w..(y + 1) * w];
-        self.fg.extend(row.iter().map(|&v| v > level));
-        let out = &self.fg[y * w..];
         let threshold = simd.splat_u8x32(level);
         let (pairs, _) = row.as_chunks::<32>().0.as_chunks::<2>();
         for (word, [lo, hi]) in words.iter_mut().zip(pairs) {
@@ -329,10 +329,13 @@ impl RowBits for LevelRowsAvx2<'_> {
             };
             *word = bits(lo) | (bits(hi) << 32);
         }
-        // The last partial word as the portable path packs it.
+        // The last partial word bit by bit.
         let full = pairs.len() * 64;
         if full < w {
-            words[pairs.len()] = pack_bits(&out[full..]);
+            words[pairs.len()] = row[full..]
+                .iter()
+                .enumerate()
+                .fold(0, |word, (i, &v)| word | (u64::from(v > level) << i));
         }
     }
 }
@@ -747,7 +750,6 @@ mod tests {
                         let fast = rocktrack_core::simd::dispatch_avx2(k());
                         let plain = rocktrack_core::simd::dispatch_portable(k());
                         assert_eq!(fast, plain, "{h}x{w} level {level} {conn:?}");
-                        assert_eq!(plain.0, mask.iter().copied().collect::<Vec<_>>());
                     }
                 }
             }
