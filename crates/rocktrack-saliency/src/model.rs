@@ -325,18 +325,22 @@ impl Model {
             level_dims: &level_dims,
             map_dim,
         };
-        let pairs: Vec<(usize, usize)> = p
+        // Each centre level with its surround levels, in the order of the (c, s) pairs.
+        let by_centre: Vec<(usize, Vec<usize>)> = p
             .centre_levels
             .iter()
-            .flat_map(|&c| p.deltas.iter().map(move |&d| (c, c + d)))
+            .map(|&c| (c, p.deltas.iter().map(|&d| c + d).collect()))
             .collect();
 
         // Intensity.
         let intensity_group = || {
             let mut g = Group::new(&ctx);
-            for &(c, s) in &pairs {
-                let map = centre_surround(pyr_i.level(c), pyr_i.level(s), 1.0, p.across_scale);
-                g.push(FeatureKind::Intensity, c, s, None, map);
+            for (c, ss) in &by_centre {
+                let surrounds: Vec<_> = ss.iter().map(|&s| pyr_i.level(s)).collect();
+                let maps = centre_surround(pyr_i.level(*c), &surrounds, 1.0, p.across_scale);
+                for (&s, map) in ss.iter().zip(maps) {
+                    g.push(FeatureKind::Intensity, *c, s, None, map);
+                }
             }
             g.finish()
         };
@@ -348,11 +352,16 @@ impl Model {
                     Opponency::Literal => -1.0,
                 };
                 let mut g = Group::new(&ctx);
-                for &(c, s) in &pairs {
-                    let m_rg = centre_surround(rg.level(c), rg.level(s), sign, p.across_scale);
-                    let m_by = centre_surround(by.level(c), by.level(s), sign, p.across_scale);
-                    g.push(FeatureKind::RedGreen, c, s, None, m_rg);
-                    g.push(FeatureKind::BlueYellow, c, s, None, m_by);
+                for (c, ss) in &by_centre {
+                    let each = |pyr: &Pyr<'_>| {
+                        let surrounds: Vec<_> = ss.iter().map(|&s| pyr.level(s)).collect();
+                        centre_surround(pyr.level(*c), &surrounds, sign, p.across_scale)
+                    };
+                    let (maps_rg, maps_by) = (each(rg), each(by));
+                    for ((&s, m_rg), m_by) in ss.iter().zip(maps_rg).zip(maps_by) {
+                        g.push(FeatureKind::RedGreen, *c, s, None, m_rg);
+                        g.push(FeatureKind::BlueYellow, *c, s, None, m_by);
+                    }
                 }
                 g.finish()
             })
@@ -361,14 +370,13 @@ impl Model {
         let orientation_group = |t_idx: usize| {
             let theta = p.orientations_deg[t_idx];
             let mut g = Group::new(&ctx);
-            for &(c, s) in &pairs {
-                let map = centre_surround(
-                    o_levels[&c][t_idx].view(),
-                    o_levels[&s][t_idx].view(),
-                    1.0,
-                    p.across_scale,
-                );
-                g.push(FeatureKind::Orientation, c, s, Some(theta), map);
+            for (c, ss) in &by_centre {
+                let surrounds: Vec<_> = ss.iter().map(|s| o_levels[s][t_idx].view()).collect();
+                let maps =
+                    centre_surround(o_levels[c][t_idx].view(), &surrounds, 1.0, p.across_scale);
+                for (&s, map) in ss.iter().zip(maps) {
+                    g.push(FeatureKind::Orientation, *c, s, Some(theta), map);
+                }
             }
             let mut out = g.finish();
             let stats = normalize_in_place(&mut out.sum, &p.normalization);
@@ -617,17 +625,17 @@ impl rocktrack_core::simd::Kernel for AddAssign<'_> {
 
 /// `|A(c) − B(s)↑|` (`sign = 1`) or `|A(c) + B(s)↑|` (`sign = −1`, the literal opponency of
 /// Itti 1998 eq. 2–3, where the surround term is `−B`), the surround interpolated onto the
-/// centre grid (spec §1.4).
+/// centre grid (spec §1.4), for each of `surrounds` (in one pass over the centre).
 fn centre_surround(
     centre: ArrayView2<'_, f32>,
-    surround: ArrayView2<'_, f32>,
+    surrounds: &[ArrayView2<'_, f32>],
     sign: f32,
     interp: AcrossScaleInterpolation,
-) -> Plane {
+) -> Vec<Plane> {
     if sign > 0.0 {
-        ops::resize_combine(centre, surround, interp, |c, s| (c - s).abs())
+        ops::resize_combine_each(centre, surrounds, interp, |c, s| (c - s).abs())
     } else {
-        ops::resize_combine(centre, surround, interp, |c, s| (c + s).abs())
+        ops::resize_combine_each(centre, surrounds, interp, |c, s| (c + s).abs())
     }
 }
 

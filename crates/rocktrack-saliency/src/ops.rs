@@ -308,84 +308,111 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for ApplyRows<'_, F> {
 /// `f(centre[y, x], resized_surround[y, x])` as a new plane of `centre`'s shape: the same
 /// values as [`resize_apply`] on a copy of `centre`, without the copy (for the across-scale
 /// difference `|c − s↑|`, where the copy of the centre level is pure overhead).
+#[cfg(test)]
 pub(crate) fn resize_combine(
     centre: ArrayView2<'_, f32>,
     surround: ArrayView2<'_, f32>,
     interp: AcrossScaleInterpolation,
     f: impl Fn(f32, f32) -> f32,
 ) -> Plane {
+    let mut planes = resize_combine_each(centre, &[surround], interp, f);
+    // Invariant: one plane per surround.
+    planes.pop().expect("one plane")
+}
+
+/// [`resize_combine`] of one centre with each of `surrounds`, row by row: each centre row is
+/// read once for all of them (it stays in L1 between them), where one call per surround
+/// would stream the centre level from memory once per surround.
+pub(crate) fn resize_combine_each(
+    centre: ArrayView2<'_, f32>,
+    surrounds: &[ArrayView2<'_, f32>],
+    interp: AcrossScaleInterpolation,
+    f: impl Fn(f32, f32) -> f32,
+) -> Vec<Plane> {
     let (h, w) = centre.dim();
-    let (sh, sw) = surround.dim();
-    let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
-    let mut copy = Vec::new();
-    let surround = contiguous(surround, &mut copy);
+    let mut maps = Vec::with_capacity(surrounds.len());
+    let mut total = 0;
+    for s in surrounds {
+        let (sh, sw) = s.dim();
+        let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
+        maps.push((*s, sh, sw, xm, ym));
+        total += sh * w;
+    }
     let data = COMBINE_ROWS.with(|buf| {
         let mut buf = buf.borrow_mut();
-        if buf.len() < sh * w {
-            buf.resize(sh * w, 0.0);
+        if buf.len() < total {
+            buf.resize(total, 0.0);
+        }
+        // The surround rows resampled horizontally, one block of `sh × w` per surround.
+        let mut rest = &mut buf[..total];
+        let mut rows: Vec<(&[f32], &AxisMap)> = Vec::with_capacity(maps.len());
+        for (s, sh, sw, xm, ym) in &maps {
+            let (block, tail) = rest.split_at_mut(sh * w);
+            let mut copy = Vec::new();
+            let src = contiguous(*s, &mut copy);
+            rocktrack_core::simd::dispatch(ResampleRows {
+                src,
+                sw: *sw,
+                xm,
+                rows: block,
+            });
+            rows.push((block, ym));
+            rest = tail;
         }
         rocktrack_core::simd::dispatch(CombineRows {
             centre,
-            surround,
-            sw,
-            xm: &xm,
-            rows: &mut buf[..sh * w],
-            ym: &ym,
+            rows: &rows,
             f,
         })
     });
-    // Invariant: one value per centre pixel, in standard order.
-    Plane::from_shape_vec((h, w), data).expect("h · w values")
+    let mut planes = Vec::with_capacity(data.len());
+    for d in data {
+        // Invariant: one value per centre pixel, in standard order.
+        planes.push(Plane::from_shape_vec((h, w), d).expect("h · w values"));
+    }
+    planes
 }
 
 thread_local! {
-    /// The horizontally resampled surround rows of [`resize_combine`], reused: every value
-    /// is written before it is read.
+    /// The horizontally resampled surround rows of [`resize_combine_each`], reused: every
+    /// value is written before it is read.
     static COMBINE_ROWS: RefCell<Vec<f32>> = const { RefCell::new(Vec::new()) };
 }
 
-/// The passes of [`resize_combine`]: the surround rows resampled horizontally into `rows`,
-/// then each output row combined with the lerp of two of them.
+/// The vertical pass of [`resize_combine_each`]: each output row of each surround combined
+/// with the lerp of two of its horizontally resampled rows.
 struct CombineRows<'a, 'b, F> {
     centre: ArrayView2<'a, f32>,
-    surround: &'b [f32],
-    sw: usize,
-    xm: &'b AxisMap,
-    rows: &'b mut [f32],
-    ym: &'b AxisMap,
+    /// Per surround, its resampled rows (row-major, the centre's width) and vertical table.
+    rows: &'b [(&'b [f32], &'b AxisMap)],
     f: F,
 }
 
 impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for CombineRows<'_, '_, F> {
-    type Output = Vec<f32>;
+    type Output = Vec<Vec<f32>>;
 
     #[inline(always)]
-    fn run(self) -> Vec<f32> {
-        let Self {
-            centre,
-            surround,
-            sw,
-            xm,
-            rows,
-            ym,
-            f,
-        } = self;
-        resample_rows_into(surround, sw, xm, rows);
-        let rows = &*rows;
+    fn run(self) -> Vec<Vec<f32>> {
+        let Self { centre, rows, f } = self;
         let (h, w) = centre.dim();
-        let mut data = Vec::with_capacity(h * w);
+        let mut data: Vec<Vec<f32>> = Vec::with_capacity(rows.len());
+        for _ in rows {
+            data.push(Vec::with_capacity(h * w));
+        }
         let mut scratch = Vec::new();
         for y in 0..h {
-            let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
-            let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
-            let fy = ym.frac[y];
             let c = rocktrack_core::row_slice(centre, y, &mut scratch);
-            data.extend(
-                c.iter()
-                    .zip(r0)
-                    .zip(r1)
-                    .map(|((&c, &a), &b)| f(c, a + (b - a) * fy)),
-            );
+            for (out, &(rows, ym)) in data.iter_mut().zip(rows) {
+                let r0 = &rows[ym.idx0[y] * w..(ym.idx0[y] + 1) * w];
+                let r1 = &rows[ym.idx1[y] * w..(ym.idx1[y] + 1) * w];
+                let fy = ym.frac[y];
+                out.extend(
+                    c.iter()
+                        .zip(r0)
+                        .zip(r1)
+                        .map(|((&c, &a), &b)| f(c, a + (b - a) * fy)),
+                );
+            }
         }
         data
     }
@@ -819,6 +846,28 @@ mod tests {
                             );
                         }
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn resize_combine_each_equals_one_call_per_surround() {
+        let c = noisy(30, 41, 21, 3.0, 50.0);
+        let ss = [
+            noisy(4, 6, 22, 2.0, 40.0),
+            noisy(2, 3, 23, 1.0, 9.0),
+            noisy(30, 41, 24, 0.0, 5.0),
+        ];
+        let views: Vec<_> = ss.iter().map(|s| s.view()).collect();
+        let bits = |p: &Plane| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for interp in INTERPS {
+            for k in 0..=views.len() {
+                let got = resize_combine_each(c.view(), &views[..k], interp, |c, s| (c - s).abs());
+                assert_eq!(got.len(), k);
+                for (g, s) in got.iter().zip(&views) {
+                    let want = resize_combine(c.view(), *s, interp, |c, s| (c - s).abs());
+                    assert_eq!(bits(g), bits(&want), "{interp:?} {:?}", s.dim());
                 }
             }
         }
