@@ -182,9 +182,10 @@ impl Kernel for PyrDownSerial<'_> {
         let odd1 = &mut rest[..dw + 1];
         let edge = XBorder::new(w);
         // Two output rows per step: their y passes share three of their five source rows.
-        // Outputs are appended one zero-filled row pair at a time (hot in L1, cheaper than
-        // the whole plane); each copied source row pair follows the y pass that loaded it
-        // (measured faster than copying ahead of it).
+        // Output rows are appended as they are formed (no zero-fill: filling each row pair
+        // first, even hot in L1, was 5-7 % of the time of the saliency chain of calls); each
+        // copied source row pair follows the y pass that loaded it (measured faster than
+        // copying ahead of it).
         for yo in (0..dh).step_by(2) {
             if yo + 1 < dh {
                 y_pass_pair(s, (h, w), yo, buf0, buf1);
@@ -193,19 +194,15 @@ impl Kernel for PyrDownSerial<'_> {
                     level0.extend_from_slice(pair(yo + 1));
                 }
                 split_padded2(buf0, buf1, even0, odd0, even1, odd1, edge);
-                let start = out.len();
-                out.resize(start + 2 * dw, 0.0);
-                let (d0, d1) = out[start..].split_at_mut(dw);
-                x_pass_padded2(d0, d1, even0, odd0, even1, odd1);
+                x_pass_append(&mut out, even0, odd0, dw);
+                x_pass_append(&mut out, even1, odd1, dw);
             } else {
                 if copy {
                     level0.extend_from_slice(pair(yo));
                 }
                 y_pass_row(s, (h, w), yo, buf0);
                 split_padded(buf0, even0, odd0, edge);
-                let start = out.len();
-                out.resize(start + dw, 0.0);
-                x_pass_padded(&mut out[start..], even0, odd0);
+                x_pass_append(&mut out, even0, odd0, dw);
             }
         }
         (level0, out)
@@ -349,6 +346,18 @@ fn x_pass_padded(d: &mut [f32], even: &[f32], odd: &[f32]) {
     }
 }
 
+/// [`x_pass_padded`] of `n` outputs appended to `out` (the same formula; as an `extend` of
+/// a zip of the five slices it vectorises like the plain loop).
+#[inline(always)]
+fn x_pass_append(out: &mut Vec<f32>, even: &[f32], odd: &[f32], n: usize) {
+    let (em, e0, ep) = (&even[..n], &even[1..][..n], &even[2..][..n]);
+    let (om, o0) = (&odd[..n], &odd[1..][..n]);
+    let it = em.iter().zip(ep).zip(om).zip(o0).zip(e0);
+    out.extend(it.map(|((((&em, &ep), &om), &o0), &e0)| {
+        ((em + ep) + 4.0 * (om + o0) + 6.0 * e0) * (1.0 / 256.0)
+    }));
+}
+
 /// [`split_padded`] of two rows in one loop.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -377,28 +386,6 @@ fn split_padded2(
     }
     for (b, even, odd) in [(b0, even0, odd0), (b1, even1, odd1)] {
         pad_split(&b[..w], &mut even[..dw + 2], &mut odd[..dw + 1], edge);
-    }
-}
-
-/// [`x_pass_padded`] of two rows in one loop.
-#[inline(always)]
-fn x_pass_padded2(
-    d0: &mut [f32],
-    d1: &mut [f32],
-    even0: &[f32],
-    odd0: &[f32],
-    even1: &[f32],
-    odd1: &[f32],
-) {
-    let n = d0.len();
-    let d1 = &mut d1[..n];
-    let (em, e0, ep) = (&even0[..n], &even0[1..][..n], &even0[2..][..n]);
-    let (om, o0) = (&odd0[..n], &odd0[1..][..n]);
-    let (fm, f0, fp) = (&even1[..n], &even1[1..][..n], &even1[2..][..n]);
-    let (pm, p0) = (&odd1[..n], &odd1[1..][..n]);
-    for j in 0..n {
-        d0[j] = ((em[j] + ep[j]) + 4.0 * (om[j] + o0[j]) + 6.0 * e0[j]) * (1.0 / 256.0);
-        d1[j] = ((fm[j] + fp[j]) + 4.0 * (pm[j] + p0[j]) + 6.0 * f0[j]) * (1.0 / 256.0);
     }
 }
 
@@ -726,6 +713,45 @@ mod tests {
         // 1x3: [a b c] → columns 0 and 2: (6a + 8b + 2c)/16, (2a + 8b + 6c)/16.
         let out = pyr_down(array![[16.0f32, 0.0, 0.0]].view());
         assert_eq!(out, array![[6.0f32, 2.0]]);
+    }
+
+    #[test]
+    fn serial_kernel_gives_the_row_by_row_bits() {
+        // The one-thread kernel (two rows per sweep, outputs appended) equals `pyr_down_into`'s
+        // row-by-row path, for odd and even sizes, a last unpaired row, and rows narrower than
+        // the kernel; and so does `pyr_down` (dispatched).
+        for (h, w) in [
+            (240, 320),
+            (15, 20),
+            (8, 10),
+            (4, 5),
+            (2, 3),
+            (1, 1),
+            (7, 2),
+            (3, 9),
+        ] {
+            let src = Plane::from_shape_fn((h, w), |(y, x)| {
+                ((x * 37 + y * 101) % 251) as f32 * 0.731 - 40.0 + (x * y) as f32 * 1e-3
+            });
+            let s = src.as_slice().expect("standard layout");
+            let (dh, dw) = (SizeRule::Ceil.reduced(h), SizeRule::Ceil.reduced(w));
+            let mut want = Plane::zeros((dh, dw));
+            pyr_down_into(src.view(), &mut want);
+            let mut scratch = Vec::new();
+            let (copy, got) = PyrDownSerial {
+                s,
+                h,
+                w,
+                copy: true,
+                scratch: &mut scratch,
+            }
+            .run();
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let want = want.as_slice().expect("standard layout");
+            assert_eq!(bits(&got), bits(want), "{h}x{w}");
+            assert_eq!(copy, s, "{h}x{w} level 0 copy");
+            assert_eq!(pyr_down(src.view()).as_slice().map(bits), Some(bits(want)));
+        }
     }
 
     #[test]
