@@ -28,9 +28,11 @@ use rocktrack_core::Plane;
 use crate::convolve::{
     PAR_MIN_SAMPLES, as_slice, collect_rows, contiguous, pad_row, plane_from_vec, row_border,
 };
-use crate::lanes::{LANES, RowGroup, Taps, correlate_rows_grouped, row_groups};
+use crate::lanes::{
+    AddKernel, Adder, LANES, PlainAdd, RowGroup, Taps, correlate_rows_grouped, dispatch_add,
+    row_groups,
+};
 use crate::{Border, Kernel2d, PyramidError};
-use rocktrack_core::simd::{Kernel, dispatch};
 
 /// Parameters of one Gabor pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -389,11 +391,21 @@ impl GaborPlan {
         }
         let mut scratch = SCRATCH.take().unwrap_or_default();
         let planes = if x_parallel || parallel {
-            self.energies_body(s, h, w, border, x_parallel, parallel, &mut scratch)
+            self.energies_body(
+                s,
+                h,
+                w,
+                border,
+                x_parallel,
+                parallel,
+                &mut scratch,
+                PlainAdd,
+            )
         } else {
-            // One thread: the whole computation through core's runtime dispatch (AVX2 when
-            // the CPU has it; the same operations in the same order either way).
-            dispatch(SerialEnergies {
+            // One thread: the whole computation through a runtime dispatch (AVX-512 or AVX2
+            // when the CPU has it, with part of the sums on the FMA ports; the same operations
+            // in the same order either way).
+            dispatch_add(SerialEnergies {
                 plan: self,
                 s,
                 h,
@@ -416,7 +428,7 @@ impl GaborPlan {
     /// with the internal buffers of `scratch`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn energies_body(
+    fn energies_body<A: Adder>(
         &self,
         s: &[f32],
         h: usize,
@@ -425,6 +437,7 @@ impl GaborPlan {
         x_parallel: bool,
         parallel: bool,
         scratch: &mut Scratch,
+        add: A,
     ) -> Vec<Vec<f32>> {
         let n_pairs = self.combos.len();
         // Internal rows have a pitch rounded up to whole blocks, so every pass runs in full
@@ -442,7 +455,7 @@ impl GaborPlan {
             border,
             r_y: r,
         };
-        x.run(s, h, w, pitch, x_parallel, x_planes, padded);
+        x.run(s, h, w, pitch, x_parallel, x_planes, padded, add);
         let ctx = RowPasses {
             plan: self,
             x_planes,
@@ -465,7 +478,7 @@ impl GaborPlan {
             rows_by_y.par_iter_mut().enumerate().for_each_init(
                 new_prods,
                 |prods, (y, out_rows)| {
-                    ctx.products_of_strip(y, 1, prods);
+                    ctx.products_of_strip(y, 1, prods, add);
                     self.combine_all(prods, 0, out_rows, 0, w);
                 },
             );
@@ -489,19 +502,21 @@ impl GaborPlan {
             let mut y = 0;
             while y < h {
                 let n = strip.min(h - y);
-                ctx.products_of_strip(y, n, prods);
-                for plane in planes.iter_mut() {
-                    // Zero-filling a few rows (hot in cache) is cheaper than the whole plane; row by
-                    // row, each fill stays a short vector loop (a strip's fill at once was a
-                    // `rep stosb`, 330k steps per frame under callgrind and no faster).
-                    for k in 1..=n {
-                        plane.resize((y + k) * w, 0.0);
-                    }
-                }
+                ctx.products_of_strip(y, n, prods, add);
                 if w == pitch {
-                    // The strip's product rows and output rows have the same layout.
-                    self.combine_all(prods, 0, &mut planes, y * w, n * w);
+                    // The strip's product rows and output rows have the same layout: the
+                    // strip's outputs are appended in one go.
+                    self.append_all(prods, &mut planes, n * w);
                 } else {
+                    for plane in planes.iter_mut() {
+                        // Zero-filling a few rows (hot in cache) is cheaper than the whole
+                        // plane; row by row, each fill stays a short vector loop (a strip's
+                        // fill at once was a `rep stosb`, 330k steps per frame under callgrind
+                        // and no faster).
+                        for k in 1..=n {
+                            plane.resize((y + k) * w, 0.0);
+                        }
+                    }
                     for k in 0..n {
                         self.combine_all(prods, k * pitch, &mut planes, (y + k) * w, w);
                     }
@@ -509,6 +524,40 @@ impl GaborPlan {
                 y += n;
             }
             planes
+        }
+    }
+
+    /// [`Self::combine_all`] of the first `len` product samples, appended to the planes
+    /// `outs`. The pairs of two even terms and one odd term (θ = 0° and 90° of the default
+    /// set) are appended as they are formed ([`combine_append`]: zero-filling the outputs
+    /// before writing them was a tenth of the time of the largest level); the others are
+    /// zero-filled first, then combined.
+    #[inline(always)]
+    fn append_all(&self, prods: &[Vec<f32>], outs: &mut [Vec<f32>], len: usize) {
+        for step in &self.combine_steps {
+            match *step {
+                CombineStep::Single(i)
+                    if self.combos[i][0].len() == 2 && self.combos[i][1].len() == 1 =>
+                {
+                    combine_append(prods, &self.combos[i], &mut outs[i], len);
+                }
+                CombineStep::Single(i) => {
+                    let out = &mut outs[i];
+                    let start = out.len();
+                    out.resize(start + len, 0.0);
+                    combine(prods, 0, &self.combos[i], &mut out[start..]);
+                }
+                CombineStep::Mirror(i, j) => {
+                    let start = outs[i].len();
+                    for k in [i, j] {
+                        outs[k].resize(start + len, 0.0);
+                    }
+                    let (lo, hi) = outs.split_at_mut(j);
+                    let a = &mut lo[i][start..];
+                    let b = &mut hi[0][start..];
+                    combine_mirror(prods, 0, &self.combos[i], a, b);
+                }
+            }
         }
     }
 
@@ -550,11 +599,11 @@ struct SerialEnergies<'a> {
     scratch: &'a mut Scratch,
 }
 
-impl Kernel for SerialEnergies<'_> {
+impl AddKernel for SerialEnergies<'_> {
     type Output = Vec<Vec<f32>>;
 
     #[inline(always)]
-    fn run(self) -> Vec<Vec<f32>> {
+    fn run<A: Adder>(self, add: A) -> Vec<Vec<f32>> {
         let SerialEnergies {
             plan,
             s,
@@ -563,7 +612,7 @@ impl Kernel for SerialEnergies<'_> {
             border,
             scratch,
         } = self;
-        plan.energies_body(s, h, w, border, false, false, scratch)
+        plan.energies_body(s, h, w, border, false, false, scratch, add)
     }
 }
 
@@ -584,7 +633,7 @@ impl RowPasses<'_> {
     /// `n` rows is one run of `n · pitch` samples of an x plane, so each pass is one loop over
     /// the whole strip, border rows included.
     #[inline(always)]
-    fn products_of_strip(&self, y: usize, n: usize, prods: &mut [Vec<f32>]) {
+    fn products_of_strip<A: Adder>(&self, y: usize, n: usize, prods: &mut [Vec<f32>], add: A) {
         let pitch = self.pitch;
         let len = n * pitch;
         for pass in &self.plan.passes {
@@ -606,10 +655,10 @@ impl RowPasses<'_> {
                 for (t, slot) in rows[..n_win].iter_mut().enumerate() {
                     *slot = row(t);
                 }
-                self.run_pass(first, second, &rows[..n_win], prods, len);
+                self.run_pass(first, second, &rows[..n_win], prods, len, add);
             } else {
                 let rows: Vec<&[f32]> = (0..n_win).map(row).collect();
-                self.run_pass(first, second, &rows, prods, len);
+                self.run_pass(first, second, &rows, prods, len, add);
             }
         }
     }
@@ -617,25 +666,28 @@ impl RowPasses<'_> {
     /// Product `first` (and `second`, its partner on the same window) from the window `rows`,
     /// into the first `len` samples of its buffer.
     #[inline(always)]
-    fn run_pass(
+    fn run_pass<A: Adder>(
         &self,
         first: usize,
         second: Option<usize>,
         rows: &[&[f32]],
         prods: &mut [Vec<f32>],
         len: usize,
+        add: A,
     ) {
         let products = &self.plan.products;
         match second {
-            None => products[first].1.dot_rows(rows, &mut prods[first][..len]),
+            None => products[first]
+                .1
+                .dot_rows_with(add, rows, &mut prods[first][..len]),
             Some(second) => {
                 let (lo, hi) = prods.split_at_mut(first.max(second));
                 let (a, b) = (&mut lo[first.min(second)][..len], &mut hi[0][..len]);
                 let (ds, da) = if first < second { (a, b) } else { (b, a) };
                 let (ts, ta) = (&products[first].1, &products[second].1);
-                if crate::lanes::dot_rows_sym_anti(ts, ta, rows, ds, da).is_none() {
-                    ts.dot_rows(rows, ds);
-                    ta.dot_rows(rows, da);
+                if crate::lanes::dot_rows_sym_anti(add, ts, ta, rows, ds, da).is_none() {
+                    ts.dot_rows_with(add, rows, ds);
+                    ta.dot_rows_with(add, rows, da);
                 }
             }
         }
@@ -669,7 +721,7 @@ impl XPasses<'_> {
     /// `padded`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn run(
+    fn run<A: Adder>(
         &self,
         src: &[f32],
         h: usize,
@@ -678,6 +730,7 @@ impl XPasses<'_> {
         parallel: bool,
         planes: &mut Vec<Vec<f32>>,
         padded: &mut Vec<f32>,
+        add: A,
     ) {
         let (taps, border, r_y) = (self.taps, self.border, self.r_y);
         if parallel {
@@ -714,6 +767,7 @@ impl XPasses<'_> {
             prow[w + 2 * r_max..].fill(0.0);
         }
         correlate_rows_grouped(
+            add,
             self.groups,
             taps,
             padded,
@@ -1040,6 +1094,26 @@ fn mirror_block<const E: usize>(
     (a, b)
 }
 
+/// [`combine`] of a pair with two even terms and one odd term over the first `len` product
+/// samples, appended to `out` (no zero-fill of the output first).
+#[inline(always)]
+fn combine_append(
+    prods: &[Vec<f32>],
+    combo: &[Vec<(usize, f32)>; 2],
+    out: &mut Vec<f32>,
+    len: usize,
+) {
+    let [(e0, c0), (e1, c1)] = [combo[0][0], combo[0][1]];
+    let (d0, k0) = combo[1][0];
+    let (p0, p1, q0) = (&prods[e0][..len], &prods[e1][..len], &prods[d0][..len]);
+    out.extend(p0.iter().zip(p1).zip(q0).map(|((&p0, &p1), &q0)| {
+        let mut e = c0 * p0;
+        e += c1 * p1;
+        let d = k0 * q0;
+        e.abs() + d.abs()
+    }));
+}
+
 /// [`combine`] for any list lengths, in blocks of [`LANES`] columns with both sums in
 /// registers.
 #[inline(always)]
@@ -1301,11 +1375,36 @@ mod tests {
             let src = Plane::from_shape_fn((h, w), |(y, x)| ((y * 29 + x * 13) % 31) as f32);
             let s = src.as_slice().expect("standard layout");
             for border in [Border::Reflect101, Border::Replicate, Border::Constant(7.0)] {
-                let body = |parallel| {
+                fn body<A: Adder>(
+                    plan: &GaborPlan,
+                    s: &[f32],
+                    (h, w): (usize, usize),
+                    border: Border,
+                    parallel: bool,
+                    add: A,
+                ) -> Vec<Vec<f32>> {
                     let mut scratch = Scratch::default();
-                    plan.energies_body(s, h, w, border, parallel, parallel, &mut scratch)
-                };
-                assert_eq!(body(false), body(true), "{h}x{w} {border:?}");
+                    plan.energies_body(s, h, w, border, parallel, parallel, &mut scratch, add)
+                }
+                let reference = body(&plan, s, (h, w), border, true, PlainAdd);
+                let serial = body(&plan, s, (h, w), border, false, PlainAdd);
+                assert_eq!(serial, reference, "{h}x{w} {border:?}");
+                // Some sums as FMAs (`x · 1 + y`), x sweeps in blocks of 8 and 16, here and in
+                // the dispatched copy: same bits.
+                let fma = crate::lanes::FmaAdd::<false>::new();
+                let wide = crate::lanes::FmaAdd::<true>::new();
+                let fused = body(&plan, s, (h, w), border, false, fma);
+                assert_eq!(fused, reference, "{h}x{w} {border:?} FmaAdd");
+                let fused = body(&plan, s, (h, w), border, false, wide);
+                assert_eq!(fused, reference, "{h}x{w} {border:?} FmaAdd, blocks of 16");
+                assert_eq!(
+                    GaborPlan::new(&pairs).energies(src.view(), border),
+                    reference
+                        .iter()
+                        .map(|p| plane_from_vec(h, w, p.clone()))
+                        .collect::<Vec<_>>(),
+                    "{h}x{w} {border:?} dispatched"
+                );
             }
         }
     }

@@ -11,6 +11,119 @@
 /// (32 measured no faster).
 pub(crate) const LANES: usize = 16;
 
+/// How a pass adds two samples. The sums of these passes outnumber their products, and on
+/// CPUs whose adds run on fewer ports than their multiplies and FMAs (AMD Zen 4: two ports
+/// each, one 512-bit add per cycle), the adds bound the pass. [`FmaAdd`] computes some of them
+/// as `x · 1 + y` on the multiply ports instead: the same IEEE result, since `x · 1` is exact
+/// and an FMA rounds once. Passes only use it for sums whose order and operands stay the
+/// same, so every output keeps its bits.
+pub(crate) trait Adder: Copy + Send + Sync {
+    /// Whether the code is compiled for AVX-512 (32 registers of 16 lanes): the shared x
+    /// sweeps of [`correlate_rows_grouped`] then run blocks of 16 outputs instead of 8.
+    const WIDE: bool;
+    /// `a + b`.
+    fn add(self, a: f32, b: f32) -> f32;
+}
+
+/// `a + b` as written.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlainAdd;
+
+impl Adder for PlainAdd {
+    const WIDE: bool = false;
+    #[inline(always)]
+    fn add(self, a: f32, b: f32) -> f32 {
+        a + b
+    }
+}
+
+/// `a + b` as the fused multiply-add `a · one + b` with `one == 1.0` (the same value, see
+/// [`Adder`]). Only for code compiled with FMA (run through [`dispatch_add`]): elsewhere
+/// `mul_add` is a library call.
+/// `WIDE`: see [`Adder::WIDE`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FmaAdd<const WIDE: bool = false> {
+    /// 1.0, hidden from the optimiser, which would otherwise turn `a · 1 + b` back into an add.
+    one: f32,
+}
+
+impl<const WIDE: bool> FmaAdd<WIDE> {
+    #[inline(always)]
+    pub(crate) fn new() -> Self {
+        Self {
+            one: std::hint::black_box(1.0),
+        }
+    }
+}
+
+impl<const WIDE: bool> Adder for FmaAdd<WIDE> {
+    const WIDE: bool = WIDE;
+    #[inline(always)]
+    fn add(self, a: f32, b: f32) -> f32 {
+        a.mul_add(self.one, b)
+    }
+}
+
+/// A loop generic over its [`Adder`], for [`dispatch_add`].
+pub(crate) trait AddKernel {
+    type Output;
+    fn run<A: Adder>(self, add: A) -> Self::Output;
+}
+
+/// Runs `kernel` as [`rocktrack_core::simd::dispatch`] would (AVX-512 or AVX2 when the CPU
+/// has them, up to [`rocktrack_core::simd::simd_cap`]), with [`FmaAdd`] in the AVX-512 and
+/// AVX2 copies (both have FMA) and [`PlainAdd`] in the baseline one. Same bits on every path.
+#[inline(always)]
+pub(crate) fn dispatch_add<K: AddKernel>(kernel: K) -> K::Output {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use rocktrack_core::simd::{SimdLevel, pulp, simd_cap};
+        let cap = simd_cap();
+        if cap >= SimdLevel::Avx512
+            && let Some(simd) = pulp::x86::V4::try_new()
+        {
+            return pulp::Simd::vectorize(simd, FmaAdapter::<K, true>(kernel));
+        }
+        if cap >= SimdLevel::Avx2
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            return pulp::Simd::vectorize(simd, FmaAdapter::<K, false>(kernel));
+        }
+        kernel.run(PlainAdd)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    rocktrack_core::simd::dispatch(PlainAdapter(kernel))
+}
+
+/// An [`AddKernel`] with [`FmaAdd`], inlined into pulp's feature-enabled entry points
+/// (`WIDE` for the AVX-512 one).
+#[cfg(target_arch = "x86_64")]
+struct FmaAdapter<K, const WIDE: bool>(K);
+
+#[cfg(target_arch = "x86_64")]
+impl<K: AddKernel, const WIDE: bool> rocktrack_core::simd::pulp::WithSimd for FmaAdapter<K, WIDE> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn with_simd<S: rocktrack_core::simd::pulp::Simd>(self, _simd: S) -> K::Output {
+        self.0.run(FmaAdd::<WIDE>::new())
+    }
+}
+
+/// An [`AddKernel`] with [`PlainAdd`], as a core [`rocktrack_core::simd::Kernel`].
+#[cfg(not(target_arch = "x86_64"))]
+struct PlainAdapter<K>(K);
+
+#[cfg(not(target_arch = "x86_64"))]
+impl<K: AddKernel> rocktrack_core::simd::Kernel for PlainAdapter<K> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn run(self) -> K::Output {
+        self.0.run(PlainAdd)
+    }
+}
+
 /// A validated 1-D kernel, classified by symmetry. `n = len()` is odd, `r = n / 2`.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Taps {
@@ -167,11 +280,18 @@ impl Taps {
     /// `dst[x] = eval(|t| rows[t][x])` (every row at least `dst.len()` long, `n` rows).
     #[inline(always)]
     pub(crate) fn dot_rows(&self, rows: &[&[f32]], dst: &mut [f32]) {
+        self.dot_rows_with(PlainAdd, rows, dst);
+    }
+
+    /// [`Self::dot_rows`] with some of the sums of the unrolled shapes through `add` (same
+    /// values: see [`Adder`]).
+    #[inline(always)]
+    pub(crate) fn dot_rows_with<A: Adder>(&self, add: A, rows: &[&[f32]], dst: &mut [f32]) {
         match (self.fixed(), rows.len()) {
-            (Some(Fixed::Sym2(k)), 5) => dot_rows_fixed::<_, 5>(&k, self, rows, dst),
-            (Some(Fixed::Sym4(k)), 9) => dot_rows_fixed::<_, 9>(&k, self, rows, dst),
-            (Some(Fixed::Anti4(k)), 9) => dot_rows_fixed::<_, 9>(&k, self, rows, dst),
-            (Some(Fixed::Ones9), 9) => dot_rows_fixed::<_, 9>(&Ones::<9>, self, rows, dst),
+            (Some(Fixed::Sym2(k)), 5) => dot_rows_fixed::<_, 5, A>(&k, add, rows, dst),
+            (Some(Fixed::Sym4(k)), 9) => dot_rows_fixed::<_, 9, A>(&k, add, rows, dst),
+            (Some(Fixed::Anti4(k)), 9) => dot_rows_fixed::<_, 9, A>(&k, add, rows, dst),
+            (Some(Fixed::Ones9), 9) => dot_rows_fixed::<_, 9, A>(&Ones::<9>, add, rows, dst),
             _ => self.dot_rows_generic(rows, dst),
         }
     }
@@ -292,7 +412,8 @@ impl Taps {
 /// energies). `None` when the pair is not of that shape (then the caller runs the two passes
 /// separately).
 #[inline(always)]
-pub(crate) fn dot_rows_sym_anti(
+pub(crate) fn dot_rows_sym_anti<A: Adder>(
+    add: A,
     sym: &Taps,
     anti: &Taps,
     rows: &[&[f32]],
@@ -307,7 +428,7 @@ pub(crate) fn dot_rows_sym_anti(
             let hs: &[f32; 4] = hs.as_slice().try_into().expect("4 half taps");
             let ha: &[f32; 4] = ha.as_slice().try_into().expect("4 half taps");
             let rows: &[&[f32]; 9] = rows.try_into().expect("9 rows");
-            dual_rows::<4, 9>(*centre, hs, ha, rows, dst_s, dst_a);
+            dual_rows::<4, 9, A>(add, *centre, hs, ha, rows, dst_s, dst_a);
             Some(())
         }
         _ => None,
@@ -316,7 +437,8 @@ pub(crate) fn dot_rows_sym_anti(
 
 /// The unrolled body of [`dot_rows_sym_anti`] (`N = 2R + 1`).
 #[inline(always)]
-fn dual_rows<const R: usize, const N: usize>(
+fn dual_rows<const R: usize, const N: usize, A: Adder>(
+    add: A,
     centre: f32,
     hs: &[f32; R],
     ha: &[f32; R],
@@ -337,12 +459,15 @@ fn dual_rows<const R: usize, const N: usize>(
     for x in 0..m {
         let mut s_acc = centre * rows[R][x];
         // The antisymmetric sum starts at its first term, not at `0 +` it (see the docs).
+        // Of the 15 adds and 9 multiplies per sample, all mirrored sums but the last go
+        // through `add` (12 and 12 per port pair with `FmaAdd`).
         let (a, b) = (rows[0][x], rows[2 * R][x]);
-        s_acc += hs[0] * (a + b);
+        s_acc += hs[0] * add.add(a, b);
         let mut a_acc = ha[0] * (a - b);
         for t in 1..R {
             let (a, b) = (rows[t][x], rows[2 * R - t][x]);
-            s_acc += hs[t] * (a + b);
+            let m = if t + 1 < R { add.add(a, b) } else { a + b };
+            s_acc += hs[t] * m;
             a_acc += ha[t] * (a - b);
         }
         dst_s[x] = s_acc;
@@ -416,8 +541,9 @@ enum Fixed {
 /// A kernel evaluated on a block of `LANES` outputs by the formula of [`Taps::eval`].
 trait BlockKernel {
     fn apply<'a>(&self, acc: &mut [f32; LANES], win: impl Fn(usize) -> &'a [f32; LANES]);
-    /// One output, by the formula of [`Taps::eval`].
-    fn eval(&self, s: impl Fn(usize) -> f32) -> f32;
+    /// One output, by the formula of [`Taps::eval`] (some of its sums through `add`, same
+    /// values).
+    fn eval<A: Adder>(&self, add: A, s: impl Fn(usize) -> f32) -> f32;
 }
 
 /// [`Taps::Symmetric`] with `R` half taps.
@@ -440,10 +566,13 @@ impl<const R: usize> BlockKernel for Sym<R> {
         sym_block::<R, LANES>(self.centre, &self.half, acc, win);
     }
     #[inline(always)]
-    fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+    fn eval<A: Adder>(&self, add: A, s: impl Fn(usize) -> f32) -> f32 {
         let mut acc = self.centre * s(R);
         for t in 0..R {
-            acc += self.half[t] * (s(t) + s(2 * R - t));
+            let (a, b) = (s(t), s(2 * R - t));
+            // Half the mirrored sums through `add`: 2R + 1 multiplies and 2R adds.
+            let m = if t < R / 2 { add.add(a, b) } else { a + b };
+            acc += self.half[t] * m;
         }
         acc
     }
@@ -455,7 +584,7 @@ impl<const R: usize> BlockKernel for Anti<R> {
         antisym_block::<R, LANES>(&self.half, acc, win);
     }
     #[inline(always)]
-    fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+    fn eval<A: Adder>(&self, _add: A, s: impl Fn(usize) -> f32) -> f32 {
         let mut acc = 0.0f32;
         for t in 0..R {
             acc += self.half[t] * (s(t) - s(2 * R - t));
@@ -470,10 +599,15 @@ impl<const N: usize> BlockKernel for Ones<N> {
         ones_block::<N, LANES>(acc, win);
     }
     #[inline(always)]
-    fn eval(&self, s: impl Fn(usize) -> f32) -> f32 {
+    fn eval<A: Adder>(&self, add: A, s: impl Fn(usize) -> f32) -> f32 {
         let mut acc = s(0);
+        // Every other add through `add` (the box has no multiplies).
         for t in 1..N {
-            acc += s(t);
+            acc = if t % 2 == 1 {
+                add.add(acc, s(t))
+            } else {
+                acc + s(t)
+            };
         }
         acc
     }
@@ -531,12 +665,11 @@ fn correlate_rows_fixed<K: BlockKernel, const N: usize>(
     }
 }
 
-/// [`Taps::dot_rows`] for a kernel of `N` taps of fixed shape `k` (`taps` is the same
-/// kernel, for the tail); `rows.len() == N`.
+/// [`Taps::dot_rows_with`] for a kernel of `N` taps of fixed shape `k`; `rows.len() == N`.
 #[inline(always)]
-fn dot_rows_fixed<K: BlockKernel, const N: usize>(
+fn dot_rows_fixed<K: BlockKernel, const N: usize, A: Adder>(
     k: &K,
-    taps: &Taps,
+    add: A,
     rows: &[&[f32]],
     dst: &mut [f32],
 ) {
@@ -551,9 +684,8 @@ fn dot_rows_fixed<K: BlockKernel, const N: usize>(
     }
     let rows = sliced;
     // A plain loop over x: the compiler vectorises it along x (same formula in every lane).
-    let _ = taps;
     for x in 0..m {
-        dst[x] = k.eval(|t| rows[t][x]);
+        dst[x] = k.eval(add, |t| rows[t][x]);
     }
 }
 
@@ -626,7 +758,8 @@ pub(crate) fn row_groups(taps: &[Taps]) -> Vec<RowGroup> {
 /// same order.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn correlate_rows_grouped(
+pub(crate) fn correlate_rows_grouped<Ad: Adder>(
+    add: Ad,
     groups: &[RowGroup],
     taps: &[Taps],
     src: &[f32],
@@ -656,9 +789,13 @@ pub(crate) fn correlate_rows_grouped(
                 macro_rules! shared {
                     ($($b:literal, $s:literal, $a:literal);*) => {
                         match (usize::from(ones.is_some()), sym.len(), anti.len()) {
-                            $(($b, $s, $a) => rows.run::<$b, $s, $a>(
-                                taps, *ones, sym, anti, planes
-                            ),)*
+                            $(($b, $s, $a) => if Ad::WIDE {
+                                rows.run::<$b, $s, $a, 16, Ad>(add, taps, *ones, sym, anti, planes)
+                            } else {
+                                rows.run::<$b, $s, $a, SHARED_LANES, Ad>(
+                                    add, taps, *ones, sym, anti, planes
+                                )
+                            },)*
                             // Invariant: `row_groups` forms only the shapes above.
                             _ => unreachable!("shared sweep of an unplanned shape"),
                         }
@@ -686,21 +823,23 @@ struct SharedRows<'a> {
 }
 
 /// Outputs per block of a shared sweep: one AVX register (the window of a block, its sums
-/// and differences stay in registers; blocks of [`LANES`] would not fit).
+/// and differences stay in registers; blocks of [`LANES`] would not fit in AVX2's 16
+/// registers). The AVX-512 copy ([`Adder::WIDE`]) runs blocks of 16, in its 32 registers.
 const SHARED_LANES: usize = 8;
 
 impl SharedRows<'_> {
-    /// The sweep of `B` (0 or 1) box, `S` symmetric and `A` antisymmetric kernels.
+    /// The sweep of `B` (0 or 1) box, `S` symmetric and `A` antisymmetric kernels, in blocks
+    /// of `V` outputs (8 or 16; `pitch` is a multiple of both).
     #[inline(always)]
-    fn run<const B: usize, const S: usize, const A: usize>(
+    fn run<const B: usize, const S: usize, const A: usize, const V: usize, Ad: Adder>(
         &self,
+        add: Ad,
         taps: &[Taps],
         ones: Option<usize>,
         sym: &[usize],
         anti: &[usize],
         planes: &mut [Vec<f32>],
     ) {
-        const V: usize = SHARED_LANES;
         let mut ks: [Sym<4>; S] = [const {
             Sym {
                 centre: 0.0,
@@ -757,7 +896,7 @@ impl SharedRows<'_> {
             for b in 0..nb {
                 let x = b * V;
                 // Invariant: x + V ≤ pitch, and the row holds pitch + 8 samples.
-                let wnd: &[f32; V + 8] = s[x..x + V + 8].try_into().expect("window");
+                let wnd = &s[x..x + V + 8];
                 // Window row `t` borrowed in place (copied into an array of windows, the loads
                 // became shuffles of one wide load).
                 let win = |t: usize| -> &[f32; V] {
@@ -765,12 +904,18 @@ impl SharedRows<'_> {
                     wnd[t..t + V].try_into().expect("window of V")
                 };
                 if let Some(r) = rb.first_mut() {
-                    // `Ones::<9>` (`s0 + s1 + … + s8`).
+                    // `Ones::<9>` (`s0 + s1 + … + s8`), every other add through `add` (see
+                    // [`Adder`]: the sweep has 36 adds and 23 multiplies per sample; 7 of the
+                    // adds go through it).
                     let mut acc = *win(0);
                     for t in 1..9 {
                         let w = win(t);
                         for l in 0..V {
-                            acc[l] += w[l];
+                            acc[l] = if t % 2 == 1 {
+                                add.add(acc[l], w[l])
+                            } else {
+                                acc[l] + w[l]
+                            };
                         }
                     }
                     r[b] = acc;
@@ -780,7 +925,11 @@ impl SharedRows<'_> {
                 for t in 0..4 {
                     let (a, c) = (win(t), win(8 - t));
                     for l in 0..V {
-                        sum[t][l] = a[l] + c[l];
+                        sum[t][l] = if t < 3 {
+                            add.add(a[l], c[l])
+                        } else {
+                            a[l] + c[l]
+                        };
                         dif[t][l] = a[l] - c[l];
                     }
                 }
@@ -856,6 +1005,9 @@ mod tests {
             let mut via_rows = vec![0.0; m];
             taps.dot_rows(&rows, &mut via_rows);
             assert_eq!(via_rows, slow, "{k:?}");
+            let mut via_fma = vec![0.0; m];
+            taps.dot_rows_with(FmaAdd::<false>::new(), &rows, &mut via_fma);
+            assert_eq!(via_fma, slow, "{k:?}");
             if let Taps::Symmetric { half, .. } = &taps
                 && half.len() == 4
             {
@@ -863,10 +1015,22 @@ mod tests {
                 let mut want_a = vec![0.0; m];
                 anti.dot_rows(&rows, &mut want_a);
                 let (mut got_s, mut got_a) = (vec![0.0; m], vec![0.0; m]);
-                dot_rows_sym_anti(&taps, &anti, &rows, &mut got_s, &mut got_a)
+                dot_rows_sym_anti(PlainAdd, &taps, &anti, &rows, &mut got_s, &mut got_a)
                     .expect("9-tap symmetric and antisymmetric pair");
                 assert_eq!(got_s, slow, "{k:?}");
                 assert_eq!(got_a, want_a, "{k:?}");
+                let (mut fma_s, mut fma_a) = (vec![0.0; m], vec![0.0; m]);
+                dot_rows_sym_anti(
+                    FmaAdd::<false>::new(),
+                    &taps,
+                    &anti,
+                    &rows,
+                    &mut fma_s,
+                    &mut fma_a,
+                )
+                .expect("9-tap symmetric and antisymmetric pair");
+                assert_eq!(fma_s, slow, "{k:?}");
+                assert_eq!(fma_a, want_a, "{k:?}");
             }
             // And the value is the correlation up to rounding.
             for (i, v) in slow.iter().enumerate() {
@@ -923,7 +1087,28 @@ mod tests {
             }
             assert!(covered.iter().all(|&c| c == 1), "{groups:?}");
             let mut planes = vec![vec![f32::NAN; base + h * pitch + 3]; taps.len()];
+            // With some sums as FMAs, in blocks of 8 and of 16 (`pitch` is a multiple of both).
+            let (mut fused, mut wide) = (planes.clone(), planes.clone());
+            let sweep = |add, out: &mut [Vec<f32>]| {
+                correlate_rows_grouped(
+                    add, &groups, &taps, &src, stride, r_max, h, out, base, pitch,
+                );
+            };
+            sweep(FmaAdd::<false>::new(), &mut fused);
             correlate_rows_grouped(
+                FmaAdd::<true>::new(),
+                &groups,
+                &taps,
+                &src,
+                stride,
+                r_max,
+                h,
+                &mut wide,
+                base,
+                pitch,
+            );
+            correlate_rows_grouped(
+                PlainAdd,
                 &groups,
                 &taps,
                 &src,
@@ -940,6 +1125,11 @@ mod tests {
                 let got = &plane[base..base + h * pitch];
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(got), bits(&want), "mask {mask:b} {t:?}");
+            }
+            for ((p, f), v) in planes.iter().zip(&fused).zip(&wide) {
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(f), bits(p), "mask {mask:b}, FmaAdd");
+                assert_eq!(bits(v), bits(p), "mask {mask:b}, FmaAdd, blocks of 16");
             }
         }
         // Every shape of the shared sweep was run.
