@@ -306,6 +306,26 @@ impl<'a> RgbRows<'a> {
         }
     }
 
+    /// Whether every row is contiguous (so [`Self::rows4`] applies).
+    fn contiguous(&self) -> bool {
+        self.planes
+            .iter()
+            .all(|p| p.ncols() <= 1 || p.strides()[1] == 1)
+    }
+
+    /// Rows `y ..= y + 3`, each as `[r, g, b]`; the rows must be contiguous.
+    #[inline(always)]
+    fn rows4(&self, y: usize) -> [[&'a [f32]; 3]; 4] {
+        [y, y + 1, y + 2, y + 3].map(|y| {
+            self.planes.map(|p| {
+                // Invariant: checked by `contiguous` before pairs are used.
+                p.index_axis_move(ndarray::Axis(0), y)
+                    .to_slice()
+                    .expect("contiguous rows")
+            })
+        })
+    }
+
     #[inline(always)]
     fn row(&mut self, y: usize) -> [&[f32]; 3] {
         let [sr, sg, sb] = &mut self.scratch;
@@ -330,6 +350,15 @@ impl reduce::RowFill<3> for Masked<'_> {
         let [r, g, b] = self.rows.row(y);
         opponent_row(r, g, b, self.limit, out);
     }
+
+    fn has_pairs(&self) -> bool {
+        self.rows.contiguous()
+    }
+
+    #[inline(always)]
+    fn fill_pair<const L: usize>(&mut self, y: usize, rows: reduce::PairRows<'_, L, 3>) {
+        rows.run(self.rows.rows4(y), MaskedOp(self.limit));
+    }
 }
 
 /// Rows computed as if unmasked, collecting the sum statistics on the way.
@@ -344,6 +373,50 @@ impl reduce::RowFill<3> for &mut Unmasked<'_> {
         let [r, g, b] = self.rows.row(y);
         let bits = opponent_row_unmasked(r, g, b, out);
         self.stats.add_row(y, bits, [r, g, b]);
+    }
+
+    fn has_pairs(&self) -> bool {
+        self.rows.contiguous()
+    }
+
+    #[inline(always)]
+    fn fill_pair<const L: usize>(&mut self, y: usize, rows: reduce::PairRows<'_, L, 3>) {
+        let src = self.rows.rows4(y);
+        let bits = rows.run(src, UnmaskedOp);
+        for (k, (bits, rgb)) in bits.into_iter().zip(src).enumerate() {
+            self.stats.add_row(y + k, bits, rgb);
+        }
+    }
+}
+
+/// [`opponent`] under a known limit (the integer is unused).
+#[derive(Clone, Copy)]
+struct MaskedOp(f32);
+
+impl reduce::PixelMap<3> for MaskedOp {
+    #[inline(always)]
+    fn group<const L: usize>(self, [r, g, b]: [[f32; L]; 3]) -> ([[f32; L]; 3], [i32; L]) {
+        let [mut i, mut rg, mut by] = [[0.0f32; L]; 3];
+        for l in 0..L {
+            [i[l], rg[l], by[l]] = opponent(r[l], g[l], b[l], self.0);
+        }
+        ([i, rg, by], [0; L])
+    }
+}
+
+/// [`opponent_unmasked`].
+#[derive(Clone, Copy)]
+struct UnmaskedOp;
+
+impl reduce::PixelMap<3> for UnmaskedOp {
+    #[inline(always)]
+    fn group<const L: usize>(self, [r, g, b]: [[f32; L]; 3]) -> ([[f32; L]; 3], [i32; L]) {
+        let [mut i, mut rg, mut by] = [[0.0f32; L]; 3];
+        let mut bits = [0; L];
+        for l in 0..L {
+            ([i[l], rg[l], by[l]], bits[l]) = opponent_unmasked(r[l], g[l], b[l]);
+        }
+        ([i, rg, by], bits)
     }
 }
 
@@ -404,8 +477,6 @@ impl SumStats {
 /// [`opponent_row`] with every pixel unmasked; returns the smallest and largest bit pattern
 /// of the channel sums read as `i32` (for [`SumStats::add_row`]: integer minima and maxima
 /// vectorise inside this loop, float ones would not).
-/// Pixels with a zero or non-finite sum get non-finite chroma here: they are always masked
-/// (`10·Σ ≤ limit` or NaN), so their rows are recomputed.
 #[inline(always)]
 fn opponent_row_unmasked(
     r: &[f32],
@@ -422,22 +493,42 @@ fn opponent_row_unmasked(
         .zip(oby.iter_mut());
     let (mut lo, mut hi) = (i32::MAX, i32::MIN);
     for (((((&rv, &gv), &bv), i), rg), by) in it {
-        let sum = rv + gv + bv;
-        let bits = sum.to_bits() as i32;
+        let ([vi, vrg, vby], bits) = opponent_unmasked(rv, gv, bv);
         lo = lo.min(bits);
         hi = hi.max(bits);
-        *i = sum * (1.0 / 3.0);
-        let inv = 3.0 / sum;
-        let [big_r, big_g, big_b, big_y] = broadly_tuned(rv * inv, gv * inv, bv * inv);
-        *rg = big_r - big_g;
-        *by = big_b - big_y;
+        (*i, *rg, *by) = (vi, vrg, vby);
     }
     (lo, hi)
 }
 
-/// One row of `I`, `R − G`, `B − Y`. Masked pixels (`10·Σ ≤ limit`) get zero chroma; the
-/// reciprocal computed there (possibly infinite for black pixels) is discarded by the select,
-/// so no NaN can reach the output (the spec §1.1 guard).
+/// Intensity, `R − G` and `B − Y` of one pixel as if unmasked, and the bit pattern of its
+/// channel sum read as `i32`.
+/// Pixels with a zero or non-finite sum get non-finite chroma here: they are always masked
+/// (`10·Σ ≤ limit` or NaN), so their rows are recomputed.
+#[inline(always)]
+fn opponent_unmasked(r: f32, g: f32, b: f32) -> ([f32; 3], i32) {
+    let sum = r + g + b;
+    let inv = 3.0 / sum;
+    let [big_r, big_g, big_b, big_y] = broadly_tuned(r * inv, g * inv, b * inv);
+    (
+        [sum * (1.0 / 3.0), big_r - big_g, big_b - big_y],
+        sum.to_bits() as i32,
+    )
+}
+
+/// Intensity, `R − G` and `B − Y` of one pixel. A masked pixel (`10·Σ ≤ limit`) gets zero
+/// chroma; the reciprocal computed there (possibly infinite for black pixels) is discarded by
+/// the select, so no NaN can reach the output (the spec §1.1 guard).
+#[inline(always)]
+fn opponent(r: f32, g: f32, b: f32, limit: f32) -> [f32; 3] {
+    let sum = r + g + b;
+    let keep = 10.0 * sum > limit;
+    let inv = if keep { 3.0 / sum } else { 0.0 };
+    let [big_r, big_g, big_b, big_y] = broadly_tuned(r * inv, g * inv, b * inv);
+    [sum * (1.0 / 3.0), big_r - big_g, big_b - big_y]
+}
+
+/// One row of `I`, `R − G`, `B − Y` ([`opponent`] of each pixel).
 #[inline(always)]
 fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&mut [f32]; 3]) {
     let it = r
@@ -448,13 +539,7 @@ fn opponent_row(r: &[f32], g: &[f32], b: &[f32], limit: f32, [oi, org, oby]: [&m
         .zip(org.iter_mut())
         .zip(oby.iter_mut());
     for (((((&rv, &gv), &bv), i), rg), by) in it {
-        let sum = rv + gv + bv;
-        *i = sum * (1.0 / 3.0);
-        let keep = 10.0 * sum > limit;
-        let inv = if keep { 3.0 / sum } else { 0.0 };
-        let [big_r, big_g, big_b, big_y] = broadly_tuned(rv * inv, gv * inv, bv * inv);
-        *rg = big_r - big_g;
-        *by = big_b - big_y;
+        [*i, *rg, *by] = opponent(rv, gv, bv, limit);
     }
 }
 
@@ -623,6 +708,10 @@ mod tests {
             for mode in [ColourMask::Relative, ColourMask::Absolute] {
                 let fast = level1_opponents(r.view(), g.view(), b.view(), mode);
                 let plain = level1_two_pass(r.view(), g.view(), b.view(), mode);
+                assert_bits_equal(&fast, &plain);
+                // Transposed: rows that are not contiguous (no pair steps, scratch rows).
+                let fast = level1_opponents(r.t(), g.t(), b.t(), mode);
+                let plain = level1_two_pass(r.t(), g.t(), b.t(), mode);
                 assert_bits_equal(&fast, &plain);
             }
         }
