@@ -230,6 +230,9 @@ impl<const L: usize, const N: usize> PairState<L, N> {
     #[inline(always)]
     fn hpass(&mut self, role: usize, ch: usize, out: &mut Vec<f32>) {
         assert!(role < 5 && ch < N, "role and plane");
+        if self.hpass_groups(role, ch, out) {
+            return;
+        }
         let (even, odd) = (&mut self.even, &mut self.odd);
         let split = self.head.len() * L;
         let w = split + self.tail.len();
@@ -262,6 +265,89 @@ impl<const L: usize, const N: usize> PairState<L, N> {
             Some(t) => tail[t].0[role][ch][0],
         };
         hpass_padded(w, col, out, even, odd, self.simd);
+    }
+}
+
+impl<const L: usize, const N: usize> PairState<L, N> {
+    /// [`hpass`](Self::hpass) with explicit AVX-512 straight from groups of 16 columns,
+    /// without the split copy: each pair of groups gives a vector of `E` and one of `O`
+    /// (`vshuff32x4` of their even and odd halves), the shifted taps come from `valignd` as
+    /// in [`hpass_blocks`], whose operations and order it keeps. Outputs past the last pair
+    /// of groups use the plain taps. Returns false (nothing done) without AVX-512 or for
+    /// other group sizes.
+    #[inline(always)]
+    fn hpass_groups(&self, role: usize, ch: usize, out: &mut Vec<f32>) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let (16, Some(simd)) = (L, self.simd.0) {
+            use core::arch::x86_64::__m512;
+            use rocktrack_core::simd::pulp::cast;
+            let v = simd.avx512f;
+            let (head, tail) = (&self.head, &self.tail);
+            let split = head.len() * L;
+            let w = split + tail.len();
+            let ow = w.div_ceil(2);
+            let col = |x: usize| match x.checked_sub(split) {
+                None => {
+                    let c = x % L;
+                    head[x / L].0[role][ch][c / 2 + c % 2 * (L / 2)]
+                }
+                Some(t) => tail[t].0[role][ch][0],
+            };
+            let tap = |c: isize| col(reflect101(c, w));
+            let start = out.len();
+            out.resize(start + ow, 0.0);
+            let out = &mut out[start..];
+            // Block `q` covers outputs `16q ..` from groups `2q` and `2q + 1`.
+            let nb = (head.len() / 2).min(ow / BLOCK);
+            let group = |g: usize| -> __m512 {
+                let a: [f32; 16] = head[g].0[role][ch][..16].try_into().expect("16 lanes");
+                cast(a)
+            };
+            let evens = |q: usize| v._mm512_shuffle_f32x4::<0x44>(group(2 * q), group(2 * q + 1));
+            let odds = |q: usize| v._mm512_shuffle_f32x4::<0xee>(group(2 * q), group(2 * q + 1));
+            let (four, six) = (v._mm512_set1_ps(4.0), v._mm512_set1_ps(6.0));
+            let sixteenth = v._mm512_set1_ps(1.0 / 16.0);
+            if nb > 0 {
+                let (mut e_prev, mut o_prev) =
+                    (v._mm512_set1_ps(tap(-2)), v._mm512_set1_ps(tap(-1)));
+                let (mut e_cur, mut o_cur) = (evens(0), odds(0));
+                for (q, o) in out[..nb * BLOCK]
+                    .as_chunks_mut::<BLOCK>()
+                    .0
+                    .iter_mut()
+                    .enumerate()
+                {
+                    let (e_next, o_next) = if q + 1 < nb {
+                        (evens(q + 1), odds(q + 1))
+                    } else {
+                        // Only lane 0 of `e_next` is read.
+                        let x = (BLOCK * 2 * (q + 1)) as isize;
+                        (v._mm512_set1_ps(tap(x)), o_cur)
+                    };
+                    let em: __m512 = cast(v._mm512_alignr_epi32::<15>(cast(e_cur), cast(e_prev)));
+                    let ep: __m512 = cast(v._mm512_alignr_epi32::<1>(cast(e_next), cast(e_cur)));
+                    let om: __m512 = cast(v._mm512_alignr_epi32::<15>(cast(o_cur), cast(o_prev)));
+                    let sum = v._mm512_add_ps(
+                        v._mm512_add_ps(em, ep),
+                        v._mm512_mul_ps(four, v._mm512_add_ps(om, o_cur)),
+                    );
+                    let r = v._mm512_mul_ps(
+                        v._mm512_add_ps(sum, v._mm512_mul_ps(six, e_cur)),
+                        sixteenth,
+                    );
+                    *o = cast(r);
+                    (e_prev, e_cur, o_prev, o_cur) = (e_cur, e_next, o_cur, o_next);
+                }
+            }
+            for (j, o) in out.iter_mut().enumerate().skip(nb * BLOCK) {
+                let c = 2 * j as isize;
+                *o = ((tap(c - 2) + tap(c + 2)) + 4.0 * (tap(c - 1) + tap(c + 1)) + 6.0 * tap(c))
+                    * (1.0 / 16.0);
+            }
+            return true;
+        }
+        let _ = (role, ch, out);
+        false
     }
 }
 
@@ -792,7 +878,9 @@ mod tests {
     #[test]
     fn pair_steps_match_the_plain_definition() {
         for h in [1usize, 2, 6, 7, 8, 9, 10, 11, 12, 13, 20] {
-            for w in [1usize, 2, 3, 5, 15, 16, 17, 31, 32, 33, 40, 48, 50] {
+            for w in [
+                1usize, 2, 3, 5, 15, 16, 17, 31, 32, 33, 40, 48, 50, 64, 65, 96, 111,
+            ] {
                 let rgb = [0.731f32, -1.37, 2.03].map(|s| {
                     Plane::from_shape_fn((h, w), |(y, x)| {
                         ((x * 7 + y * 13 + 3) as f32 * s).sin() * 9.1
