@@ -86,7 +86,28 @@ fn pyr_down_fused_in<const L: usize, const N: usize>(
         // there for the pairs; then pairs of output rows while their window
         // `2i − 2 ..= 2i + 4` lies inside the plane.
         fused.row(0, outs.each_mut(), &mut fill);
-        i = pair_steps::<L, N>(h, w, &mut outs, &mut fill, &mut fused);
+        let simd = fused.simd;
+        let call = PairCall::<L, N, _> {
+            h,
+            w,
+            outs: &mut outs,
+            fill: &mut fill,
+            fused: &mut fused,
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            i = match simd.token() {
+                // Compiled once, for AVX-512, rather than inlined into every SIMD copy of
+                // the caller: the never-taken copies made the AVX2 row-by-row path slower.
+                Some(v4) => v4.vectorize(call),
+                None => call.portable(),
+            };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = simd;
+            i = call.portable();
+        }
     }
     for i in i..oh {
         fused.row(i, outs.each_mut(), &mut fill);
@@ -115,6 +136,36 @@ fn pair_steps<const L: usize, const N: usize>(
         i += 2;
     }
     i
+}
+
+/// [`pair_steps`] as a function for `pulp::x86::V4::vectorize`.
+struct PairCall<'a, const L: usize, const N: usize, F> {
+    h: usize,
+    w: usize,
+    outs: &'a mut [Vec<f32>; N],
+    fill: &'a mut F,
+    fused: &'a mut FusedReduce<N>,
+}
+
+impl<const L: usize, const N: usize, F: RowFill<N>> rocktrack_core::simd::pulp::NullaryFnOnce
+    for PairCall<'_, L, N, F>
+{
+    type Output = usize;
+
+    #[inline(always)]
+    fn call(self) -> usize {
+        pair_steps::<L, N>(self.h, self.w, self.outs, self.fill, self.fused)
+    }
+}
+
+impl<const L: usize, const N: usize, F: RowFill<N>> PairCall<'_, L, N, F> {
+    /// [`pair_steps`] without AVX-512 (only the tests run it: [`pyr_down_fused`] makes
+    /// pairs with AVX-512 only).
+    #[inline(never)]
+    fn portable(self) -> usize {
+        use rocktrack_core::simd::pulp::NullaryFnOnce;
+        self.call()
+    }
 }
 
 /// Produces source row `y` of `N` planes on demand (for [`pyr_down_fused`]).
@@ -647,6 +698,12 @@ impl Avx512 {
         }
         #[cfg(not(target_arch = "x86_64"))]
         Self()
+    }
+
+    /// The AVX-512 token, if explicit AVX-512 is used.
+    #[cfg(target_arch = "x86_64")]
+    fn token(self) -> Option<rocktrack_core::simd::pulp::x86::V4> {
+        self.0
     }
 
     /// Whether explicit AVX-512 is used.
