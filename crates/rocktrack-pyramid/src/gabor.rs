@@ -778,9 +778,7 @@ impl XPasses<'_> {
             r_y * pitch,
             pitch,
         );
-        for (plane, t) in planes.iter_mut().zip(taps) {
-            self.border_rows(&mut plane[..plane_len], h, pitch, row_border(border, t));
-        }
+        self.border_rows(planes, taps, h, pitch);
     }
 
     /// The plane of kernel `t` row by row (in parallel for large planes): row `q` is the x
@@ -808,16 +806,25 @@ impl XPasses<'_> {
         })
     }
 
-    /// Fills the `r_y` rows above and below the image rows of `plane` through the border
-    /// `border` of its y passes.
+    /// Fills the `r_y` rows above and below the image rows of every plane (kernel `taps[k]`
+    /// for `planes[k]`) through the border of its y passes. Each row's source row is found
+    /// once for all planes: on the smallest levels the reflections need an integer division,
+    /// which was a visible part of their time when done plane by plane.
     #[inline(always)]
-    fn border_rows(&self, plane: &mut [f32], h: usize, pitch: usize, border: Border) {
+    fn border_rows(&self, planes: &mut [Vec<f32>], taps: &[Taps], h: usize, pitch: usize) {
         let r = self.r_y;
         for q in (0..r).chain(r + h..h + 2 * r) {
             let dst = q * pitch;
-            match border_index(border, q as isize - r as isize, h) {
-                Some(sy) => plane.copy_within((r + sy) * pitch..(r + sy + 1) * pitch, dst),
-                None => plane[dst..dst + pitch].fill(crate::convolve::constant_of(border)),
+            // The y border differs between planes only in a constant border's value.
+            let source = border_index(self.border, q as isize - r as isize, h);
+            for (plane, t) in planes.iter_mut().zip(taps) {
+                match source {
+                    Some(sy) => plane.copy_within((r + sy) * pitch..(r + sy + 1) * pitch, dst),
+                    None => {
+                        let c = crate::convolve::constant_of(row_border(self.border, t));
+                        plane[dst..dst + pitch].fill(c);
+                    }
+                }
             }
         }
     }
