@@ -644,29 +644,42 @@ impl rocktrack_core::simd::Kernel for Extrema<'_> {
 }
 
 /// Minimum, maximum (NaN skipped) and whether a NaN occurred, in vectorisable lanes.
+///
+/// NaN is detected from the largest magnitude bit pattern (`|v|` as an integer above that of
+/// `+∞`), in a loop of its own: a `bool` lane OR of `is_nan()` beside the float lanes
+/// compiled to scalar compares in the AVX-512 copy (about 10 µs of a 640×480 frame's ROI
+/// extraction).
 #[inline(always)]
 fn plain_extrema(s: &[f32]) -> (f32, f32, bool) {
+    const MAGNITUDE: u32 = 0x7fff_ffff;
+    const INF_BITS: u32 = 0x7f80_0000;
     let mut lo = [f32::INFINITY; 8];
     let mut hi = [f32::NEG_INFINITY; 8];
-    let mut nan = [false; 8];
-    let mut chunks = s.chunks_exact(8);
-    for c in &mut chunks {
+    let mut mag = [0u32; 8];
+    let (chunks, rest) = s.as_chunks::<8>();
+    // Two loops: with the float and the integer lanes in one, LLVM's SLP vectoriser mixed
+    // scalar and 128-bit code in the AVX-512 copy.
+    for c in chunks {
         for k in 0..8 {
             let v = c[k];
             lo[k] = if v < lo[k] { v } else { lo[k] };
             hi[k] = if v > hi[k] { v } else { hi[k] };
-            nan[k] |= v.is_nan();
         }
     }
-    for &v in chunks.remainder() {
+    for c in chunks {
+        for k in 0..8 {
+            mag[k] = mag[k].max(c[k].to_bits() & MAGNITUDE);
+        }
+    }
+    for &v in rest {
         lo[0] = if v < lo[0] { v } else { lo[0] };
         hi[0] = if v > hi[0] { v } else { hi[0] };
-        nan[0] |= v.is_nan();
+        mag[0] = mag[0].max(v.to_bits() & MAGNITUDE);
     }
     (
         lo.iter().fold(f32::INFINITY, |m, &v| m.min(v)),
         hi.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v)),
-        nan.iter().any(|&n| n),
+        mag.iter().any(|&m| m > INF_BITS),
     )
 }
 
@@ -799,6 +812,48 @@ mod tests {
             let mut spike = Plane::zeros(src);
             spike[[src.0 / 2, src.1 / 2]] = 1.0;
             assert_extrema_agree(&spike, out);
+        }
+    }
+
+    /// `plain_extrema` against the plain definition, with a NaN (either sign, quiet or
+    /// signalling) at every position of the vector chunks and of the tail.
+    #[test]
+    fn plain_extrema_flags_every_nan() {
+        let naive = |s: &[f32]| {
+            let lo = s
+                .iter()
+                .filter(|v| !v.is_nan())
+                .fold(f32::INFINITY, |m, &v| m.min(v));
+            let hi = s
+                .iter()
+                .filter(|v| !v.is_nan())
+                .fold(f32::NEG_INFINITY, |m, &v| m.max(v));
+            (lo, hi, s.iter().any(|v| v.is_nan()))
+        };
+        let nans = [
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(0x7f80_0001),
+            f32::from_bits(0xff80_0001),
+        ];
+        for len in 0..27 {
+            let base: Vec<f32> = (0..len).map(|i| ((i * 7) % 11) as f32 - 5.0).collect();
+            assert_eq!(plain_extrema(&base), naive(&base), "len {len}");
+            let mut inf = base.clone();
+            if let Some(v) = inf.last_mut() {
+                *v = f32::NEG_INFINITY;
+                assert_eq!(plain_extrema(&inf), naive(&inf), "len {len}, -inf");
+            }
+            for at in 0..len {
+                for &nan in &nans {
+                    let mut s = base.clone();
+                    s[at] = nan;
+                    let (lo, hi, flag) = plain_extrema(&s);
+                    let want = naive(&s);
+                    assert!(flag, "len {len}, NaN {:#x} at {at}", nan.to_bits());
+                    assert_eq!((lo, hi), (want.0, want.1), "len {len}, NaN at {at}");
+                }
+            }
         }
     }
 
