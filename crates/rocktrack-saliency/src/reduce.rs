@@ -356,8 +356,6 @@ impl<const L: usize, const N: usize> PairState<L, N> {
             };
             let evens = |q: usize| v._mm512_shuffle_f32x4::<0x44>(group(2 * q), group(2 * q + 1));
             let odds = |q: usize| v._mm512_shuffle_f32x4::<0xee>(group(2 * q), group(2 * q + 1));
-            let (four, six) = (v._mm512_set1_ps(4.0), v._mm512_set1_ps(6.0));
-            let sixteenth = v._mm512_set1_ps(1.0 / 16.0);
             if nb > 0 {
                 let (mut e_prev, mut o_prev) =
                     (v._mm512_set1_ps(tap(-2)), v._mm512_set1_ps(tap(-1)));
@@ -375,18 +373,7 @@ impl<const L: usize, const N: usize> PairState<L, N> {
                         let x = (BLOCK * 2 * (q + 1)) as isize;
                         (v._mm512_set1_ps(tap(x)), o_cur)
                     };
-                    let em: __m512 = cast(v._mm512_alignr_epi32::<15>(cast(e_cur), cast(e_prev)));
-                    let ep: __m512 = cast(v._mm512_alignr_epi32::<1>(cast(e_next), cast(e_cur)));
-                    let om: __m512 = cast(v._mm512_alignr_epi32::<15>(cast(o_cur), cast(o_prev)));
-                    let sum = v._mm512_add_ps(
-                        v._mm512_add_ps(em, ep),
-                        v._mm512_mul_ps(four, v._mm512_add_ps(om, o_cur)),
-                    );
-                    let r = v._mm512_mul_ps(
-                        v._mm512_add_ps(sum, v._mm512_mul_ps(six, e_cur)),
-                        sixteenth,
-                    );
-                    *o = cast(r);
+                    *o = cast(hpass_block(simd, [e_prev, e_cur, e_next], [o_prev, o_cur]));
                     (e_prev, e_cur, o_prev, o_cur) = (e_cur, e_next, o_cur, o_next);
                 }
             }
@@ -751,8 +738,6 @@ fn hpass_blocks(simd: Avx512, even: &[f32], odd: &[f32], out: &mut [f32]) -> usi
             let a: [f32; BLOCK] = s[i..i + BLOCK].try_into().expect("a block");
             cast(a)
         };
-        let (four, six) = (v._mm512_set1_ps(4.0), v._mm512_set1_ps(6.0));
-        let sixteenth = v._mm512_set1_ps(1.0 / 16.0);
         // `E[j]` of the block before the first: only its last lane, `E[0]`, is read.
         let (mut e_prev, mut o_prev) = (v._mm512_set1_ps(even[0]), v._mm512_set1_ps(odd[0]));
         let mut e_cur = load(even, 1);
@@ -764,22 +749,39 @@ fn hpass_blocks(simd: Avx512, even: &[f32], odd: &[f32], out: &mut [f32]) -> usi
         {
             let e_next = load(even, 1 + BLOCK * (q + 1));
             let o_cur = load(odd, 1 + BLOCK * q);
-            // `[prev[15], cur[0..15]]` and `[cur[1..16], next[0]]`.
-            let em: __m512 = cast(v._mm512_alignr_epi32::<15>(cast(e_cur), cast(e_prev)));
-            let ep: __m512 = cast(v._mm512_alignr_epi32::<1>(cast(e_next), cast(e_cur)));
-            let om: __m512 = cast(v._mm512_alignr_epi32::<15>(cast(o_cur), cast(o_prev)));
-            let sum = v._mm512_add_ps(
-                v._mm512_add_ps(em, ep),
-                v._mm512_mul_ps(four, v._mm512_add_ps(om, o_cur)),
-            );
-            let r = v._mm512_mul_ps(v._mm512_add_ps(sum, v._mm512_mul_ps(six, e_cur)), sixteenth);
-            *o = cast(r);
+            *o = cast(hpass_block(simd, [e_prev, e_cur, e_next], [o_prev, o_cur]));
             (e_prev, e_cur, o_prev) = (e_cur, e_next, o_cur);
         }
         return nb * BLOCK;
     }
     let _ = (simd, even, odd, out);
     0
+}
+
+/// One block of 16 outputs `((E[j−1] + E[j+1]) + 4·(O[j−1] + O[j]) + 6·E[j])/16` from
+/// three consecutive vectors of `E` and two of `O` (only the last lane of each `…prev` and the
+/// first of `e_next` are read): the shifted operands are formed in registers (`valignd`,
+/// `[prev[15], cur[0..15]]` and `[cur[1..16], next[0]]`), and the operations and their order
+/// are those of [`hpass_portable`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn hpass_block(
+    simd: rocktrack_core::simd::pulp::x86::V4,
+    [e_prev, e_cur, e_next]: [core::arch::x86_64::__m512; 3],
+    [o_prev, o_cur]: [core::arch::x86_64::__m512; 2],
+) -> core::arch::x86_64::__m512 {
+    use rocktrack_core::simd::pulp::cast;
+    let v = simd.avx512f;
+    let em = cast(v._mm512_alignr_epi32::<15>(cast(e_cur), cast(e_prev)));
+    let ep = cast(v._mm512_alignr_epi32::<1>(cast(e_next), cast(e_cur)));
+    let om = cast(v._mm512_alignr_epi32::<15>(cast(o_cur), cast(o_prev)));
+    let four = v._mm512_set1_ps(4.0);
+    let sum = v._mm512_add_ps(
+        v._mm512_add_ps(em, ep),
+        v._mm512_mul_ps(four, v._mm512_add_ps(om, o_cur)),
+    );
+    let six_m = v._mm512_mul_ps(v._mm512_set1_ps(6.0), e_cur);
+    v._mm512_mul_ps(v._mm512_add_ps(sum, six_m), v._mm512_set1_ps(1.0 / 16.0))
 }
 
 #[cfg(test)]
