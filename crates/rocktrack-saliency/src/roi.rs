@@ -953,46 +953,47 @@ mod tests {
                     if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
                         continue;
                     }
-                    let kernel = QuantizeRows {
-                        rs: &rs,
-                        h: dim.0,
-                        w: dim.1,
-                        lo,
-                        k: (255.0 / (f64::from(hi) - f64::from(lo))) as f32,
-                    };
-                    let (fast, fast_hist) = rocktrack_core::simd::dispatch_avx2(kernel);
-                    let (plain, plain_hist) = rocktrack_core::simd::dispatch_portable(kernel);
+                    let (fast, fast_hist, plain, plain_hist) = both_ways(&rs, dim);
                     let what = format!("{:?} -> {dim:?} {upsample:?}", s.dim());
                     assert_eq!(fast, plain, "{what}");
                     let naive = Histogram::from_u8(
                         ndarray::ArrayView2::from_shape(dim, &plain).expect("h · w levels"),
                     );
-                    assert_eq!(fast_hist.finish(), naive, "{what}");
-                    assert_eq!(plain_hist.finish(), naive, "{what}");
+                    assert_eq!(fast_hist, naive, "{what}");
+                    assert_eq!(plain_hist, naive, "{what}");
                 }
             }
         }
     }
 
-    /// The dispatched and portable kernels' levels and histograms for a map at frame size
-    /// (no upsampling, so that the levels are the quantised samples themselves).
-    fn quantise_both_ways(s: &Plane) -> (Vec<u8>, Histogram, Vec<u8>, Histogram) {
-        let rs = ops::RowResizer::new(
-            s.view(),
-            s.dim(),
-            crate::params::AcrossScaleInterpolation::Nearest,
-        );
+    /// The dispatched and portable kernels' levels and histograms of `rs` at `dim`, with the
+    /// `lo` and scale of [`quantize_streamed`] (`rs`'s extrema are assumed to differ).
+    fn both_ways(
+        rs: &ops::RowResizer,
+        dim: (usize, usize),
+    ) -> (Vec<u8>, Histogram, Vec<u8>, Histogram) {
         let (lo, hi) = rs.extrema();
         let kernel = QuantizeRows {
-            rs: &rs,
-            h: s.dim().0,
-            w: s.dim().1,
+            rs,
+            h: dim.0,
+            w: dim.1,
             lo,
             k: (255.0 / (f64::from(hi) - f64::from(lo))) as f32,
         };
         let (fast, fast_hist) = rocktrack_core::simd::dispatch_avx2(kernel);
         let (plain, plain_hist) = rocktrack_core::simd::dispatch_portable(kernel);
         (fast, fast_hist.finish(), plain, plain_hist.finish())
+    }
+
+    /// [`both_ways`] for a map at frame size (no upsampling, so that the levels are the
+    /// quantised samples themselves).
+    fn quantise_both_ways(s: &Plane) -> (Vec<u8>, Histogram, Vec<u8>, Histogram) {
+        let rs = ops::RowResizer::new(
+            s.view(),
+            s.dim(),
+            crate::params::AcrossScaleInterpolation::Nearest,
+        );
+        both_ways(&rs, s.dim())
     }
 
     #[test]
@@ -1056,19 +1057,10 @@ mod tests {
                 dim,
                 crate::params::AcrossScaleInterpolation::Bilinear,
             );
-            let (lo, hi) = rs.extrema();
-            let kernel = QuantizeRows {
-                rs: &rs,
-                h: dim.0,
-                w: dim.1,
-                lo,
-                k: (255.0 / (f64::from(hi) - f64::from(lo))) as f32,
-            };
-            let (fast, fast_hist) = rocktrack_core::simd::dispatch_avx2(kernel);
-            let (plain, plain_hist) = rocktrack_core::simd::dispatch_portable(kernel);
+            let (fast, fast_hist, plain, plain_hist) = both_ways(&rs, dim);
             assert!(plain.contains(&0x37), "{dim:?}");
             assert_eq!(fast, plain, "{dim:?}");
-            assert_eq!(fast_hist.finish(), plain_hist.finish(), "{dim:?}");
+            assert_eq!(fast_hist, plain_hist, "{dim:?}");
         }
     }
 
