@@ -36,8 +36,12 @@ fn main() {
     let scores: Vec<f64> = (0..n).map(|i| model.predict(data.row(i))).collect();
     let predict_s = start.elapsed().as_secs_f64();
     let json = model.to_json();
+    // FNV-1a of the model file: an optimisation must leave it unchanged.
+    let digest = json.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
     println!(
-        "{n} samples x {d} features, {} trees depth {}: train {train_s:.2} s, predict {:.0} ns/row, training AUC {:.4}, model JSON {} bytes",
+        "{n} samples x {d} features, {} trees depth {}: train {train_s:.2} s, predict {:.0} ns/row, training AUC {:.4}, model JSON {} bytes, digest {digest:016x}",
         params.n_trees,
         params.max_depth,
         predict_s * 1e9 / n as f64,

@@ -10,12 +10,13 @@ const SLOTS: usize = 256;
 /// Hessian floor per unit of weight, so `H > 0` even when a probability saturates.
 const MIN_HESSIAN: f64 = 1e-16;
 
-/// Per-feature quantile edges and the training samples' bin indices (column-major).
+/// Per-feature quantile edges and the training samples' bin indices (row-major).
 struct Binned {
     n: usize,
+    d: usize,
     /// `edges[f]` is strictly increasing; bin `j` holds `edges[j-1] < x <= edges[j]`.
     edges: Vec<Vec<f64>>,
-    /// `bins[f·n + i]`: bin of sample `i`'s feature `f` (`NAN_BIN` for NaN).
+    /// `bins[i·d + f]`: bin of sample `i`'s feature `f` (`NAN_BIN` for NaN).
     bins: Vec<u8>,
 }
 
@@ -62,7 +63,7 @@ impl Binned {
             let column = (0..n).map(|i| data.features[i * d + f]);
             let e = feature_edges(column.clone().filter(|v| !v.is_nan()).collect(), n_bins);
             for (i, x) in column.enumerate() {
-                bins[f * n + i] = if x.is_nan() {
+                bins[i * d + f] = if x.is_nan() {
                     NAN_BIN
                 } else {
                     // Invariant: at most n_bins - 1 <= 254 edges, so the index fits below NAN_BIN.
@@ -71,7 +72,7 @@ impl Binned {
             }
             edges.push(e);
         }
-        Self { n, edges, bins }
+        Self { n, d, edges, bins }
     }
 }
 
@@ -104,25 +105,31 @@ fn best_split(
     gh: &[(f64, f64)],
     (g_total, h_total): (f64, f64),
     params: &GbdtParams,
-    hist: &mut [Slot; SLOTS],
+    hist: &mut [Slot],
 ) -> Option<Split> {
     let l2 = params.l2;
     let min_leaf = params.min_samples_leaf;
     let parent = score(g_total, h_total, l2);
+    // One pass over the rows fills every feature's histogram; each slot still sums its
+    // samples in row order, so the sums do not depend on this layout.
+    hist.fill(Slot::default());
+    let d = binned.d;
+    for (&i, &(g, h)) in rows.iter().zip(gh) {
+        let row_bins = &binned.bins[i as usize * d..(i as usize + 1) * d];
+        for (slots, &b) in hist.chunks_exact_mut(SLOTS).zip(row_bins) {
+            let slot = &mut slots[usize::from(b)];
+            slot.g += g;
+            slot.h += h;
+            slot.count += 1;
+        }
+    }
     let mut best: Option<Split> = None;
     let mut best_gain = 0.0;
     for (f, edges) in binned.edges.iter().enumerate() {
         if edges.is_empty() {
             continue; // fewer than two distinct values: nothing to split
         }
-        hist.fill(Slot::default());
-        let column = &binned.bins[f * binned.n..(f + 1) * binned.n];
-        for (&i, &(g, h)) in rows.iter().zip(gh) {
-            let slot = &mut hist[usize::from(column[i as usize])];
-            slot.g += g;
-            slot.h += h;
-            slot.count += 1;
-        }
+        let hist = &hist[f * SLOTS..(f + 1) * SLOTS];
         let nan = hist[usize::from(NAN_BIN)];
         let mut acc = Slot::default();
         for (bin, slot) in hist[..edges.len()].iter().enumerate() {
@@ -168,7 +175,7 @@ fn grow_tree(
     grad: &[(f64, f64)],
     params: &GbdtParams,
     raw: &mut [f64],
-    hist: &mut [Slot; SLOTS],
+    hist: &mut [Slot],
 ) -> Tree {
     let mut nodes = vec![Node::Leaf(0.0)];
     let mut level: Vec<(usize, Vec<u32>)> = vec![(0, (0..binned.n as u32).collect())];
@@ -194,9 +201,8 @@ fn grow_tree(
                     bin,
                     nan_left,
                 }) => {
-                    let column = &binned.bins[feature * binned.n..(feature + 1) * binned.n];
                     let (left, right): (Vec<u32>, Vec<u32>) = rows.iter().partition(|&&i| {
-                        let b = column[i as usize];
+                        let b = binned.bins[i as usize * binned.d + feature];
                         if b == NAN_BIN {
                             nan_left
                         } else {
@@ -257,7 +263,7 @@ pub(crate) fn train(data: &Dataset, params: &GbdtParams) -> Result<Model, LearnE
     let binned = Binned::new(data, params.n_bins);
     let mut raw = vec![base_score; n];
     let mut grad = vec![(0.0, 0.0); n];
-    let mut hist = [Slot::default(); SLOTS];
+    let mut hist = vec![Slot::default(); SLOTS * data.n_features()];
     let mut trees = Vec::with_capacity(params.n_trees);
     for _ in 0..params.n_trees {
         for ((gh, &z), &y) in grad.iter_mut().zip(&raw).zip(&data.labels) {
