@@ -22,4 +22,37 @@ pub enum EvalError {
         /// The value given.
         value: f64,
     },
+    /// [`crate::ApParams::iou_thresholds`] is empty.
+    #[error("iou_thresholds must hold at least one threshold, got none")]
+    NoApIouThreshold,
+    /// An AP IoU threshold is not a finite number in `(0, 1]`.
+    #[error("iou_thresholds entries must be finite numbers in (0, 1], got {value}")]
+    InvalidApIouThreshold {
+        /// The value given.
+        value: f64,
+    },
+    /// [`crate::ApParams::max_dets`] is 0.
+    #[error("max_dets must be at least 1, got {value}")]
+    InvalidMaxDets {
+        /// The value given.
+        value: usize,
+    },
+    /// A [`crate::ApParams::recall_at`] entry is 0 or above `max_dets`.
+    #[error("recall_at entries must be between 1 and max_dets = {max_dets}, got {value}")]
+    InvalidRecallAt {
+        /// The value given.
+        value: usize,
+        /// `max_dets` of the same parameters.
+        max_dets: usize,
+    },
+    /// A prediction's confidence (its AP score) is NaN or infinite.
+    #[error("predictions frame {} box {index} has confidence {value}, which is not a finite number", frame.get())]
+    InvalidConfidence {
+        /// The frame.
+        frame: FrameNumber,
+        /// Position of the box among the frame's predictions (0-based, input order).
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
 }

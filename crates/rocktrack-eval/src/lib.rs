@@ -2,7 +2,9 @@
 //! (Shaukat et al. 2013, eqs. 11–13, after Kasturi et al. 2009) with the columns of its
 //! Tables 1–2, plus CLEAR MOT (Bernardin & Stiefelhagen 2008), IDF1 (Ristani et al. 2016) and
 //! HOTA (Luiten et al. 2021) reproducing py-motmetrics 1.4 and TrackEval 1.3 — where those
-//! tools disagree, [`Convention`] picks one. Spec §3 and §5.3.
+//! tools disagree, [`Convention`] picks one. Spec §3 and §5.3. For scored detections,
+//! [`evaluate_detections`] computes precision–recall curves and COCO average precision (Lin et
+//! al. 2014) as pycocotools 2.0 does.
 //!
 //! Inputs are [`rocktrack_core::FrameLabels`] for ground truth and predictions; the frames
 //! evaluated are the sorted union of the frame numbers present in either. This crate reads no
@@ -38,6 +40,7 @@
 mod assign;
 mod clear;
 mod config;
+mod detection;
 mod error;
 mod hota;
 mod identity;
@@ -50,6 +53,10 @@ pub use clear::{ClearFrame, ClearReport};
 pub use config::{
     Convention, EvalConfig, IouArithmetic, MatchOrder, Normaliser, SwitchCost, SwitchMemory,
 };
+pub use detection::{
+    ApAtIou, ApParams, ApReport, N_RECALL_THRESHOLDS, PrPoint, coco_box_iou, evaluate_detections,
+    recall_thresholds,
+};
 pub use error::EvalError;
 pub use hota::{HotaReport, N_ALPHAS, hota_alphas};
 pub use identity::IdentityReport;
@@ -58,3 +65,8 @@ pub use paper::{FramePair, IdPair, PaperFrame, PaperReport, match_frame};
 pub use report::{
     EvalReport, SequenceInput, SequenceReport, TABLE_COLUMNS, evaluate, evaluate_sequences,
 };
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;
