@@ -4,7 +4,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use rocktrack_core::FrameLabels;
-use rocktrack_eval::{Convention, EvalConfig, SequenceInput, SequenceReport};
+use rocktrack_eval::{
+    ApParams, ApReport, Convention, EvalConfig, EvalReport, SequenceInput, SequenceReport,
+};
+use serde::Serialize;
 
 use crate::{ConventionArg, EvalArgs, Failure, MetricFamily, ReportFormat};
 
@@ -47,8 +50,24 @@ pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
         .collect();
     let report = rocktrack_eval::evaluate_sequences(&inputs, &config)
         .map_err(|e| Failure::input(format!("{}: {e}", args.pred.display())))?;
+    let ap = if args.metrics.contains(&MetricFamily::Ap) {
+        Some(
+            average_precision(&inputs, args.iou)
+                .map_err(|e| Failure::input(format!("{}: {e}", args.pred.display())))?,
+        )
+    } else {
+        None
+    };
     Ok(match args.format {
-        ReportFormat::Json => report.to_json() + "\n",
+        ReportFormat::Json => {
+            let json = JsonReport {
+                eval: &report,
+                ap: ap.as_ref(),
+            };
+            // Invariant: the reports hold only plain data; serde_json writes non-finite
+            // floats as null and cannot fail here.
+            serde_json::to_string_pretty(&json).unwrap_or_default() + "\n"
+        }
         ReportFormat::Table => {
             let rows: Vec<&SequenceReport> = if report.sequences.len() == 1 {
                 report.sequences.iter().collect()
@@ -59,9 +78,130 @@ pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
                     .chain(std::iter::once(&report.combined))
                     .collect()
             };
-            render(&rows, &args.metrics, &report)
+            let mut out = render(&rows, &args.metrics, &report);
+            if let Some(ap) = &ap {
+                out.push_str(&render_ap(ap));
+            }
+            out
         }
     })
+}
+
+/// The evaluation report with the `ap` field beside its own (JSON output).
+#[derive(Serialize)]
+struct JsonReport<'a> {
+    #[serde(flatten)]
+    eval: &'a EvalReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ap: Option<&'a ApSummary>,
+}
+
+/// Average precision of each sequence and of all sequences pooled.
+#[derive(Debug, Serialize)]
+struct ApSummary {
+    params: ApParams,
+    sequences: Vec<NamedAp>,
+    /// All frames of all sequences pooled as images (the single sequence when there is one).
+    combined: NamedAp,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct NamedAp {
+    name: String,
+    #[serde(flatten)]
+    report: ApReport,
+}
+
+/// AP parameters of `rocktrack eval`: IoU `iou` and 0.5 (once if equal), 100 detections per
+/// frame, recall@10.
+fn ap_params(iou: f64) -> ApParams {
+    let iou_thresholds = if (iou - 0.5).abs() <= 1e-12 {
+        vec![0.5]
+    } else {
+        vec![iou, 0.5]
+    };
+    ApParams {
+        iou_thresholds,
+        max_dets: 100,
+        recall_at: vec![10],
+    }
+}
+
+fn average_precision(
+    inputs: &[SequenceInput<'_>],
+    iou: f64,
+) -> Result<ApSummary, rocktrack_eval::EvalError> {
+    let params = ap_params(iou);
+    let mut sequences = Vec::with_capacity(inputs.len());
+    for s in inputs {
+        sequences.push(NamedAp {
+            name: s.name.to_string(),
+            report: rocktrack_eval::evaluate_detections(s.gt, s.pred, &params)?,
+        });
+    }
+    let combined = NamedAp {
+        name: "COMBINED".into(),
+        report: match sequences.as_slice() {
+            [one] => one.report.clone(),
+            _ => rocktrack_eval::evaluate_detection_sequences(inputs, &params)?,
+        },
+    };
+    Ok(ApSummary {
+        params,
+        sequences,
+        combined,
+    })
+}
+
+/// `AP@t` for each threshold, then `R@10@t`, one row per sequence (plus the pooled row when
+/// there are several); `-` where there is no ground truth.
+fn render_ap(ap: &ApSummary) -> String {
+    let rows: Vec<&NamedAp> = if ap.sequences.len() == 1 {
+        ap.sequences.iter().collect()
+    } else {
+        ap.sequences
+            .iter()
+            .chain(std::iter::once(&ap.combined))
+            .collect()
+    };
+    let name_w = rows
+        .iter()
+        .map(|r| r.name.len())
+        .chain(std::iter::once("Sequence".len()))
+        .max()
+        .unwrap_or(8);
+    let thresholds = &ap.params.iou_thresholds;
+    let mut out = format!(
+        "\nAverage precision (COCO 101-point, scores from the conf column, at most {} detections per frame)\n",
+        ap.params.max_dets
+    );
+    let _ = write!(out, "{:<name_w$}", "Sequence");
+    let mut headers: Vec<String> = thresholds.iter().map(|t| format!("AP@{t}")).collect();
+    for &k in &ap.params.recall_at {
+        headers.extend(thresholds.iter().map(|t| format!("R@{k}@{t}")));
+    }
+    for h in &headers {
+        let _ = write!(out, " | {h:>9}");
+    }
+    out.push('\n');
+    out.push_str(&"-".repeat(name_w + headers.len() * 12));
+    out.push('\n');
+    let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.4}"));
+    for r in rows {
+        let _ = write!(out, "{:<name_w$}", r.name);
+        let mut cells: Vec<String> = thresholds
+            .iter()
+            .map(|&t| cell(r.report.ap_at(t)))
+            .collect();
+        for &k in &ap.params.recall_at {
+            cells.extend(thresholds.iter().map(|&t| cell(r.report.recall_at(t, k))));
+        }
+        for c in cells {
+            let _ = write!(out, " | {c:>9}");
+        }
+        out.push('\n');
+    }
+    out
 }
 
 fn render(

@@ -133,11 +133,12 @@ struct EvalArgs {
     /// IoU threshold for a true positive.
     #[arg(long, default_value_t = 0.2)]
     iou: f64,
-    /// Metric families, comma separated: paper, clear, identity, hota.
+    /// Metric families, comma separated: paper, clear, identity, hota, ap (COCO average
+    /// precision at --iou and 0.5 from the predictions' conf column, with recall@10).
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "paper,clear,identity,hota"
+        default_value = "paper,clear,identity,hota,ap"
     )]
     metrics: Vec<MetricFamily>,
     /// Conventions: the paper's, or those of py-motmetrics or TrackEval where they differ.
@@ -157,6 +158,7 @@ enum MetricFamily {
     Clear,
     Identity,
     Hota,
+    Ap,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -33,7 +33,7 @@ use rayon::prelude::*;
 use rocktrack_core::{BBox, FrameLabels, FrameNumber, LabelledBox};
 use serde::{Deserialize, Serialize};
 
-use crate::EvalError;
+use crate::{EvalError, SequenceInput};
 
 /// Number of recall thresholds of COCO's interpolated precision (`0, 0.01, …, 1`).
 pub const N_RECALL_THRESHOLDS: usize = 101;
@@ -210,7 +210,29 @@ pub fn evaluate_detections(
     params: &ApParams,
 ) -> Result<ApReport, EvalError> {
     params.validate()?;
-    let frames = align(gt, pred)?;
+    Ok(evaluate_aligned(&align(gt, pred)?, params))
+}
+
+/// [`evaluate_detections`] over several sequences pooled: every frame of every sequence is one
+/// image, in sequence order then frame order (as COCO pools the images of a data set). Names
+/// are not used.
+///
+/// # Errors
+/// As [`evaluate_detections`], for any sequence.
+pub fn evaluate_detection_sequences(
+    sequences: &[SequenceInput<'_>],
+    params: &ApParams,
+) -> Result<ApReport, EvalError> {
+    params.validate()?;
+    let mut frames = Vec::new();
+    for s in sequences {
+        frames.extend(align(s.gt, s.pred)?);
+    }
+    Ok(evaluate_aligned(&frames, params))
+}
+
+/// The evaluation proper, on validated parameters and aligned frames (cannot fail).
+fn evaluate_aligned(frames: &[AlignedFrame], params: &ApParams) -> ApReport {
     let thresholds: Vec<f64> = params
         .iou_thresholds
         .iter()
@@ -240,7 +262,7 @@ pub fn evaluate_detections(
         .enumerate()
         .map(|(t, &iou)| accumulate(iou, t, n_gt, &matched, &order, params))
         .collect();
-    Ok(ApReport { per_iou })
+    ApReport { per_iou }
 }
 
 /// Ground truth and predictions of each frame of the sorted union, in input order.
@@ -603,6 +625,42 @@ mod tests {
             "predictions frame 3 box 1 has confidence inf, which is not a finite number"
         );
         assert!(evaluate_detections(&[], &[], &with_t(vec![1.0])).is_ok());
+    }
+
+    #[test]
+    fn pooled_sequences_are_distinct_images() {
+        // The same frame number in two sequences is two images: the second sequence's
+        // detection cannot match the first sequence's GT.
+        let gt_a = vec![frame(1, vec![lb(0.0, 0.0, 10.0, 10.0, 1.0)])];
+        let pred_b = vec![frame(1, vec![lb(0.0, 0.0, 10.0, 10.0, 0.9)])];
+        let seqs = [
+            SequenceInput {
+                name: "a",
+                gt: &gt_a,
+                pred: &[],
+            },
+            SequenceInput {
+                name: "b",
+                gt: &[],
+                pred: &pred_b,
+            },
+        ];
+        let pooled = evaluate_detection_sequences(&seqs, &ApParams::default()).unwrap();
+        assert_eq!(
+            (pooled.per_iou[0].n_tp, pooled.per_iou[0].ap),
+            (0, Some(0.0))
+        );
+        let merged = evaluate_detections(&gt_a, &pred_b, &ApParams::default()).unwrap();
+        assert_eq!(merged.per_iou[0].n_tp, 1);
+        let one = [SequenceInput {
+            name: "m",
+            gt: &gt_a,
+            pred: &pred_b,
+        }];
+        assert_eq!(
+            evaluate_detection_sequences(&one, &ApParams::default()).unwrap(),
+            merged
+        );
     }
 
     #[test]

@@ -54,8 +54,8 @@ pub use config::{
     Convention, EvalConfig, IouArithmetic, MatchOrder, Normaliser, SwitchCost, SwitchMemory,
 };
 pub use detection::{
-    ApAtIou, ApParams, ApReport, N_RECALL_THRESHOLDS, PrPoint, coco_box_iou, evaluate_detections,
-    recall_thresholds,
+    ApAtIou, ApParams, ApReport, N_RECALL_THRESHOLDS, PrPoint, coco_box_iou,
+    evaluate_detection_sequences, evaluate_detections, recall_thresholds,
 };
 pub use error::EvalError;
 pub use hota::{HotaReport, N_ALPHAS, hota_alphas};
