@@ -155,7 +155,8 @@ impl ApReport {
     }
 
     /// Recall with at most `k` detections per frame at threshold `iou`; `None` unless both
-    /// were evaluated (`k` in `recall_at`, or `k = max_dets`) and there is ground truth.
+    /// were evaluated (`k` in [`ApParams::recall_at`]; [`ApAtIou::recall`] is the recall at
+    /// `max_dets`) and there is ground truth.
     pub fn recall_at(&self, iou: f64, k: usize) -> Option<f64> {
         let a = self.at(iou)?;
         if a.n_gt == 0 {
