@@ -109,17 +109,24 @@ impl SceneAnalyzer {
             SkyMode::Off => None,
             SkyMode::Auto => sky::detect_sky(grey, static_mask, &self.params),
         };
-        let mut masked = match static_mask {
-            Some(m) => m.clone(),
-            None => Array2::from_elem((h, w), false),
-        };
-        let (horizon, sky_fraction) = match sky {
+        // Row-major fill of plain slices (the sky comparison vectorises), then the static mask
+        // in its logical order, whatever its memory layout.
+        let mut data = vec![false; h * w];
+        let (horizon, sky_fraction) = match &sky {
             None => (None, 0.0),
             Some(s) => {
+                // 32-bit counts let the comparison vectorise; a frame 2^32 rows tall cannot
+                // be allocated, and saturation would only mask less.
+                let rows32: Vec<u32> = s
+                    .sky_rows
+                    .iter()
+                    .map(|&r| u32::try_from(r).unwrap_or(u32::MAX))
+                    .collect();
                 let deepest = s.sky_rows.iter().copied().max().unwrap_or(0);
-                for (y, mut row) in masked.rows_mut().into_iter().take(deepest).enumerate() {
-                    for (m, &rows) in row.iter_mut().zip(&s.sky_rows) {
-                        *m |= y < rows;
+                for (y, row) in data.chunks_exact_mut(w.max(1)).take(deepest).enumerate() {
+                    let y = u32::try_from(y).unwrap_or(u32::MAX);
+                    for (m, &rows) in row.iter_mut().zip(&rows32) {
+                        *m = y < rows;
                     }
                 }
                 let sky_px: usize = s.sky_rows.iter().sum();
@@ -129,6 +136,13 @@ impl SceneAnalyzer {
                 )
             }
         };
+        if let Some(m) = static_mask {
+            for (d, &v) in data.iter_mut().zip(m.iter()) {
+                *d |= v;
+            }
+        }
+        // Invariant: `data` holds exactly h·w values.
+        let masked = Array2::from_shape_vec((h, w), data).expect("h * w mask values");
         Ok(SceneMask {
             masked,
             horizon,

@@ -7,7 +7,8 @@ use rocktrack_core::{Mask, row_slice};
 
 use crate::SceneParams;
 
-/// Frame pixels per reduced cell side (the reduction is a 4×4 block mean).
+/// Frame pixels per reduced cell side (the reduction is a 4×4 block mean; `reduce` sums a
+/// cell's four columns explicitly).
 pub(crate) const CELL: usize = 4;
 /// Reduced cells per block side (a block is 16×16 frame pixels).
 pub(crate) const BLOCK: usize = 4;
@@ -43,20 +44,36 @@ fn reduce(grey: ArrayView2<'_, f32>) -> Reduced {
     let (h, w) = grey.dim();
     let rh = h.div_ceil(CELL);
     let rw = w.div_ceil(CELL);
+    // Column sums of each cell row first (a vectorisable row add), then four columns at a time;
+    // the summation order is fixed: rows top to bottom, then columns left to right.
     let mut sums = vec![0.0f32; rh * rw];
     let mut scratch = Vec::new();
-    for y in 0..h {
-        let row = row_slice(grey, y, &mut scratch);
-        let acc = &mut sums[(y / CELL) * rw..(y / CELL + 1) * rw];
-        for (a, chunk) in acc.iter_mut().zip(row.chunks(CELL)) {
-            // Fixed order: left to right within the chunk, rows top to bottom.
-            *a += chunk.iter().fold(0.0f32, |s, &v| s + v);
+    let mut colsum = vec![0.0f32; w];
+    let cell_sums = |colsum: &[f32], out: &mut [f32]| {
+        let full = colsum.chunks_exact(CELL);
+        let tail = full.remainder();
+        for (o, c) in out.iter_mut().zip(full) {
+            *o = ((c[0] + c[1]) + c[2]) + c[3];
         }
+        if !tail.is_empty() {
+            out[colsum.len() / CELL] = tail.iter().fold(0.0f32, |s, &v| s + v);
+        }
+    };
+    for ry in 0..rh {
+        colsum.fill(0.0);
+        for y in ry * CELL..((ry + 1) * CELL).min(h) {
+            let row = row_slice(grey, y, &mut scratch);
+            for (c, &v) in colsum.iter_mut().zip(row) {
+                *c += v;
+            }
+        }
+        cell_sums(&colsum, &mut sums[ry * rw..(ry + 1) * rw]);
     }
     // Frame-resolution texture on one row per cell (the second), interior pixels only.
     let mut fine = vec![0.0f32; rh * rw];
     if w >= 3 {
         let (mut up, mut mid, mut down) = (Vec::new(), Vec::new(), Vec::new());
+        let mut t = vec![0.0f32; w];
         for ry in 0..rh {
             let y = ry * CELL + 1;
             if y + 1 >= h {
@@ -65,11 +82,12 @@ fn reduce(grey: ArrayView2<'_, f32>) -> Reduced {
             let a = row_slice(grey, y - 1, &mut up);
             let b = row_slice(grey, y, &mut mid);
             let c = row_slice(grey, y + 1, &mut down);
-            let acc = &mut fine[ry * rw..(ry + 1) * rw];
             for x in 1..w - 1 {
-                let t = (b[x - 1] - 2.0 * b[x] + b[x + 1]).abs() + (a[x] - 2.0 * b[x] + c[x]).abs();
-                acc[x / CELL] += t;
+                t[x] = (b[x - 1] - 2.0 * b[x] + b[x + 1]).abs() + (a[x] - 2.0 * b[x] + c[x]).abs();
             }
+            // The border pixels have no texture sample: t[0] and t[w − 1] stay 0.
+            let acc = &mut fine[ry * rw..(ry + 1) * rw];
+            cell_sums(&t, acc);
             for (rx, v) in acc.iter_mut().enumerate() {
                 let x_lo = (rx * CELL).max(1);
                 let x_hi = ((rx + 1) * CELL).min(w - 1);
