@@ -5,8 +5,9 @@
 //!
 //! The sky is the low-texture region connected to the top border above a horizon: texture is
 //! measured on a 4× reduced image with second differences (so smooth brightness gradients are
-//! not texture), 16×16-pixel blocks far smoother than the ground of the bottom half are
-//! followed down from the top border, and the result is accepted only when it is coherent
+//! not texture), 16×16-pixel blocks far smoother than the ground of the bottom half, or
+//! carrying nothing but white sensor noise, are followed down from the top border until a
+//! brightness step, and the result is accepted only when it is coherent
 //! (spans most columns, leaves ground below) and distinct from the ground just below it
 //! (brightness contrast, or far lower texture). Each column's horizon is then found on the
 //! reduced image and smoothed by a median over neighbouring columns. Every step errs towards

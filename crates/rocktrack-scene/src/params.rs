@@ -30,12 +30,13 @@ pub struct SceneParams {
     pub max_masked_fraction: f64,
     /// A block is smooth (a sky candidate) when its texture is below this fraction of the
     /// ground's reference texture, the median block texture of the bottom half of the frame
-    /// (default 0.3; within `(0, 1)`).
+    /// (default 0.5; within `(0, 1)`). A block is also a candidate when it is noise-like: its
+    /// texture is no more than 1.5× that of white noise at its own frame-resolution level.
     pub smooth_ratio: f64,
     /// Lower bound of the ground reference texture, in texture units (grey levels; default
-    /// 2.0, about the texture of sensor noise with σ ≈ 2 grey levels; within `[0, 255]`). On a
-    /// frame whose ground is smoother than this only blocks smoother than
-    /// `smooth_ratio × noise_floor` can be sky.
+    /// 2.0, about the texture of sensor noise with σ ≈ 2 grey levels; within `[0, 255]`): on a
+    /// frame whose ground is smoother than this, the smooth test compares with
+    /// `smooth_ratio × noise_floor` instead.
     pub noise_floor: f64,
     /// The smooth region hanging from the top border must reach down from at least this
     /// fraction of the block columns (columns whose top is in the static mask are not
