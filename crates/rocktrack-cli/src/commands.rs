@@ -15,7 +15,7 @@ use rocktrack_viz::{Canvas, Rgb, id_colour};
 use crate::output::{format_for, render as render_rows};
 use crate::{
     EvalArgs, ExperimentArgs, Failure, Globals, PipelineArg, PresetArg, RenderArgs, RunArgs,
-    SaliencyArgs, SynthArgs,
+    SaliencyArgs, SynthArgs, TrainArgs,
 };
 
 /// `detect` and `track`.
@@ -32,6 +32,21 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     }
     if let Some(c) = args.max_cost {
         named.push(("shape_tracker.max_cost".to_string(), toml::Value::Float(c)));
+    }
+    if let Some(crate::ParamPresetArg::AuthorsPort) = args.preset {
+        named.push((
+            "preset".to_string(),
+            toml::Value::String("authors_port".into()),
+        ));
+    }
+    for (key, path) in [("fused_model", &args.model), ("scene.mask", &args.mask)] {
+        if let Some(path) = path {
+            let abs = std::path::absolute(path).unwrap_or_else(|_| path.clone());
+            named.push((
+                key.to_string(),
+                toml::Value::String(abs.display().to_string()),
+            ));
+        }
     }
     let (config, source) =
         pipeline_config(args.config.as_deref(), args.pipeline, &args.set, named)?;
@@ -112,6 +127,7 @@ fn pipeline_config(
         let name = match p {
             PipelineArg::Saliency => "saliency",
             PipelineArg::Shape => "shape",
+            PipelineArg::Fused => "fused",
         };
         table.insert("detector".into(), toml::Value::String(name.into()));
     }
@@ -358,6 +374,32 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
         let path = rocktrack_pipeline::write_report(&results, dir, &ctx)?;
         println!("report: {}", path.display());
     }
+    Ok(())
+}
+
+/// `train`: the fused detector's verifier.
+pub(crate) fn train(args: &TrainArgs, g: &Globals) -> Result<(), Failure> {
+    use rocktrack_pipeline::train::{TrainSpec, train};
+    let spec = TrainSpec::from_file(&args.spec)?;
+    let cache = args
+        .cache
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("target/rocktrack-cache"));
+    let quiet = g.quiet;
+    let say = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    let outcome = train(&spec, &args.spec, &cache, &say)?;
+    let report = rocktrack_pipeline::train::render_report(&spec, &outcome);
+    if let Some(path) = &args.report {
+        rocktrack_io::write_atomic(path, report.as_bytes())?;
+    }
+    if let Some(path) = &args.output {
+        rocktrack_io::write_atomic(path, (outcome.model.to_json() + "\n").as_bytes())?;
+    }
+    print!("{report}");
     Ok(())
 }
 

@@ -22,7 +22,9 @@ Examples:
   rocktrack eval --gt lab30/gt/gt.txt --pred lab30/pred.txt
   rocktrack saliency lab30/img1/000001.png -o figs
   rocktrack render --pred lab30/pred.txt lab30 -o overlay
-  rocktrack experiment configs/paper --report target/reproduce";
+  rocktrack experiment configs/paper --report target/reproduce
+  rocktrack track --pipeline fused seq/ -o pred.txt
+  rocktrack train configs/train/fused.toml -o model.json";
 
 #[derive(Debug, Parser)]
 #[command(name = "rocktrack", version, about = "Detect and track rocks in planetary-rover camera sequences", after_help = EXAMPLES)]
@@ -71,12 +73,29 @@ enum Command {
         after_help = "Example:\n  rocktrack experiment configs/paper/shape-lab.toml --report out/"
     )]
     Experiment(ExperimentArgs),
+    /// Train the fused detector's verifier model and report its cross-validation.
+    #[command(
+        after_help = "Example:\n  rocktrack train configs/train/fused.toml -o model.json --report cv.md"
+    )]
+    Train(TrainArgs),
 }
 
+/// The detectors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum PipelineArg {
+    /// Itti–Koch–Niebur saliency → Otsu ROIs (paper pipeline A; the default).
     Saliency,
+    /// Two-tail percentile blobs → contours → Hu moments (paper pipeline B).
     Shape,
+    /// rocktrack's fused detector: scene mask, both cues, learned verifier with confidences.
+    Fused,
+}
+
+/// Named parameter presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ParamPresetArg {
+    /// The saliency behaviour of the authors' ROS port (spec §4).
+    AuthorsPort,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -109,6 +128,15 @@ struct RunArgs {
     /// Acceptance threshold of the shape tracker (I1 distance).
     #[arg(long, value_name = "COST", allow_hyphen_values = true)]
     max_cost: Option<f64>,
+    /// Parameter preset under the config's explicit keys (`preset = "authors_port"`).
+    #[arg(long, value_enum)]
+    preset: Option<ParamPresetArg>,
+    /// Verifier model of the fused detector (default: the shipped model).
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    /// Static camera mask PNG (non-zero = rover or lander hardware), the frames' size.
+    #[arg(long, value_name = "PNG")]
+    mask: Option<PathBuf>,
     /// Output format (default: by extension, `.jsonl`/`.json` → jsonl, `.csv` → csv, else MOT).
     #[arg(long, value_enum)]
     format: Option<OutFormat>,
@@ -246,6 +274,21 @@ struct ExperimentArgs {
     max_frames: Option<usize>,
 }
 
+#[derive(Debug, Args)]
+struct TrainArgs {
+    /// Training spec TOML (see configs/train/).
+    spec: PathBuf,
+    /// Where to write the model (JSON).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Also write the cross-validation report (Markdown) here.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Synthetic dataset cache (default: `target/rocktrack-cache`).
+    #[arg(long)]
+    cache: Option<PathBuf>,
+}
+
 /// An error with its exit code: 2 for bad input or usage, 1 for internal errors.
 #[derive(Debug)]
 pub(crate) struct Failure {
@@ -315,6 +358,7 @@ fn main() -> ExitCode {
         Command::Render(a) => commands::render(&a, &globals),
         Command::Synth(a) => commands::synth(&a, &globals),
         Command::Experiment(a) => commands::experiment(&a, &globals),
+        Command::Train(a) => commands::train(&a, &globals),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

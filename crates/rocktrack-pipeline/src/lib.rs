@@ -21,7 +21,7 @@
 //! let pipeline = Pipeline::new(config, Path::new("inline.toml")).unwrap();
 //! let mut plane = Plane::from_elem((64, 64), 120.0);
 //! plane.slice_mut(rocktrack_core::ndarray::s![20..40, 20..40]).fill(10.0);
-//! let result = pipeline.detect(&Frame::Grey(plane));
+//! let result = pipeline.detect(&Frame::Grey(plane)).unwrap();
 //! assert_eq!(result.detections.len(), 1);
 //! ```
 
@@ -34,8 +34,11 @@ mod scoring;
 mod stages;
 mod synthetic;
 mod tables;
+pub mod train;
 
-pub use config::{DetectorKind, PipelineConfig, TrackerKind, set_dotted};
+pub use config::{
+    DetectorKind, ParamPreset, PipelineConfig, SceneApply, SceneConfig, TrackerKind, set_dotted,
+};
 pub use dataset::{Dataset, DatasetSpec, LabelFormat, dense_labels, fnv1a, instance_boxes};
 pub use error::PipelineError;
 pub use experiment::{

@@ -8,8 +8,10 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use rocktrack_core::{Detection, Frame};
+use rocktrack_core::{Detection, Frame, Mask};
+use rocktrack_fused::FusedDetector;
 use rocktrack_saliency::SaliencyDetector;
+use rocktrack_scene::{SceneAnalyzer, SceneParams, SkyMode};
 use rocktrack_shape::ShapeDetector;
 use rocktrack_track::{CentroidTracker, ShapeTracker, Tracker};
 
@@ -32,6 +34,14 @@ pub enum Decision {
         /// Upper level.
         t1: u8,
     },
+    /// Fused: the verifier scored `candidates` regions of a frame whose detrended noise scale
+    /// is `sigma` grey levels.
+    Verifier {
+        /// Candidates scored.
+        candidates: usize,
+        /// Robust noise scale σ of the detrended frame.
+        sigma: f64,
+    },
 }
 
 /// What the detector returned for one frame.
@@ -39,6 +49,10 @@ pub enum Decision {
 pub struct FrameResult {
     /// Detections, with `track_id` set once the frame has been tracked.
     pub detections: Vec<Detection>,
+    /// Every scored detection, best first, including those below the fused detector's
+    /// reporting threshold (for precision–recall curves and AP); equal to `detections` for
+    /// the paper's detectors, whose confidence is always 1.
+    pub ranked: Vec<Detection>,
     /// The frame's decision value.
     pub decision: Decision,
 }
@@ -159,12 +173,17 @@ pub struct SequenceRun {
 enum Detector {
     Saliency(Box<SaliencyDetector>),
     Shape(Box<ShapeDetector>),
+    Fused(Box<FusedDetector>),
 }
 
 /// A validated pipeline: construct once, run on many frames.
 pub struct Pipeline {
     config: PipelineConfig,
     detector: Detector,
+    /// The scene stage for the paper's detectors (a post-filter), when on.
+    scene: Option<SceneAnalyzer>,
+    /// The static camera mask and its file.
+    static_mask: Option<(Mask, PathBuf)>,
 }
 
 impl Pipeline {
@@ -173,6 +192,20 @@ impl Pipeline {
     /// # Errors
     /// [`PipelineError::Invalid`] naming the offending parameter.
     pub fn new(config: PipelineConfig, source: &Path) -> Result<Self, PipelineError> {
+        // Paths in a config are relative to its file (or to the working directory for a
+        // command line).
+        let base = match source.parent() {
+            Some(dir) if source.is_file() => dir.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let scene_params = SceneParams {
+            sky: if config.scene_sky_on() {
+                config.scene.params.sky
+            } else {
+                SkyMode::Off
+            },
+            ..config.scene.params
+        };
         let detector = match config.detector {
             DetectorKind::Saliency => Detector::Saliency(Box::new(
                 SaliencyDetector::new(config.saliency.clone())
@@ -182,6 +215,33 @@ impl Pipeline {
                 ShapeDetector::new(config.shape)
                     .map_err(|e| PipelineError::invalid(source, format!("shape: {e}")))?,
             )),
+            DetectorKind::Fused => {
+                let model = match &config.fused_model {
+                    Some(path) => crate::train::read_model(&base.join(path))?,
+                    None => rocktrack_fused::default_model()
+                        .map_err(|e| PipelineError::invalid(source, e))?,
+                };
+                Detector::Fused(Box::new(
+                    FusedDetector::new(config.fused.clone(), scene_params, model).map_err(|e| {
+                        let file = config.fused_model.as_ref().map(|p| base.join(p));
+                        PipelineError::invalid(file.as_deref().unwrap_or(source), e)
+                    })?,
+                ))
+            }
+        };
+        let scene = match (&detector, scene_params.sky, &config.scene.mask) {
+            (Detector::Fused(_), _, _) | (_, SkyMode::Off, None) => None,
+            _ => Some(
+                SceneAnalyzer::new(scene_params)
+                    .map_err(|e| PipelineError::invalid(source, format!("scene: {e}")))?,
+            ),
+        };
+        let static_mask = match &config.scene.mask {
+            Some(path) => {
+                let path = base.join(path);
+                Some((rocktrack_io::read_binary_mask(&path)?, path))
+            }
+            None => None,
         };
         // Validate the tracker parameters now rather than at the first frame.
         match config.resolved_tracker() {
@@ -195,7 +255,12 @@ impl Pipeline {
                     .map_err(|e| PipelineError::invalid(source, format!("shape_tracker: {e}")))?;
             }
         }
-        Ok(Self { config, detector })
+        Ok(Self {
+            config,
+            detector,
+            scene,
+            static_mask,
+        })
     }
 
     /// The configuration this pipeline was built from.
@@ -207,7 +272,7 @@ impl Pipeline {
     pub fn saliency_detector(&self) -> Option<&SaliencyDetector> {
         match &self.detector {
             Detector::Saliency(d) => Some(d),
-            Detector::Shape(_) => None,
+            Detector::Shape(_) | Detector::Fused(_) => None,
         }
     }
 
@@ -215,33 +280,86 @@ impl Pipeline {
     pub fn shape_detector(&self) -> Option<&ShapeDetector> {
         match &self.detector {
             Detector::Shape(d) => Some(d),
-            Detector::Saliency(_) => None,
+            Detector::Saliency(_) | Detector::Fused(_) => None,
+        }
+    }
+
+    /// The fused detector, when this is a fused pipeline (for figures).
+    pub fn fused_detector(&self) -> Option<&FusedDetector> {
+        match &self.detector {
+            Detector::Fused(d) => Some(d),
+            Detector::Saliency(_) | Detector::Shape(_) => None,
         }
     }
 
     /// Detects on one frame (no track ids).
-    pub fn detect(&self, frame: &Frame) -> FrameResult {
-        match &self.detector {
+    ///
+    /// # Errors
+    /// [`PipelineError::Input`] when the static camera mask does not have the frame's size.
+    pub fn detect(&self, frame: &Frame) -> Result<FrameResult, PipelineError> {
+        let mask = match &self.static_mask {
+            Some((mask, path)) => {
+                if mask.dim() != frame.dim() {
+                    return Err(PipelineError::Input {
+                        path: path.clone(),
+                        message: format!(
+                            "camera mask is {}x{} but the frame is {}x{} (width x height)",
+                            mask.ncols(),
+                            mask.nrows(),
+                            frame.width(),
+                            frame.height()
+                        ),
+                    });
+                }
+                Some(mask)
+            }
+            None => None,
+        };
+        let (decision, detections, ranked) = match &self.detector {
             Detector::Saliency(d) => {
                 let out = d.detect(frame);
-                FrameResult {
-                    decision: Decision::Otsu {
-                        level: out.rois.level,
-                    },
-                    detections: out.rois.detections,
-                }
+                let decision = Decision::Otsu {
+                    level: out.rois.level,
+                };
+                (decision, out.rois.detections, None)
             }
             Detector::Shape(d) => {
                 let out = d.detect(frame);
-                FrameResult {
-                    decision: Decision::Percentile {
-                        t0: out.levels.t0,
-                        t1: out.levels.t1,
-                    },
-                    detections: out.detections,
-                }
+                let decision = Decision::Percentile {
+                    t0: out.levels.t0,
+                    t1: out.levels.t1,
+                };
+                (decision, out.detections, None)
             }
-        }
+            Detector::Fused(d) => {
+                // Invariant: the mask's size was checked above, the only error of `detect`.
+                let out = d
+                    .detect(frame, mask)
+                    .map_err(|e| PipelineError::invalid(Path::new("<fused>"), e))?;
+                let decision = Decision::Verifier {
+                    candidates: out.scored.len(),
+                    sigma: out.sigma,
+                };
+                (decision, out.detections, Some(out.ranked))
+            }
+        };
+        let detections = match &self.scene {
+            Some(scene) => {
+                let grey = rocktrack_segment::grey_u8_from_frame(frame).mapv(f32::from);
+                // Invariant: the mask's size was checked above.
+                let sm = scene
+                    .analyze(grey.view(), mask)
+                    .map_err(|e| PipelineError::invalid(Path::new("<scene>"), e))?;
+                sm.filter(detections, scene.params().max_masked_fraction)
+            }
+            None => detections,
+        };
+        let ranked = ranked.unwrap_or_else(|| detections.clone());
+        Ok(FrameResult {
+            detections,
+            ranked,
+            decision,
+        })
     }
 
     /// A fresh tracker for frames `frame_width` pixels wide.
@@ -292,7 +410,7 @@ impl Pipeline {
                     let t0 = Instant::now();
                     let frame = source.frame(i)?;
                     let t1 = Instant::now();
-                    let result = self.detect(&frame);
+                    let result = self.detect(&frame)?;
                     Ok((frame.dim(), result, t1 - t0, t1.elapsed()))
                 })
                 .collect::<Result<Vec<_>, PipelineError>>()?;
@@ -344,7 +462,7 @@ impl Pipeline {
                 let t0 = Instant::now();
                 let frame = source.frame(i)?;
                 let t1 = Instant::now();
-                let r = self.detect(&frame);
+                let r = self.detect(&frame)?;
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 Ok((r, t1 - t0, t1.elapsed()))
             })

@@ -1,0 +1,584 @@
+//! Candidate regions (issue #17, step 2): the frame is detrended by a robust large-scale
+//! background, so that thresholds are relative to the local soil rather than the whole
+//! frame, and thresholded at a few multiples of its noise scale into bright regions (lit
+//! faces), dark regions (shadowed faces and cast shadows) and merged regions (bright and
+//! dark parts within a small dilation of each other: a rock with its shading and shadow).
+//! Saliency ROIs at a fine map level add a third cue. Every candidate keeps its pixel runs,
+//! so features are computed on its own pixels, not only on its box.
+
+use ndarray::{Array2, ArrayView2, Zip};
+
+use rocktrack_core::{BBox, Mask, Point};
+use rocktrack_segment::{Connectivity, Run, label_runs};
+
+use crate::FusedParams;
+use crate::integral::Integral;
+
+/// Where a candidate came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CandidateKind {
+    /// Bright and dark pixels above a threshold within a small dilation of each other.
+    Merged,
+    /// A merged region whose dark pixels are kept only near its bright part (a rock without
+    /// the far end of its cast shadow).
+    Trimmed,
+    /// Pixels brighter than the local background by the threshold.
+    Bright,
+    /// Pixels darker than the local background by the threshold.
+    Dark,
+    /// A saliency ROI (Otsu on S at a fine level).
+    Saliency,
+}
+
+impl CandidateKind {
+    /// A numeric code for the verifier's feature vector.
+    pub fn code(self) -> f64 {
+        match self {
+            CandidateKind::Merged => 0.0,
+            CandidateKind::Bright => 1.0,
+            CandidateKind::Dark => 2.0,
+            CandidateKind::Saliency => 3.0,
+            CandidateKind::Trimmed => 4.0,
+        }
+    }
+}
+
+/// One candidate region of a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Which cue produced it.
+    pub kind: CandidateKind,
+    /// The threshold (in σ) that produced it; 0 for saliency ROIs.
+    pub threshold_sigma: f64,
+    /// Tight box of its pixels.
+    pub bbox: BBox,
+    /// Mean pixel-centre coordinate of its pixels.
+    pub centroid: Point,
+    /// Number of pixels.
+    pub area: f64,
+    /// Its pixels as horizontal runs in raster order.
+    pub(crate) runs: Vec<Run>,
+}
+
+impl Candidate {
+    /// Its pixels as horizontal runs in raster order.
+    pub fn runs(&self) -> &[Run] {
+        &self.runs
+    }
+}
+
+/// The frame prepared for candidate search and features: grey image, robust background,
+/// detrended image, noise scale and summed-area tables.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// 8-bit grey image (OpenCV weights).
+    pub grey: Array2<u8>,
+    /// Robust large-scale background, `[0, 255]`.
+    pub background: Array2<f32>,
+    /// `grey − background`.
+    pub detrended: Array2<f32>,
+    /// Robust noise scale of `detrended` over ground pixels (≥ 1 grey level).
+    pub sigma: f64,
+    pub(crate) sum_grey: Integral,
+    pub(crate) sum_grey2: Integral,
+    pub(crate) sum_grad: Integral,
+}
+
+impl Prepared {
+    /// Prepares `grey`; `ground` marks the pixels that count for the noise scale (the scene
+    /// mask's complement).
+    pub fn new(grey: Array2<u8>, ground: &Mask, params: &FusedParams) -> Self {
+        let (h, w) = grey.dim();
+        let block = ((h.min(w) as f64 * params.background_block).round() as usize).max(2);
+        let background = background(grey.view(), block);
+        let mut detrended = Array2::<f32>::zeros((h, w));
+        Zip::from(&mut detrended)
+            .and(&grey)
+            .and(&background)
+            .for_each(|d, &g, &b| *d = f32::from(g) - b);
+        let sigma = noise_sigma(detrended.view(), ground);
+        let g: Vec<f64> = grey.iter().map(|&v| f64::from(v)).collect();
+        let g2: Vec<f64> = g.iter().map(|v| v * v).collect();
+        // Mean absolute central difference along x and y (replicated borders).
+        let mut grad = vec![0.0; h * w];
+        for y in 0..h {
+            let (up, down) = (y.saturating_sub(1) * w, (y + 1).min(h - 1) * w);
+            let row = &g[y * w..(y + 1) * w];
+            for x in 0..w {
+                let gx = row[(x + 1).min(w - 1)] - row[x.saturating_sub(1)];
+                let gy = g[down + x] - g[up + x];
+                grad[y * w + x] = 0.5 * (gx.abs() + gy.abs());
+            }
+        }
+        Self {
+            sum_grey: Integral::from_rows(h, w, &g),
+            sum_grey2: Integral::from_rows(h, w, &g2),
+            sum_grad: Integral::from_rows(h, w, &grad),
+            grey,
+            background,
+            detrended,
+            sigma,
+        }
+    }
+
+    /// `(height, width)`.
+    pub fn dim(&self) -> (usize, usize) {
+        self.grey.dim()
+    }
+}
+
+/// Every candidate of a prepared frame, deduplicated (identical boxes keep the first, in the
+/// order merged, bright, dark, saliency) and capped at `max_candidates` (largest first, ties
+/// by order).
+pub(crate) fn collect(
+    prep: &Prepared,
+    ground: &Mask,
+    saliency_mask: Option<&Mask>,
+    params: &FusedParams,
+) -> Vec<Candidate> {
+    let (h, w) = prep.dim();
+    let n_px = (h * w) as f64;
+    let max_area = (params.max_area_fraction * n_px).max(params.min_area_px as f64);
+    let radius = ((h.min(w) as f64 / 240.0).round() as usize).max(1);
+    let mut out = Vec::new();
+    let mut push = |kind, k: f64, groups: Vec<Vec<Run>>| {
+        for runs in groups {
+            if let Some(c) = candidate(kind, k, runs)
+                && c.area >= params.min_area_px as f64
+                && c.area <= max_area
+                && c.bbox.width >= 2.0
+                && c.bbox.height >= 2.0
+            {
+                out.push(c);
+            }
+        }
+    };
+    for &k in &params.thresholds_sigma {
+        let t = (k * prep.sigma) as f32;
+        let mut bright = Mask::from_elem((h, w), false);
+        let mut dark = Mask::from_elem((h, w), false);
+        let mut both = Mask::from_elem((h, w), false);
+        Zip::from(&mut bright)
+            .and(&mut dark)
+            .and(&mut both)
+            .and(ground)
+            .and(&prep.detrended)
+            .for_each(|b, d, e, &g, &v| {
+                *b = g && v > t;
+                *d = g && v < -t;
+                *e = *b || *d;
+            });
+        let merged = merged_regions(&both, radius);
+        // A rock's box holds its lit and its shaded face but not its cast shadow, which lies
+        // beyond them on the soil: variants keep the dark pixels near the bright part only.
+        let mut trimmed = Vec::new();
+        for runs in &merged {
+            for reach in [0.5, 1.0] {
+                if let Some(t) = trim_to_bright_part(runs, &prep.detrended, reach) {
+                    trimmed.push(t);
+                }
+            }
+        }
+        push(CandidateKind::Merged, k, merged);
+        push(CandidateKind::Trimmed, k, trimmed);
+        push(CandidateKind::Bright, k, regions(&bright));
+        push(CandidateKind::Dark, k, regions(&dark));
+    }
+    if let Some(mask) = saliency_mask {
+        let masked = mask & ground;
+        push(CandidateKind::Saliency, 0.0, regions(&masked));
+    }
+    // Deduplicate identical boxes, then keep the largest `max_candidates`.
+    let mut seen = std::collections::BTreeSet::new();
+    out.retain(|c| {
+        let key = (
+            c.bbox.x as u32,
+            c.bbox.y as u32,
+            c.bbox.width as u32,
+            c.bbox.height as u32,
+        );
+        seen.insert(key)
+    });
+    if out.len() > params.max_candidates {
+        let mut order: Vec<usize> = (0..out.len()).collect();
+        order.sort_by(|&a, &b| out[b].area.total_cmp(&out[a].area).then(a.cmp(&b)));
+        order.truncate(params.max_candidates);
+        order.sort_unstable();
+        let mut keep = vec![false; out.len()];
+        for i in order {
+            keep[i] = true;
+        }
+        let mut i = 0;
+        out.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+    }
+    out
+}
+
+/// A candidate from its runs (raster order); `None` for no pixel.
+fn candidate(kind: CandidateKind, k: f64, runs: Vec<Run>) -> Option<Candidate> {
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    let (mut n, mut sx, mut sy) = (0usize, 0.0f64, 0.0f64);
+    for r in &runs {
+        let len = r.x_end - r.x_start;
+        n += len;
+        sx += (r.x_start + r.x_end - 1) as f64 * len as f64 / 2.0;
+        sy += (r.y * len) as f64;
+        x0 = x0.min(r.x_start);
+        x1 = x1.max(r.x_end - 1);
+        y0 = y0.min(r.y);
+        y1 = y1.max(r.y);
+    }
+    if n == 0 {
+        return None;
+    }
+    Some(Candidate {
+        kind,
+        threshold_sigma: k,
+        bbox: BBox::from_pixel_range(x0, y0, x1, y1),
+        centroid: Point::new(sx / n as f64, sy / n as f64),
+        area: n as f64,
+        runs,
+    })
+}
+
+/// The pixels of a merged region that are bright, or dark and within `reach` × the bright
+/// part's size of the bright part's box; `None` when the region has no bright or no dark
+/// pixel, or nothing is trimmed.
+fn trim_to_bright_part(runs: &[Run], detrended: &Array2<f32>, reach: f64) -> Option<Vec<Run>> {
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    let mut n_dark = 0;
+    for r in runs {
+        for x in r.x_start..r.x_end {
+            if detrended[[r.y, x]] > 0.0 {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(r.y);
+                y1 = y1.max(r.y);
+            } else {
+                n_dark += 1;
+            }
+        }
+    }
+    if x0 == usize::MAX || n_dark == 0 {
+        return None;
+    }
+    let (bw, bh) = ((x1 - x0 + 1) as f64, (y1 - y0 + 1) as f64);
+    let grow = (reach * bw.max(bh)).round() as usize;
+    let (ex0, ey0) = (x0.saturating_sub(grow), y0.saturating_sub(grow));
+    let (ex1, ey1) = (x1 + grow, y1 + grow);
+    let mut out = Vec::new();
+    let mut dropped = false;
+    for r in runs {
+        let mut start = None;
+        for x in r.x_start..=r.x_end {
+            let keep = x < r.x_end
+                && (detrended[[r.y, x]] > 0.0
+                    || ((ex0..=ex1).contains(&x) && (ey0..=ey1).contains(&r.y)));
+            if x < r.x_end && !keep {
+                dropped = true;
+            }
+            match (keep, start) {
+                (true, None) => start = Some(x),
+                (false, Some(a)) => {
+                    out.push(Run {
+                        y: r.y,
+                        x_start: a,
+                        x_end: x,
+                        label: r.label,
+                    });
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+    }
+    dropped.then_some(out)
+}
+
+/// The 8-connected regions of `mask`, each as its runs in raster order.
+fn regions(mask: &Mask) -> Vec<Vec<Run>> {
+    let rc = label_runs(mask.view(), Connectivity::Eight);
+    let mut groups = vec![Vec::new(); rc.blobs.len()];
+    for r in rc.runs {
+        groups[r.label as usize - 1].push(r);
+    }
+    groups
+}
+
+/// The pixels of `mask` grouped by the 8-connected regions of `mask` dilated by a
+/// `(2·radius + 1)²` square: parts closer than about `2·radius` pixels join.
+fn merged_regions(mask: &Mask, radius: usize) -> Vec<Vec<Run>> {
+    let dilated = dilate(mask, radius);
+    let coarse = label_runs(dilated.view(), Connectivity::Eight);
+    let fine = label_runs(mask.view(), Connectivity::Eight);
+    let mut groups = vec![Vec::new(); coarse.blobs.len()];
+    // Both run lists are in raster order: walk them together. Every run of `mask` lies
+    // inside one run of its dilation.
+    let mut c = 0;
+    for r in fine.runs {
+        while coarse.runs[c].y < r.y
+            || (coarse.runs[c].y == r.y && coarse.runs[c].x_end <= r.x_start)
+        {
+            c += 1;
+        }
+        groups[coarse.runs[c].label as usize - 1].push(r);
+    }
+    groups
+}
+
+/// Dilation of `mask` by a `(2r + 1)²` square (separable: rows, then columns).
+pub(crate) fn dilate(mask: &Mask, r: usize) -> Mask {
+    let (h, w) = mask.dim();
+    let src: Vec<bool> = mask.iter().copied().collect();
+    let mut rows = vec![false; h * w];
+    let mut prefix = vec![0u32; w.max(h) + 1];
+    for y in 0..h {
+        let line = &src[y * w..(y + 1) * w];
+        for x in 0..w {
+            prefix[x + 1] = prefix[x] + u32::from(line[x]);
+        }
+        let out = &mut rows[y * w..(y + 1) * w];
+        for (x, o) in out.iter_mut().enumerate() {
+            let (a, b) = (x.saturating_sub(r), (x + r + 1).min(w));
+            *o = prefix[b] > prefix[a];
+        }
+    }
+    // Columns: a running count of the rows in the window.
+    let mut out = vec![false; h * w];
+    let mut count = vec![0u32; w];
+    for y in 0..(r.min(h)) {
+        for (c, &v) in count.iter_mut().zip(&rows[y * w..(y + 1) * w]) {
+            *c += u32::from(v);
+        }
+    }
+    for y in 0..h {
+        if y + r < h {
+            for (c, &v) in count.iter_mut().zip(&rows[(y + r) * w..(y + r + 1) * w]) {
+                *c += u32::from(v);
+            }
+        }
+        if y > r {
+            let gone = y - r - 1;
+            for (c, &v) in count.iter_mut().zip(&rows[gone * w..(gone + 1) * w]) {
+                *c -= u32::from(v);
+            }
+        }
+        for (o, &c) in out[y * w..(y + 1) * w].iter_mut().zip(&count) {
+            *o = c > 0;
+        }
+    }
+    // Invariant: `out` holds `h · w` values.
+    Array2::from_shape_vec((h, w), out).expect("h x w values")
+}
+
+/// Robust background: the median of each `block × block` block, then the median of each
+/// block's 5×5 neighbourhood of block medians (so regions up to about two blocks across do
+/// not lift it), bilinearly interpolated between block centres (clamped at the borders).
+pub(crate) fn background(grey: ArrayView2<'_, u8>, block: usize) -> Array2<f32> {
+    let (h, w) = grey.dim();
+    let (bh, bw) = (h.div_ceil(block), w.div_ceil(block));
+    let mut med = Array2::<f32>::zeros((bh, bw));
+    for by in 0..bh {
+        for bx in 0..bw {
+            let mut hist = [0u32; 256];
+            let (ya, yb) = (by * block, ((by + 1) * block).min(h));
+            let (xa, xb) = (bx * block, ((bx + 1) * block).min(w));
+            for y in ya..yb {
+                for x in xa..xb {
+                    hist[usize::from(grey[[y, x]])] += 1;
+                }
+            }
+            med[[by, bx]] = f32::from(median_of_hist(&hist));
+        }
+    }
+    let mut smooth = Array2::<f32>::zeros((bh, bw));
+    let mut vals = Vec::with_capacity(25);
+    for by in 0..bh {
+        for bx in 0..bw {
+            vals.clear();
+            for yy in by.saturating_sub(2)..(by + 3).min(bh) {
+                for xx in bx.saturating_sub(2)..(bx + 3).min(bw) {
+                    vals.push(med[[yy, xx]]);
+                }
+            }
+            vals.sort_by(f32::total_cmp);
+            smooth[[by, bx]] = vals[vals.len() / 2];
+        }
+    }
+    let centre = |b: usize, n: usize| (b * block + ((b + 1) * block).min(n) - 1) as f32 / 2.0;
+    let taps = |n: usize, nb: usize| -> Vec<(usize, usize, f32)> {
+        (0..n)
+            .map(|p| {
+                let p = p as f32;
+                if p <= centre(0, n) || nb == 1 {
+                    return (0, 0, 0.0);
+                }
+                if p >= centre(nb - 1, n) {
+                    return (nb - 1, nb - 1, 0.0);
+                }
+                let mut i = 0;
+                while centre(i + 1, n) < p {
+                    i += 1;
+                }
+                let (c0, c1) = (centre(i, n), centre(i + 1, n));
+                (i, i + 1, (p - c0) / (c1 - c0))
+            })
+            .collect()
+    };
+    let (tx, ty) = (taps(w, bw), taps(h, bh));
+    // Interpolate along y once per block column, then along x per pixel.
+    let mut out = Array2::<f32>::zeros((h, w));
+    let mut column = vec![0.0f32; bw];
+    for (y, mut row) in out.rows_mut().into_iter().enumerate() {
+        let (y0, y1, fy) = ty[y];
+        for (bx, c) in column.iter_mut().enumerate() {
+            *c = smooth[[y0, bx]] * (1.0 - fy) + smooth[[y1, bx]] * fy;
+        }
+        for (o, &(x0, x1, fx)) in row.iter_mut().zip(&tx) {
+            *o = column[x0] * (1.0 - fx) + column[x1] * fx;
+        }
+    }
+    out
+}
+
+/// The lower median level of a histogram (0 for an empty one).
+fn median_of_hist(hist: &[u32; 256]) -> u8 {
+    let n: u32 = hist.iter().sum();
+    let half = n.div_ceil(2).max(1);
+    let mut acc = 0;
+    for (level, &c) in hist.iter().enumerate() {
+        acc += c;
+        if acc >= half {
+            return level as u8;
+        }
+    }
+    0
+}
+
+/// `1.4826 · median(|d|)` over the ground pixels, in quarter grey levels, at least 1.
+pub(crate) fn noise_sigma(d: ArrayView2<'_, f32>, ground: &Mask) -> f64 {
+    const BINS: usize = 1024;
+    let mut hist = vec![0u64; BINS];
+    let mut n = 0u64;
+    for (v, &g) in d.iter().zip(ground.iter()) {
+        if g {
+            let bin = ((v.abs() * 4.0) as usize).min(BINS - 1);
+            hist[bin] += 1;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return 1.0;
+    }
+    let half = n.div_ceil(2);
+    let mut acc = 0;
+    let mut mad = 0.0;
+    for (bin, &c) in hist.iter().enumerate() {
+        acc += c;
+        if acc >= half {
+            mad = (bin as f64 + 0.5) / 4.0;
+            break;
+        }
+    }
+    (1.4826 * mad).max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dilation_grows_by_the_radius() {
+        let mut m = Mask::from_elem((7, 9), false);
+        m[[3, 4]] = true;
+        let d = dilate(&m, 2);
+        for y in 0..7 {
+            for x in 0..9 {
+                let inside = (1..=5).contains(&y) && (2..=6).contains(&x);
+                assert_eq!(d[[y, x]], inside, "({x}, {y})");
+            }
+        }
+    }
+
+    #[test]
+    fn background_ignores_a_small_rock_and_follows_a_ramp() {
+        // A horizontal ramp 50 → 177 with a bright 6×6 "rock" on it.
+        let (h, w) = (64, 128);
+        let mut g = Array2::from_shape_fn((h, w), |(_, x)| (50 + x) as u8);
+        for y in 30..36 {
+            for x in 60..66 {
+                g[[y, x]] = 250;
+            }
+        }
+        let b = background(g.view(), 8);
+        // The 5×5-block median clamps at the borders, so the two outer blocks of a ramp are
+        // biased towards the interior; inside them the ramp is followed.
+        for y in 0..h {
+            for x in 16..w - 16 {
+                let ramp = (50 + x) as f32;
+                assert!((b[[y, x]] - ramp).abs() <= 4.5, "({x}, {y}): {}", b[[y, x]]);
+            }
+        }
+    }
+
+    #[test]
+    fn noise_scale_is_the_scaled_median_absolute_value() {
+        // Half the pixels at ±4, half at 0: median |d| is in the bin of 0 or 4.
+        let d = Array2::from_shape_fn((10, 10), |(y, x)| if (x + y) % 4 == 0 { 8.0 } else { 2.0 });
+        let all = Mask::from_elem((10, 10), true);
+        let s = noise_sigma(d.view(), &all);
+        assert!((s - 1.4826 * 2.125).abs() < 1e-9, "{s}");
+        // Only the ground counts.
+        let ground = Array2::from_shape_fn((10, 10), |(y, x)| (x + y) % 4 == 0);
+        let s = noise_sigma(d.view(), &ground);
+        assert!((s - 1.4826 * 8.125).abs() < 1e-9, "{s}");
+    }
+
+    #[test]
+    fn a_rock_with_its_shadow_is_one_merged_candidate() {
+        // Flat soil (100) with a lit face (180) and its shadow (30) right beside it.
+        let (h, w) = (80, 120);
+        let mut g = Array2::from_elem((h, w), 100u8);
+        for y in 30..42 {
+            for x in 40..52 {
+                g[[y, x]] = 180;
+            }
+            for x in 53..62 {
+                g[[y, x]] = 30;
+            }
+        }
+        // Light texture so σ is not the floor.
+        for y in 0..h {
+            for x in 0..w {
+                if g[[y, x]] == 100 && (x * 7 + y * 3) % 5 == 0 {
+                    g[[y, x]] = 103;
+                }
+            }
+        }
+        let ground = Mask::from_elem((h, w), true);
+        let params = FusedParams {
+            min_area_px: 20,
+            saliency_level: None,
+            ..FusedParams::default()
+        };
+        let prep = Prepared::new(g, &ground, &params);
+        let cands = collect(&prep, &ground, None, &params);
+        let merged: Vec<_> = cands
+            .iter()
+            .filter(|c| c.kind == CandidateKind::Merged)
+            .collect();
+        assert!(!merged.is_empty());
+        let b = merged[0].bbox;
+        assert_eq!((b.x, b.y, b.width, b.height), (40.0, 30.0, 22.0, 12.0));
+        let bright: Vec<_> = cands
+            .iter()
+            .filter(|c| c.kind == CandidateKind::Bright)
+            .collect();
+        assert_eq!(bright[0].bbox, BBox::from_pixel_range(40, 30, 51, 41));
+        assert_eq!(bright[0].area, 144.0);
+    }
+}
