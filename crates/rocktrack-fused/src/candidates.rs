@@ -57,12 +57,15 @@ pub struct Candidate {
     pub centroid: Point,
     /// Number of pixels.
     pub area: f64,
-    /// Its pixels as horizontal runs in raster order.
+    /// Its pixels as horizontal runs in raster order, on the working (reduced) frame.
     pub(crate) runs: Vec<Run>,
+    /// The working frame's reduction factor: `runs` are in pixels of the frame reduced by it,
+    /// `bbox`, `centroid` and `area` in frame pixels.
+    pub scale: usize,
 }
 
 impl Candidate {
-    /// Its pixels as horizontal runs in raster order.
+    /// Its pixels as horizontal runs in raster order, on the working frame (see `scale`).
     pub fn runs(&self) -> &[Run] {
         &self.runs
     }
@@ -83,6 +86,9 @@ pub struct Prepared {
     pub(crate) sum_grey: Integral,
     pub(crate) sum_grey2: Integral,
     pub(crate) sum_grad: Integral,
+    /// Pixels above / below the first threshold (bright / dark parts of the whole frame).
+    pub(crate) sum_bright: Integral,
+    pub(crate) sum_dark: Integral,
 }
 
 impl Prepared {
@@ -111,7 +117,20 @@ impl Prepared {
                 grad[y * w + x] = 0.5 * (gx.abs() + gy.abs());
             }
         }
+        let t = (params.thresholds_sigma[0] * sigma) as f32;
+        let bright: Vec<f64> = detrended
+            .iter()
+            .zip(ground.iter())
+            .map(|(&d, &g)| f64::from(u8::from(g && d > t)))
+            .collect();
+        let dark: Vec<f64> = detrended
+            .iter()
+            .zip(ground.iter())
+            .map(|(&d, &g)| f64::from(u8::from(g && d < -t)))
+            .collect();
         Self {
+            sum_bright: Integral::from_rows(h, w, &bright),
+            sum_dark: Integral::from_rows(h, w, &dark),
             sum_grey: Integral::from_rows(h, w, &g),
             sum_grey2: Integral::from_rows(h, w, &g2),
             sum_grad: Integral::from_rows(h, w, &grad),
@@ -136,16 +155,20 @@ pub(crate) fn collect(
     ground: &Mask,
     saliency_mask: Option<&Mask>,
     params: &FusedParams,
+    factor: usize,
 ) -> Vec<Candidate> {
     let (h, w) = prep.dim();
     let n_px = (h * w) as f64;
-    let max_area = (params.max_area_fraction * n_px).max(params.min_area_px as f64);
+    let min_area = (params.min_area_px as f64 / (factor * factor) as f64)
+        .ceil()
+        .max(4.0);
+    let max_area = (params.max_area_fraction * n_px).max(min_area);
     let radius = ((h.min(w) as f64 / 240.0).round() as usize).max(1);
     let mut out = Vec::new();
     let mut push = |kind, k: f64, groups: Vec<Vec<Run>>| {
         for runs in groups {
             if let Some(c) = candidate(kind, k, runs)
-                && c.area >= params.min_area_px as f64
+                && c.area >= min_area
                 && c.area <= max_area
                 && c.bbox.width >= 2.0
                 && c.bbox.height >= 2.0
@@ -218,6 +241,68 @@ pub(crate) fn collect(
     out
 }
 
+/// `img` reduced by `f × f` block means (rounded; partial blocks at the right and bottom
+/// average the pixels they have).
+pub(crate) fn reduce_u8(img: ArrayView2<'_, u8>, f: usize) -> Array2<u8> {
+    if f == 1 {
+        return img.to_owned();
+    }
+    let (h, w) = img.dim();
+    let (rh, rw) = (h.div_ceil(f), w.div_ceil(f));
+    let mut values = Vec::with_capacity(rh * rw);
+    let mut sums = vec![0u32; rw];
+    let mut row_buf = Vec::new();
+    for by in 0..rh {
+        sums.fill(0);
+        let rows = (by * f..((by + 1) * f).min(h)).len() as u32;
+        for y in by * f..((by + 1) * f).min(h) {
+            let row = rocktrack_core::row_slice(img, y, &mut row_buf);
+            if f == 2 {
+                let pairs = row.chunks_exact(2);
+                let rest = pairs.remainder();
+                for (s, p) in sums.iter_mut().zip(pairs) {
+                    *s += u32::from(p[0]) + u32::from(p[1]);
+                }
+                if let [v] = rest {
+                    sums[rw - 1] += u32::from(*v);
+                }
+            } else {
+                for (x, &v) in row.iter().enumerate() {
+                    sums[x / f] += u32::from(v);
+                }
+            }
+        }
+        for (bx, &s) in sums.iter().enumerate() {
+            let n = rows * (((bx + 1) * f).min(w) - bx * f) as u32;
+            values.push(((s + n / 2) / n) as u8);
+        }
+    }
+    // Invariant: `values` holds `rh · rw` values.
+    Array2::from_shape_vec((rh, rw), values).expect("rh x rw values")
+}
+
+/// `mask` reduced by `f × f` blocks: a block is set when any of its pixels is.
+pub(crate) fn reduce_mask_any(mask: &Mask, f: usize) -> Mask {
+    if f == 1 {
+        return mask.clone();
+    }
+    let (h, w) = mask.dim();
+    let (rh, rw) = (h.div_ceil(f), w.div_ceil(f));
+    let mut out = vec![false; rh * rw];
+    let mut row_buf = Vec::new();
+    for y in 0..h {
+        let row = rocktrack_core::row_slice(mask.view(), y, &mut row_buf);
+        let dst = &mut out[(y / f) * rw..(y / f + 1) * rw];
+        for (x, &m) in row.iter().enumerate() {
+            if m {
+                dst[x / f] = true;
+            }
+        }
+    }
+    // Invariant: `out` holds `rh · rw` values.
+    Array2::from_shape_vec((rh, rw), out).expect("rh x rw values")
+}
+
 /// A candidate from its runs (raster order); `None` for no pixel.
 fn candidate(kind: CandidateKind, k: f64, runs: Vec<Run>) -> Option<Candidate> {
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
@@ -242,6 +327,7 @@ fn candidate(kind: CandidateKind, k: f64, runs: Vec<Run>) -> Option<Candidate> {
         centroid: Point::new(sx / n as f64, sy / n as f64),
         area: n as f64,
         runs,
+        scale: 1,
     })
 }
 
@@ -492,6 +578,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn reductions_average_and_or_their_blocks() {
+        let img = Array2::from_shape_fn((5, 7), |(y, x)| (y * 10 + x) as u8);
+        let r = reduce_u8(img.view(), 2);
+        assert_eq!(r.dim(), (3, 4));
+        // Block (0, 0): 0, 1, 10, 11 → 5.5 rounds to 6; the last column block is one wide.
+        assert_eq!(r[[0, 0]], 6);
+        assert_eq!(r[[0, 3]], 11); // 6 and 16 → 11
+        assert_eq!(r[[2, 3]], 46); // the single pixel (4, 6)
+        let mut m = Mask::from_elem((5, 7), false);
+        m[[3, 6]] = true;
+        let rm = reduce_mask_any(&m, 2);
+        assert_eq!(rm.iter().filter(|&&v| v).count(), 1);
+        assert!(rm[[1, 3]]);
+        assert_eq!(reduce_u8(img.view(), 1), img);
+    }
+
+    #[test]
     fn dilation_grows_by_the_radius() {
         let mut m = Mask::from_elem((7, 9), false);
         m[[3, 4]] = true;
@@ -562,11 +665,11 @@ mod tests {
         let ground = Mask::from_elem((h, w), true);
         let params = FusedParams {
             min_area_px: 20,
-            saliency_level: None,
+            saliency_level: 0,
             ..FusedParams::default()
         };
         let prep = Prepared::new(g, &ground, &params);
-        let cands = collect(&prep, &ground, None, &params);
+        let cands = collect(&prep, &ground, None, &params, 1);
         let merged: Vec<_> = cands
             .iter()
             .filter(|c| c.kind == CandidateKind::Merged)

@@ -1,13 +1,13 @@
 //! The fused detector: scene mask → candidates from both cues → features → learned verifier
 //! → non-maximum suppression → scored detections.
 
-use rocktrack_core::{Detection, Frame, Mask, ShapeDescriptor};
+use rocktrack_core::{BBox, Detection, Frame, Mask, Point, ShapeDescriptor};
 use rocktrack_learn::Model;
 use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
 use rocktrack_scene::{SceneAnalyzer, SceneMask, SceneParams};
 use rocktrack_segment::grey_u8_from_frame;
 
-use crate::candidates::{Candidate, Prepared, collect};
+use crate::candidates::{Candidate, Prepared, collect, reduce_mask_any, reduce_u8};
 use crate::features::{
     FEATURE_NAMES, FrameContext, N_FEATURES, ShadingDirection, contained, features, parts,
     shading_direction,
@@ -146,14 +146,14 @@ impl CandidateStage {
         params.validate()?;
         let scene = SceneAnalyzer::new(scene).map_err(|e| FusedError::Scene(e.to_string()))?;
         let saliency = match params.saliency_level {
-            Some(level) => Some(
+            0 => None,
+            level => Some(
                 SaliencyDetector::new(SaliencyParams {
                     map_level: level,
                     ..SaliencyParams::default()
                 })
                 .map_err(|e| FusedError::Saliency(e.to_string()))?,
             ),
-            None => None,
         };
         Ok(Self {
             params,
@@ -180,37 +180,52 @@ impl CandidateStage {
         frame: &Frame,
         static_mask: Option<&Mask>,
     ) -> Result<FrameCandidates, FusedError> {
-        let grey = grey_u8_from_frame(frame);
-        let grey_f = grey.mapv(f32::from);
+        let full = grey_u8_from_frame(frame);
         let scene = self
             .scene
-            .analyze(grey_f.view(), static_mask)
+            .analyze(full.mapv(f32::from).view(), static_mask)
             .map_err(|e| FusedError::Scene(e.to_string()))?;
-        let ground: Mask = scene.masked.mapv(|m| !m);
-        let prep = Prepared::new(grey, &ground, &self.params);
+        // Candidates and features live on the reduced frame; boxes go back to frame pixels.
+        let (h, w) = full.dim();
+        let f = self.params.working_factor(h, w);
+        let ground: Mask = reduce_mask_any(&scene.masked, f).mapv(|m| !m);
+        let prep = Prepared::new(reduce_u8(full.view(), f), &ground, &self.params);
         let (saliency_mask, saliency_sum) = match &self.saliency {
             Some(d) => {
                 let out = d.detect(frame);
-                let map = &out.rois.u8_map;
+                let map = reduce_u8(out.rois.u8_map.view(), f);
                 let values: Vec<f64> = map.iter().map(|&v| f64::from(v)).collect();
                 let sum = Integral::from_rows(map.nrows(), map.ncols(), &values);
-                (Some(out.rois.mask), Some(sum))
+                (Some(reduce_mask_any(&out.rois.mask, f)), Some(sum))
             }
             None => (None, None),
         };
-        let mut candidates = collect(&prep, &ground, saliency_mask.as_ref(), &self.params);
+        let mut candidates = collect(&prep, &ground, saliency_mask.as_ref(), &self.params, f);
+        let scale = f as f64;
+        let to_frame = |b: &BBox| BBox {
+            x: b.x * scale,
+            y: b.y * scale,
+            width: b.width * scale,
+            height: b.height * scale,
+        };
         let max_masked = self.scene.params().max_masked_fraction;
-        candidates.retain(|c| scene.keeps(&c.bbox, max_masked));
+        candidates.retain(|c| scene.keeps(&to_frame(&c.bbox), max_masked));
         let all_parts: Vec<_> = candidates.iter().map(|c| parts(c, &prep)).collect();
         let shading = shading_direction(&candidates, &all_parts);
-        let scene_of = |c: &Candidate| {
-            (
-                scene.depth_below_horizon(c.centroid),
-                scene.masked_fraction(&c.bbox),
+        let to_frame_point = |p: Point| {
+            Point::new(
+                p.x * scale + (scale - 1.0) / 2.0,
+                p.y * scale + (scale - 1.0) / 2.0,
             )
         };
-        let (h, w) = prep.dim();
-        let frame_texture = prep.sum_grad.sum(0, 0, w, h) / (h * w) as f64 / prep.sigma;
+        let scene_of = |c: &Candidate| {
+            (
+                scene.depth_below_horizon(to_frame_point(c.centroid)),
+                scene.masked_fraction(&to_frame(&c.bbox)),
+            )
+        };
+        let (wh, ww) = prep.dim();
+        let frame_texture = prep.sum_grad.sum(0, 0, ww, wh) / (wh * ww) as f64 / prep.sigma;
         let ctx = FrameContext {
             frame_texture,
             prep: &prep,
@@ -223,6 +238,12 @@ impl CandidateStage {
             .zip(&all_parts)
             .map(|(c, p)| features(c, p, &ctx))
             .unzip();
+        for c in &mut candidates {
+            c.bbox = to_frame(&c.bbox);
+            c.centroid = to_frame_point(c.centroid);
+            c.area *= scale * scale;
+            c.scale = f;
+        }
         Ok(FrameCandidates {
             candidates,
             features,

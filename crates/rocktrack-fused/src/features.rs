@@ -10,7 +10,7 @@ use crate::integral::Integral;
 
 /// Names of the features, in vector order; a model file records them and is refused when
 /// they differ.
-pub const FEATURE_NAMES: [&str; 28] = [
+pub const FEATURE_NAMES: [&str; 32] = [
     "log_area",
     "log_box_area",
     "rel_size",
@@ -39,6 +39,10 @@ pub const FEATURE_NAMES: [&str; 28] = [
     "threshold_sigma",
     "frame_log_sigma",
     "frame_texture",
+    "bright_up_sun",
+    "dark_up_sun",
+    "bright_down_sun",
+    "dark_down_sun",
 ];
 
 /// Number of features.
@@ -222,6 +226,23 @@ pub(crate) fn features(
     };
     let (depth, masked) = (ctx.scene)(c);
     let otsu = otsu_separability(prep, px0, py0, px1, py1);
+    // What lies beside the candidate towards the sun and away from it: a rock casts its
+    // shadow down-sun; a cast shadow has its rock up-sun; a crater is lit on its far wall.
+    let side = |sign: f64| {
+        let reach = 0.75 * b.width.max(b.height);
+        let dx = sign * ctx.shading.direction.x * reach;
+        let dy = sign * ctx.shading.direction.y * reach;
+        let clamp = |v: f64, hi: usize| v.round().clamp(0.0, hi as f64) as usize;
+        let (sx0, sy0) = (clamp(b.x + dx, w), clamp(b.y + dy, h));
+        let (sx1, sy1) = (clamp(b.right() + dx, w), clamp(b.bottom() + dy, h));
+        let n = ((sx1.saturating_sub(sx0)) * (sy1.saturating_sub(sy0))).max(1) as f64;
+        (
+            prep.sum_bright.sum(sx0, sy0, sx1, sy1) / n,
+            prep.sum_dark.sum(sx0, sy0, sx1, sy1) / n,
+        )
+    };
+    let (bright_up, dark_up) = side(-1.0);
+    let (bright_down, dark_down) = side(1.0);
     let log_hu = |v: f64| v.abs().max(1e-12).log10();
     let values = [
         c.area.ln(),
@@ -256,6 +277,10 @@ pub(crate) fn features(
         c.threshold_sigma,
         sigma.ln(),
         ctx.frame_texture,
+        bright_up,
+        dark_up,
+        bright_down,
+        dark_down,
     ];
     (values, hu)
 }
@@ -384,6 +409,7 @@ mod tests {
             centroid: Point::new(3.0 + (n as f64 - 1.0) / 2.0, 2.0 + (n as f64 - 1.0) / 2.0),
             area: (n * n) as f64,
             runs,
+            scale: 1,
         }
     }
 

@@ -17,7 +17,12 @@ pub struct FusedParams {
     /// is the 5×5-block median of block medians, bilinearly upsampled. DEFAULT 1/16; in
     /// `[0.01, 0.5]`.
     pub background_block: f64,
-    /// Smallest candidate, in pixels of its region. DEFAULT 60; at least 4.
+    /// Candidates are searched on the frame reduced by the largest power of two that keeps
+    /// its shorter side at least this long (block means; 640×480 → 320×240), so the cost per
+    /// frame stays bounded on large frames; boxes are reported in frame pixels. DEFAULT 192;
+    /// at least 16 (a value above the frame's shorter side works at full resolution).
+    pub working_short_side: usize,
+    /// Smallest candidate, in frame pixels of its region. DEFAULT 60; at least 4.
     pub min_area_px: usize,
     /// Largest candidate as a fraction of the frame. DEFAULT 0.25; in `(0, 1]`.
     pub max_area_fraction: f64,
@@ -25,8 +30,8 @@ pub struct FusedParams {
     /// in `[1, 100000]`.
     pub max_candidates: usize,
     /// Candidates from saliency ROIs (Itti–Koch–Niebur, combined at this pyramid level);
-    /// `None` turns the saliency cue off. DEFAULT `Some(2)`; in `[1, 8]`.
-    pub saliency_level: Option<usize>,
+    /// 0 turns the saliency cue off. DEFAULT 2; in `[0, 8]`.
+    pub saliency_level: usize,
     /// Non-maximum suppression: a scored candidate is dropped when it overlaps a better one
     /// with IoU above this, or when more than `nms_containment` of its box lies inside the
     /// better one's. DEFAULT 0.3; in `[0, 1]`.
@@ -44,10 +49,11 @@ impl Default for FusedParams {
         Self {
             thresholds_sigma: vec![3.0, 5.0],
             background_block: 1.0 / 16.0,
+            working_short_side: 192,
             min_area_px: 60,
             max_area_fraction: 0.25,
             max_candidates: 400,
-            saliency_level: Some(2),
+            saliency_level: 2,
             nms_iou: 0.3,
             nms_containment: 0.5,
             min_confidence: 0.5,
@@ -56,6 +62,15 @@ impl Default for FusedParams {
 }
 
 impl FusedParams {
+    /// The reduction factor (a power of two) for a `height × width` frame.
+    pub fn working_factor(&self, height: usize, width: usize) -> usize {
+        let mut f = 1;
+        while height.min(width) / (2 * f) >= self.working_short_side {
+            f *= 2;
+        }
+        f
+    }
+
     /// Checks every range.
     ///
     /// # Errors
@@ -88,6 +103,13 @@ impl FusedParams {
                 "must be in [0.01, 0.5]",
             );
         }
+        if self.working_short_side < 16 {
+            return bad(
+                "working_short_side",
+                self.working_short_side.to_string(),
+                "must be at least 16",
+            );
+        }
         if self.min_area_px < 4 {
             return bad(
                 "min_area_px",
@@ -112,10 +134,12 @@ impl FusedParams {
                 "must be in [1, 100000]",
             );
         }
-        if let Some(level) = self.saliency_level
-            && !(1..=8).contains(&level)
-        {
-            return bad("saliency_level", level.to_string(), "must be in [1, 8]");
+        if self.saliency_level > 8 {
+            return bad(
+                "saliency_level",
+                self.saliency_level.to_string(),
+                "must be in [0, 8] (0 = off)",
+            );
         }
         if !(self.nms_iou.is_finite() && (0.0..=1.0).contains(&self.nms_iou)) {
             return bad("nms_iou", self.nms_iou.to_string(), "must be in [0, 1]");

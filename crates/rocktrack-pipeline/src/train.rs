@@ -103,7 +103,22 @@ pub struct DatasetCv {
     pub candidate_recall_label: f64,
     /// Detection scores at the spec's `eval_iou` (paper columns, recall at 0.5).
     pub scores: Scores,
+    /// COCO-style AP at IoU 0.2 of every ranked detection (also those below the reporting
+    /// threshold).
+    pub ap_02: Option<f64>,
+    /// The same at IoU 0.5.
+    pub ap_05: Option<f64>,
+    /// Recall at IoU 0.2 of the 10 best detections per image.
+    pub recall_at_10: Option<f64>,
+    /// N-MODA with the reporting threshold at each of [`SWEEP_THRESHOLDS`].
+    pub n_moda_at: Vec<f64>,
 }
+
+/// A row of the threshold sweep: a label and which dataset names it averages.
+type DatasetGroup = (&'static str, fn(&str) -> bool);
+
+/// Reporting thresholds of the cross-validated N-MODA sweep.
+pub const SWEEP_THRESHOLDS: [f64; 6] = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8];
 
 /// What training produced.
 #[derive(Debug, Clone)]
@@ -250,7 +265,8 @@ pub fn train(
         ..EvalConfig::default()
     };
     for set in sets {
-        let (mut gt_frames, mut pred_frames) = (Vec::new(), Vec::new());
+        let (mut gt_frames, mut pred_frames, mut ranked_frames) =
+            (Vec::new(), Vec::new(), Vec::new());
         let (mut n_candidates, mut n_positive) = (0, 0);
         let (mut n_gt, mut covered, mut covered_label) = (0usize, 0usize, 0usize);
         let n_frames = set.frames.len();
@@ -276,6 +292,10 @@ pub fn train(
             let out = rank(fc, scores, &spec.fused);
             let frame = FrameNumber::from_index(i);
             gt_frames.push(labels(frame, gt.iter().map(|b| (*b, 1.0))));
+            ranked_frames.push(labels(
+                frame,
+                out.ranked.iter().map(|d| (d.bbox, d.confidence)),
+            ));
             pred_frames.push(labels(
                 frame,
                 out.detections.iter().map(|d| (d.bbox, d.confidence)),
@@ -283,6 +303,31 @@ pub fn train(
         }
         let scores = crate::scoring::score(&gt_frames, &pred_frames, &eval, false)
             .map_err(|e| PipelineError::invalid(spec_path, e))?;
+        let ap = rocktrack_eval::evaluate_detections(
+            &gt_frames,
+            &ranked_frames,
+            &rocktrack_eval::ApParams::default(),
+        )
+        .map_err(|e| PipelineError::invalid(spec_path, e))?;
+        // N-MODA of the same ranked detections at other reporting thresholds.
+        let mut sweep = Vec::new();
+        for &t in &SWEEP_THRESHOLDS {
+            let kept: Vec<FrameLabels> = ranked_frames
+                .iter()
+                .map(|f| FrameLabels {
+                    frame: f.frame,
+                    boxes: f
+                        .boxes
+                        .iter()
+                        .filter(|b| b.confidence >= t)
+                        .copied()
+                        .collect(),
+                })
+                .collect();
+            let s = crate::scoring::score(&gt_frames, &kept, &eval, false)
+                .map_err(|e| PipelineError::invalid(spec_path, e))?;
+            sweep.push(s.n_moda.unwrap_or(0.0));
+        }
         progress(&format!(
             "{}: cross-validated N-MODA {:.3}, recall {:.3}",
             set.name,
@@ -298,6 +343,10 @@ pub fn train(
             candidate_recall: covered as f64 / n_gt.max(1) as f64,
             candidate_recall_label: covered_label as f64 / n_gt.max(1) as f64,
             scores,
+            ap_02: ap.ap_at(0.2),
+            ap_05: ap.ap_at(0.5),
+            recall_at_10: ap.recall_at(0.2, 10),
+            n_moda_at: sweep,
         });
     }
     progress("training the final model");
@@ -375,7 +424,7 @@ pub fn render_report(spec: &TrainSpec, outcome: &TrainOutcome) -> String {
         cv.mean_auc, cv.pooled_auc, cv.mean_average_precision
     ));
     out.push_str(&format!(
-        "### Cross-validated detections (IoU {})\n\n| dataset | frames | GT boxes | candidates | positives | candidate recall | at label IoU | N-MODA | Avg Tp/Img | Avg Fp/Img | Avg Fn/Img | Recall | Recall@0.5 | Precision |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "### Cross-validated detections (IoU {})\n\n| dataset | frames | GT boxes | candidates | positives | candidate recall | at label IoU | AP@0.2 | AP@0.5 | R@10 | N-MODA | Avg Tp/Img | Avg Fp/Img | Avg Fn/Img | Recall | Recall@0.5 | Precision |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         spec.eval_iou
     ));
     let f = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.3}"));
@@ -386,7 +435,7 @@ pub fn render_report(spec: &TrainSpec, outcome: &TrainOutcome) -> String {
             _ => None,
         };
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             d.name,
             d.n_frames,
             d.n_gt,
@@ -394,6 +443,9 @@ pub fn render_report(spec: &TrainSpec, outcome: &TrainOutcome) -> String {
             d.n_positive,
             d.candidate_recall,
             d.candidate_recall_label,
+            f(d.ap_02),
+            f(d.ap_05),
+            f(d.recall_at_10),
             f(s.n_moda),
             f(s.avg_tp),
             f(s.avg_fp),
@@ -402,6 +454,35 @@ pub fn render_report(spec: &TrainSpec, outcome: &TrainOutcome) -> String {
             f(s.recall_05),
             f(precision)
         ));
+    }
+    out.push_str(
+        "\n### Mean cross-validated N-MODA against the reporting threshold\n\n| datasets |",
+    );
+    for t in SWEEP_THRESHOLDS {
+        out.push_str(&format!(" {t} |"));
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---:|".repeat(SWEEP_THRESHOLDS.len()));
+    out.push('\n');
+    let groups: [DatasetGroup; 4] = [
+        ("lab-*", |n| n.starts_with("lab")),
+        ("pangu-*", |n| n.starts_with("pangu")),
+        ("seeker-*", |n| n.starts_with("seeker")),
+        ("others", |n| {
+            !["lab", "pangu", "seeker"].iter().any(|p| n.starts_with(p))
+        }),
+    ];
+    for (label, pick) in groups {
+        let picked: Vec<&DatasetCv> = outcome.datasets.iter().filter(|d| pick(&d.name)).collect();
+        if picked.is_empty() {
+            continue;
+        }
+        out.push_str(&format!("| {label} |"));
+        for i in 0..SWEEP_THRESHOLDS.len() {
+            let mean = picked.iter().map(|d| d.n_moda_at[i]).sum::<f64>() / picked.len() as f64;
+            out.push_str(&format!(" {mean:.3} |"));
+        }
+        out.push('\n');
     }
     out
 }
