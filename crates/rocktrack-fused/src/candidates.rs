@@ -148,8 +148,7 @@ impl Prepared {
 }
 
 /// Every candidate of a prepared frame, deduplicated (identical boxes keep the first, in the
-/// order merged, bright, dark, saliency) and capped at `max_candidates` (largest first, ties
-/// by order).
+/// order merged, trimmed, bright, dark, saliency).
 pub(crate) fn collect(
     prep: &Prepared,
     ground: &Mask,
@@ -223,21 +222,6 @@ pub(crate) fn collect(
         );
         seen.insert(key)
     });
-    if out.len() > params.max_candidates {
-        let mut order: Vec<usize> = (0..out.len()).collect();
-        order.sort_by(|&a, &b| out[b].area.total_cmp(&out[a].area).then(a.cmp(&b)));
-        order.truncate(params.max_candidates);
-        order.sort_unstable();
-        let mut keep = vec![false; out.len()];
-        for i in order {
-            keep[i] = true;
-        }
-        let mut i = 0;
-        out.retain(|_| {
-            i += 1;
-            keep[i - 1]
-        });
-    }
     out
 }
 
@@ -301,6 +285,24 @@ pub(crate) fn reduce_mask_any(mask: &Mask, f: usize) -> Mask {
     }
     // Invariant: `out` holds `rh · rw` values.
     Array2::from_shape_vec((rh, rw), out).expect("rh x rw values")
+}
+
+/// Keeps the `max` largest candidates (ties by order), in their order.
+pub(crate) fn cap(out: &mut Vec<Candidate>, max: usize) {
+    if out.len() <= max {
+        return;
+    }
+    let mut order: Vec<usize> = (0..out.len()).collect();
+    order.sort_by(|&a, &b| out[b].area.total_cmp(&out[a].area).then(a.cmp(&b)));
+    let mut keep = vec![false; out.len()];
+    for &i in &order[..max] {
+        keep[i] = true;
+    }
+    let mut i = 0;
+    out.retain(|_| {
+        i += 1;
+        keep[i - 1]
+    });
 }
 
 /// A candidate from its runs (raster order); `None` for no pixel.

@@ -7,7 +7,7 @@ use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
 use rocktrack_scene::{SceneAnalyzer, SceneMask, SceneParams};
 use rocktrack_segment::grey_u8_from_frame;
 
-use crate::candidates::{Candidate, Prepared, collect, reduce_mask_any, reduce_u8};
+use crate::candidates::{Candidate, Prepared, cap, collect, reduce_mask_any, reduce_u8};
 use crate::features::{
     FEATURE_NAMES, FrameContext, N_FEATURES, ShadingDirection, contained, features, parts,
     shading_direction,
@@ -210,6 +210,7 @@ impl CandidateStage {
         };
         let max_masked = self.scene.params().max_masked_fraction;
         candidates.retain(|c| scene.keeps(&to_frame(&c.bbox), max_masked));
+        cap(&mut candidates, self.params.max_candidates);
         let all_parts: Vec<_> = candidates.iter().map(|c| parts(c, &prep)).collect();
         let shading = shading_direction(&candidates, &all_parts);
         let to_frame_point = |p: Point| {

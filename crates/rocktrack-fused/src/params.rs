@@ -39,8 +39,8 @@ pub struct FusedParams {
     /// See `nms_iou`. DEFAULT 0.5; in `(0, 1]`.
     pub nms_containment: f64,
     /// Detections with a verifier score below this are not reported (tracking and N-MODA use
-    /// the reported ones; AP is computed from every score above `report_floor`). DEFAULT 0.5;
-    /// in `[0, 1]`.
+    /// the reported ones; `FusedFrame::ranked` keeps every non-suppressed score, which
+    /// experiments use for precision–recall curves and AP). DEFAULT 0.5; in `[0, 1]`.
     pub min_confidence: f64,
 }
 

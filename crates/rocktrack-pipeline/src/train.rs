@@ -163,6 +163,9 @@ impl TrainSpec {
                 ));
             }
         }
+        spec.gbdt
+            .validate()
+            .map_err(|e| PipelineError::invalid(path, format!("gbdt: {e}")))?;
         if let Some(d) = spec.datasets.iter().find(|d| d.stride == 0) {
             return Err(PipelineError::invalid(
                 path,
