@@ -8,6 +8,10 @@
 //!   experiment in `configs/paper` and `configs/real`, printing Tables 1 and 2 beside the
 //!   paper's numbers and writing `target/reproduce/REPORT.md` with the figures.
 //! * `experiment FILE...` — runs chosen experiment files the same way.
+//! * `train` — retrains the fused detector's shipped verifier: builds the `rocktrack` binary in
+//!   release and runs `rocktrack train crates/rocktrack-fused/model/train.toml`, writing
+//!   `crates/rocktrack-fused/model/default.json` and the cross-validation report
+//!   `target/train/REPORT.md` (synthetic sequences cached in `target/rocktrack-cache`).
 //!
 //! The tidy checks (`xtask/tests/tidy.rs`) run inside `cargo test`.
 
@@ -25,6 +29,7 @@ fn main() -> ExitCode {
         Some("reproduce") => reproduce(&[]),
         Some("experiment") if args.len() > 1 => reproduce(&args[1..]),
         Some("experiment") => Err("usage: cargo xtask experiment FILE...".to_string()),
+        Some("train") => train(),
         _ => Err(usage()),
     };
     match result {
@@ -37,7 +42,7 @@ fn main() -> ExitCode {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <ci | reproduce | experiment FILE...>".to_string()
+    "usage: cargo xtask <ci | reproduce | experiment FILE... | train>".to_string()
 }
 
 fn workspace_root() -> PathBuf {
@@ -107,6 +112,34 @@ fn reproduce(files: &[String]) -> Result<(), String> {
     } else {
         args.extend(files.iter().cloned());
     }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    cargo(&refs, &[])
+}
+
+/// `cargo xtask train`: retrains the shipped verifier model from its spec (same spec and data
+/// give a byte-identical model) and writes the cross-validation report.
+fn train() -> Result<(), String> {
+    let root = workspace_root();
+    let at = |p: &str| root.join(p).display().to_string();
+    let report_dir = root.join("target/train");
+    std::fs::create_dir_all(&report_dir)
+        .map_err(|e| format!("cannot create {}: {e}", report_dir.display()))?;
+    let args = [
+        "run".to_string(),
+        "--release".to_string(),
+        "--quiet".to_string(),
+        "--package".to_string(),
+        "rocktrack-cli".to_string(),
+        "--".to_string(),
+        "train".to_string(),
+        at("crates/rocktrack-fused/model/train.toml"),
+        "-o".to_string(),
+        at("crates/rocktrack-fused/model/default.json"),
+        "--report".to_string(),
+        at("target/train/REPORT.md"),
+        "--cache".to_string(),
+        at("target/rocktrack-cache"),
+    ];
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     cargo(&refs, &[])
 }
