@@ -5,8 +5,8 @@
 //! * `ci` — what a developer runs before pushing: `cargo fmt --check`, clippy with
 //!   `-D warnings`, the README's test command, and docs with warnings denied.
 //! * `reproduce` — the main job: builds the `rocktrack` binary in release and runs every
-//!   experiment in `configs/paper` and `configs/real`, printing Tables 1 and 2 beside the
-//!   paper's numbers and writing `target/reproduce/REPORT.md` with the figures.
+//!   experiment in `configs/paper`, `configs/fused` and `configs/real`, printing Tables 1 and
+//!   2 beside the paper's numbers and writing `target/reproduce/REPORT.md` with the figures.
 //! * `experiment FILE...` — runs chosen experiment files the same way.
 //!
 //! The tidy checks (`xtask/tests/tidy.rs`) run inside `cargo test`.
@@ -101,7 +101,7 @@ fn reproduce(files: &[String]) -> Result<(), String> {
     .collect();
     args.push(root.join("target/reproduce").display().to_string());
     if files.is_empty() {
-        for dir in ["configs/paper", "configs/real"] {
+        for dir in ["configs/paper", "configs/fused", "configs/real"] {
             args.push(root.join(dir).display().to_string());
         }
     } else {

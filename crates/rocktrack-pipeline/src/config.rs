@@ -140,11 +140,30 @@ impl PipelineConfig {
             toml::from_str(text).map_err(|e| PipelineError::from_toml(path, text, &e))?;
         match config.preset {
             None => Ok(config),
-            Some(ParamPreset::AuthorsPort) => {
-                // The preset's saliency values sit under the file's own `[saliency]` keys.
-                let mut table: toml::Table = text
+            Some(_) => {
+                let table: toml::Table = text
                     .parse()
                     .map_err(|e: toml::de::Error| PipelineError::from_toml(path, text, &e))?;
+                Self::with_preset(table, path)
+            }
+        }
+    }
+
+    /// Builds a config from an already parsed (and schema-checked) TOML `table` of `path`,
+    /// applying its `preset`: the preset's values sit under the table's own keys. Experiment
+    /// files use this for their `[pipeline]` table, so a preset means the same there as in a
+    /// pipeline config file.
+    ///
+    /// # Errors
+    /// [`PipelineError::Invalid`] naming the file when the merged table does not match the
+    /// schema.
+    pub fn with_preset(mut table: toml::Table, path: &Path) -> Result<Self, PipelineError> {
+        let config = Self::deserialize(toml::Value::Table(table.clone()))
+            .map_err(|e| PipelineError::invalid(path, e.message()))?;
+        match config.preset {
+            None => Ok(config),
+            Some(ParamPreset::AuthorsPort) => {
+                // The preset's saliency values sit under the file's own `[saliency]` keys.
                 let mut base = toml::Table::try_from(SaliencyParams::authors_port())
                     .map_err(|e| PipelineError::invalid(path, e))?;
                 if let Some(toml::Value::Table(own)) = table.remove("saliency") {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use rocktrack_core::{FrameLabels, FrameNumber, LabelledBox, TrackId};
+use rocktrack_core::{Detection, FrameLabels, FrameNumber, LabelledBox, TrackId};
 use rocktrack_eval::EvalConfig;
 
 use crate::config::{read_text, set_dotted};
@@ -23,12 +23,18 @@ pub struct ExperimentSpec {
     /// One-line description.
     #[serde(default)]
     pub title: String,
-    /// The paper table this row belongs to (1 = saliency, 2 = shape), if any.
-    #[serde(default)]
-    pub table: Option<u8>,
+    /// The paper tables this row appears in: `table = 1` (saliency), `table = 2` (shape) or
+    /// `table = [1, 2]` (one run shown in both, e.g. the fused detector). DEFAULT none: the
+    /// experiment goes to the "other experiments" table.
+    #[serde(default, deserialize_with = "tables_from_toml")]
+    pub table: Vec<PaperTable>,
     /// The row label in that table (`Lab`, `PANGU`, `SEEKER`).
     #[serde(default)]
     pub row: Option<String>,
+    /// The Source column of the row: what produced it (`rocktrack` for the spec defaults,
+    /// `fused`, `authors' port`). DEFAULT [`DEFAULT_SOURCE`].
+    #[serde(default = "default_source")]
+    pub source: String,
     /// Frames and ground truth.
     pub dataset: DatasetSpec,
     /// Detector and tracker.
@@ -43,6 +49,79 @@ pub struct ExperimentSpec {
     /// A one-parameter sweep.
     #[serde(default)]
     pub sweep: Option<Sweep>,
+}
+
+/// The Source label of experiments that do not set one: the spec-default pipelines.
+pub const DEFAULT_SOURCE: &str = "rocktrack";
+
+fn default_source() -> String {
+    DEFAULT_SOURCE.to_string()
+}
+
+/// One of the paper's result tables. In TOML the table's number: `1` or `2`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(try_from = "i64", into = "i64")]
+pub enum PaperTable {
+    /// Table 1: the saliency pipeline.
+    Saliency,
+    /// Table 2: the shape pipeline.
+    Shape,
+}
+
+impl PaperTable {
+    /// Both tables, in the paper's order.
+    pub const ALL: [PaperTable; 2] = [PaperTable::Saliency, PaperTable::Shape];
+
+    /// The table's number in the paper (1 or 2).
+    pub fn number(self) -> i64 {
+        match self {
+            PaperTable::Saliency => 1,
+            PaperTable::Shape => 2,
+        }
+    }
+}
+
+impl TryFrom<i64> for PaperTable {
+    type Error = String;
+
+    fn try_from(n: i64) -> Result<Self, String> {
+        match n {
+            1 => Ok(PaperTable::Saliency),
+            2 => Ok(PaperTable::Shape),
+            _ => Err(format!("table must be 1 (saliency) or 2 (shape), not {n}")),
+        }
+    }
+}
+
+impl From<PaperTable> for i64 {
+    fn from(t: PaperTable) -> i64 {
+        t.number()
+    }
+}
+
+/// `table = N` or `table = [N, ...]`: sorted, without repeats.
+fn tables_from_toml<'de, D>(de: D) -> Result<Vec<PaperTable>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    use serde::de::Error as _;
+    let value = toml::Value::deserialize(de)?;
+    let items = match value {
+        toml::Value::Array(items) => items,
+        one => vec![one],
+    };
+    let mut tables = items
+        .into_iter()
+        .map(|v| match v {
+            toml::Value::Integer(n) => PaperTable::try_from(n).map_err(D::Error::custom),
+            other => Err(D::Error::custom(format!(
+                "table must be 1, 2 or a list of them, not {other}"
+            ))),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    tables.sort();
+    tables.dedup();
+    Ok(tables)
 }
 
 /// A sweep: `key` (dotted, e.g. `pipeline.shape.tail_fraction`) takes each of `values`.
@@ -88,6 +167,12 @@ pub struct Scores {
     pub hota: Option<f64>,
     /// Recall at IoU 0.5 (detection experiments).
     pub recall_05: Option<f64>,
+    /// COCO AP at IoU 0.2 of the ranked (scored) detections, frames as images.
+    pub ap_02: Option<f64>,
+    /// COCO AP at IoU 0.5 of the ranked detections.
+    pub ap_05: Option<f64>,
+    /// Recall at IoU 0.2 with at most the 10 best-scored detections per frame.
+    pub recall_at_10: Option<f64>,
 }
 
 /// A loaded experiment: its spec, the file it came from and its raw table (for sweeps).
@@ -117,11 +202,12 @@ impl Experiment {
     /// # Errors
     /// As [`Experiment::from_file`].
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, PipelineError> {
-        let spec: ExperimentSpec =
+        let mut spec: ExperimentSpec =
             toml::from_str(text).map_err(|e| PipelineError::from_toml(path, text, &e))?;
         let raw: toml::Table = text
             .parse()
             .map_err(|e| PipelineError::from_toml(path, text, &e))?;
+        resolve_preset(&mut spec, &raw, path)?;
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map_or("experiment".into(), |s| s.to_string_lossy().into_owned())
@@ -149,9 +235,10 @@ impl Experiment {
         let mut raw = self.raw.clone();
         raw.remove("sweep");
         set_dotted(&mut raw, key, value, &self.path)?;
-        let spec: ExperimentSpec = raw.clone().try_into().map_err(|e: toml::de::Error| {
+        let mut spec: ExperimentSpec = raw.clone().try_into().map_err(|e: toml::de::Error| {
             PipelineError::invalid(&self.path, format!("{key}: {}", e.message()))
         })?;
+        resolve_preset(&mut spec, &raw, &self.path)?;
         Ok(Self {
             name: self.name.clone(),
             spec,
@@ -159,6 +246,21 @@ impl Experiment {
             raw,
         })
     }
+}
+
+/// Applies the `[pipeline]` table's `preset` (plain serde parsing ignores it; see
+/// [`PipelineConfig::with_preset`]).
+fn resolve_preset(
+    spec: &mut ExperimentSpec,
+    raw: &toml::Table,
+    path: &Path,
+) -> Result<(), PipelineError> {
+    if spec.pipeline.preset.is_some()
+        && let Some(toml::Value::Table(pipeline)) = raw.get("pipeline")
+    {
+        spec.pipeline = PipelineConfig::with_preset(pipeline.clone(), path)?;
+    }
+    Ok(())
 }
 
 /// Where datasets are cached and how much of them to use.
@@ -244,8 +346,12 @@ fn run_once(exp: &Experiment, ctx: &RunContext) -> Result<ExperimentResult, Pipe
         (frames, timings, (0, 0))
     };
     let pred = predictions(&frames, data.is_sequence);
+    let invalid = |e| PipelineError::invalid(&exp.path, e);
+    let ap = crate::scoring::average_precision(&data.gt, &ranked_predictions(&frames))
+        .map_err(invalid)?;
     let scores = crate::scoring::score(&data.gt, &pred, &exp.spec.eval, data.is_sequence)
-        .map_err(|e| PipelineError::invalid(&exp.path, e))?;
+        .map_err(invalid)?
+        .with_ap(&ap);
     Ok(ExperimentResult {
         n_frames: frames.len(),
         dim,
@@ -258,15 +364,23 @@ fn run_once(exp: &Experiment, ctx: &RunContext) -> Result<ExperimentResult, Pipe
     })
 }
 
+/// Every frame's ranked (scored) detections as labelled boxes, confidences kept, ids by
+/// position: the input of [`crate::average_precision`].
+pub fn ranked_predictions(frames: &[FrameResult]) -> Vec<FrameLabels> {
+    labelled(frames.iter().map(|f| f.ranked.as_slice()), false)
+}
+
 /// Tracked detections as labelled boxes. Untracked detections (stills) get ids by position.
 pub fn predictions(frames: &[FrameResult], tracked: bool) -> Vec<FrameLabels> {
+    labelled(frames.iter().map(|f| f.detections.as_slice()), tracked)
+}
+
+fn labelled<'a>(frames: impl Iterator<Item = &'a [Detection]>, tracked: bool) -> Vec<FrameLabels> {
     frames
-        .iter()
         .enumerate()
-        .map(|(i, f)| FrameLabels {
+        .map(|(i, dets)| FrameLabels {
             frame: FrameNumber::from_index(i),
-            boxes: f
-                .detections
+            boxes: dets
                 .iter()
                 .enumerate()
                 .map(|(k, d)| LabelledBox {
@@ -280,4 +394,34 @@ pub fn predictions(frames: &[FrameResult], tracked: bool) -> Vec<FrameLabels> {
                 .collect(),
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use rocktrack_saliency::SaliencyParams;
+
+    use super::*;
+
+    #[test]
+    fn pipeline_preset_applies_in_experiment_files_and_sweep_variants() {
+        let text = "[dataset]\nkind = \"synth\"\npreset = \"lab\"\n[pipeline]\npreset = \"authors_port\"\n[pipeline.saliency]\nn_levels = 8\n";
+        let exp = Experiment::from_toml_str(text, Path::new("port.toml")).unwrap();
+        let port = SaliencyParams::authors_port();
+        assert_ne!(port.map_level, SaliencyParams::default().map_level);
+        assert_eq!(exp.spec.pipeline.saliency.map_level, port.map_level);
+        assert_eq!(exp.spec.pipeline.saliency.roi, port.roi);
+        assert_eq!(exp.spec.pipeline.saliency.n_levels, 8);
+        let variant = exp
+            .with_value("pipeline.saliency.n_levels", toml::Value::Integer(7))
+            .unwrap();
+        assert_eq!(variant.spec.pipeline.saliency.map_level, port.map_level);
+        assert_eq!(variant.spec.pipeline.saliency.n_levels, 7);
+        // Without the preset the spec defaults stay.
+        let plain = Experiment::from_toml_str(
+            "[dataset]\nkind = \"synth\"\npreset = \"lab\"\n",
+            Path::new("plain.toml"),
+        )
+        .unwrap();
+        assert_eq!(plain.spec.pipeline.saliency, SaliencyParams::default());
+    }
 }

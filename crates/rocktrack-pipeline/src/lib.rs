@@ -42,11 +42,11 @@ pub use config::{
 pub use dataset::{Dataset, DatasetSpec, LabelFormat, dense_labels, fnv1a, instance_boxes};
 pub use error::PipelineError;
 pub use experiment::{
-    Experiment, ExperimentResult, ExperimentSpec, RunContext, Scores, Sweep, SweepPoint,
-    predictions, run_experiment,
+    DEFAULT_SOURCE, Experiment, ExperimentResult, ExperimentSpec, PaperTable, RunContext, Scores,
+    Sweep, SweepPoint, predictions, ranked_predictions, run_experiment,
 };
 pub use report::write_report;
-pub use scoring::score;
+pub use scoring::{average_precision, score};
 pub use stages::{
     Decision, FileFrames, FrameResult, FrameSource, MemoryFrames, Pipeline, SequenceRun, Timings,
 };
