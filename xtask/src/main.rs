@@ -6,7 +6,8 @@
 //!   `-D warnings`, the README's test command, and docs with warnings denied.
 //! * `reproduce` — the main job: builds the `rocktrack` binary in release and runs every
 //!   experiment in `configs/paper`, `configs/fused` and `configs/real`, printing Tables 1 and
-//!   2 beside the paper's numbers and writing `target/reproduce/REPORT.md` with the figures.
+//!   2 beside the paper's numbers and writing `target/reproduce/REPORT.md` with the figures,
+//!   then the fused detector's cross-validation on real stills (`target/reproduce/fused-cv.md`).
 //! * `experiment FILE...` — runs chosen experiment files the same way.
 //! * `train` — retrains the fused detector's shipped verifier: builds the `rocktrack` binary in
 //!   release and runs `rocktrack train crates/rocktrack-fused/model/train.toml`, writing
@@ -91,19 +92,7 @@ fn ci() -> Result<(), String> {
 
 fn reproduce(files: &[String]) -> Result<(), String> {
     let root = workspace_root();
-    let mut args: Vec<String> = [
-        "run",
-        "--release",
-        "--quiet",
-        "--package",
-        "rocktrack-cli",
-        "--",
-        "experiment",
-        "--report",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let mut args = rocktrack_release(&["experiment", "--report"]);
     args.push(root.join("target/reproduce").display().to_string());
     if files.is_empty() {
         for dir in ["configs/paper", "configs/fused", "configs/real"] {
@@ -113,33 +102,58 @@ fn reproduce(files: &[String]) -> Result<(), String> {
         args.extend(files.iter().cloned());
     }
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    cargo(&refs, &[])?;
+    if files.is_empty() {
+        // The fused detector's real-image numbers: cross-validated by retraining its verifier
+        // (no model is written), since the shipped model has seen every real still.
+        fused_training(&["--report", "target/reproduce/fused-cv.md"])?;
+    }
+    Ok(())
+}
+
+/// `cargo run --release` of the `rocktrack` binary with `first` as its first arguments.
+fn rocktrack_release(first: &[&str]) -> Vec<String> {
+    [
+        "run",
+        "--release",
+        "--quiet",
+        "--package",
+        "rocktrack-cli",
+        "--",
+    ]
+    .iter()
+    .chain(first)
+    .map(|s| s.to_string())
+    .collect()
+}
+
+/// Runs `rocktrack train` on the shipped spec with `extra` arguments (paths relative to the
+/// workspace root).
+fn fused_training(extra: &[&str]) -> Result<(), String> {
+    let root = workspace_root();
+    let at = |p: &str| root.join(p).display().to_string();
+    let mut args = rocktrack_release(&["train"]);
+    args.push(at("crates/rocktrack-fused/model/train.toml"));
+    args.push("--cache".into());
+    args.push(at("target/rocktrack-cache"));
+    for (i, a) in extra.iter().enumerate() {
+        let is_path = i > 0 && extra[i - 1].starts_with('-');
+        args.push(if is_path { at(a) } else { a.to_string() });
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     cargo(&refs, &[])
 }
 
 /// `cargo xtask train`: retrains the shipped verifier model from its spec (same spec and data
 /// give a byte-identical model) and writes the cross-validation report.
 fn train() -> Result<(), String> {
-    let root = workspace_root();
-    let at = |p: &str| root.join(p).display().to_string();
-    let report_dir = root.join("target/train");
+    let report_dir = workspace_root().join("target/train");
     std::fs::create_dir_all(&report_dir)
         .map_err(|e| format!("cannot create {}: {e}", report_dir.display()))?;
-    let args = [
-        "run".to_string(),
-        "--release".to_string(),
-        "--quiet".to_string(),
-        "--package".to_string(),
-        "rocktrack-cli".to_string(),
-        "--".to_string(),
-        "train".to_string(),
-        at("crates/rocktrack-fused/model/train.toml"),
-        "-o".to_string(),
-        at("crates/rocktrack-fused/model/default.json"),
-        "--report".to_string(),
-        at("target/train/REPORT.md"),
-        "--cache".to_string(),
-        at("target/rocktrack-cache"),
-    ];
-    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-    cargo(&refs, &[])
+    fused_training(&[
+        "-o",
+        "crates/rocktrack-fused/model/default.json",
+        "--report",
+        "target/train/REPORT.md",
+    ])
 }
