@@ -130,23 +130,8 @@ pub fn cross_validate(
     k: usize,
     seed: u64,
 ) -> Result<CvReport, LearnError> {
-    params.validate()?;
-    data.validate()?;
+    crate::train::check_trainable(data, params)?;
     let n = data.n_samples();
-    if n == 0 {
-        return Err(LearnError::EmptyDataset);
-    }
-    let n_positive = data.labels.iter().filter(|&&y| y).count();
-    if n_positive == 0 || n_positive == n {
-        return Err(LearnError::OneClass {
-            n_samples: n,
-            class: if n_positive == 0 {
-                "negative"
-            } else {
-                "positive"
-            },
-        });
-    }
     let fold_of_sample = grouped_folds(&data.groups, k, seed)?;
     let mut out_of_fold = vec![f64::NAN; n];
     let mut folds = Vec::with_capacity(k);

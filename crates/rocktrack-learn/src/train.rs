@@ -236,7 +236,9 @@ fn grow_tree(
     Tree { nodes }
 }
 
-pub(crate) fn train(data: &Dataset, params: &GbdtParams) -> Result<Model, LearnError> {
+/// Checks that `params` and `data` are valid and that `data` holds both classes; returns the
+/// number of positive samples.
+pub(crate) fn check_trainable(data: &Dataset, params: &GbdtParams) -> Result<usize, LearnError> {
     params.validate()?;
     data.validate()?;
     let n = data.n_samples();
@@ -254,6 +256,12 @@ pub(crate) fn train(data: &Dataset, params: &GbdtParams) -> Result<Model, LearnE
             },
         });
     }
+    Ok(n_positive)
+}
+
+pub(crate) fn train(data: &Dataset, params: &GbdtParams) -> Result<Model, LearnError> {
+    let n_positive = check_trainable(data, params)?;
+    let n = data.n_samples();
     let n_negative = n - n_positive;
     let positive_weight = params
         .positive_weight
