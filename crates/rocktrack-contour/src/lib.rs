@@ -50,7 +50,7 @@ pub use border::{
 pub use distance::{DegenerateRule, HU_EPSILON, ShapeDistance, ShapeMetric, shape_distance};
 pub use error::ContourError;
 pub use hu::{hu_moments, shape_descriptor};
-pub use moments::{Moments, polygon_moments, polygon_moments_f64, raster_moments};
+pub use moments::{Moments, polygon_moments, polygon_moments_f64, raster_moments, span_moments};
 pub use point::PixelPoint;
 
 /// The README's example, compiled and run as a doctest.

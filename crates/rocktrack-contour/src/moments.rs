@@ -5,6 +5,8 @@
 //! formed from the spatial ones without shifting the origin, and normalised moments
 //! `nu_pq = mu_pq / m00^(1 + (p + q) / 2)`.
 
+use std::ops::Range;
+
 use ndarray::ArrayView2;
 use rocktrack_core::Point;
 
@@ -169,36 +171,36 @@ pub fn polygon_moments_f64(points: &[Point]) -> Moments {
 /// closed forms, accumulated in 128-bit integers and rounded to `f64` once, so they equal
 /// OpenCV's whenever its `f64` sums are exact (any image with `m30`, `m03` < 2^53).
 pub fn raster_moments(mask: ArrayView2<'_, bool>) -> Moments {
-    let mut acc = [0u128; 10];
     let width = mask.ncols();
+    let mut spans = Vec::new();
     for (y, row) in mask.rows().into_iter().enumerate() {
-        // Power sums Σ x^k over the row's foreground pixels, k = 0..=3.
-        let mut sums = [0u128; 4];
-        let mut add_run = |x0: usize, x1: usize| {
-            let (a, b) = (power_sums(x0 as u128), power_sums(x1 as u128));
-            for k in 0..4 {
-                sums[k] += b[k] - a[k];
-            }
-        };
         let mut run_start = None;
         for (x, &v) in row.iter().enumerate() {
             match (v, run_start) {
                 (true, None) => run_start = Some(x),
                 (false, Some(x0)) => {
-                    add_run(x0, x);
+                    spans.push((y, x0..x));
                     run_start = None;
                 }
                 _ => {}
             }
         }
         if let Some(x0) = run_start {
-            add_run(x0, width);
+            spans.push((y, x0..width));
         }
-        if sums[0] == 0 {
-            continue;
-        }
+    }
+    span_moments(spans)
+}
+
+/// The raster moments of a region given as horizontal spans `(y, x_start..x_end)` of pixels
+/// (any order, no pixel twice): the same exact sums as [`raster_moments`] of its mask.
+pub fn span_moments(spans: impl IntoIterator<Item = (usize, Range<usize>)>) -> Moments {
+    let mut acc = [0u128; 10];
+    for (y, xs) in spans {
+        // Power sums Σ x^k over the span, k = 0..=3.
+        let (a, b) = (power_sums(xs.start as u128), power_sums(xs.end as u128));
+        let [s0, s1, s2, s3] = [b[0] - a[0], b[1] - a[1], b[2] - a[2], b[3] - a[3]];
         let y = y as u128;
-        let [s0, s1, s2, s3] = sums;
         acc[0] += s0;
         acc[1] += s1;
         acc[2] += s0 * y;

@@ -6,7 +6,7 @@ use ndarray::Array2;
 use proptest::prelude::*;
 use rocktrack_contour::{
     BorderKind, ChainApprox, Moments, RetrievalMode, find_contours, hu_moments, polygon_moments,
-    raster_moments,
+    raster_moments, span_moments,
 };
 
 fn mask_strategy(max: usize) -> impl Strategy<Value = Array2<bool>> {
@@ -149,6 +149,13 @@ proptest! {
         }
         prop_assert_eq!(raster_moments(mask.view()), Moments::from_spatial(s));
         prop_assert_eq!(raster_moments(mask.t()), raster_moments(mask.t().to_owned().view()));
+        // The same region as single-pixel spans in reverse raster order.
+        let pixels: Vec<(usize, std::ops::Range<usize>)> = mask
+            .indexed_iter()
+            .filter(|(_, v)| **v)
+            .map(|((y, x), _)| (y, x..x + 1))
+            .collect();
+        prop_assert_eq!(span_moments(pixels.into_iter().rev()), Moments::from_spatial(s));
     }
 
     #[test]

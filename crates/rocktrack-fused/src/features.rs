@@ -2,7 +2,7 @@
 //! dimensionless (normalised by the frame's noise scale σ, the candidate's size or the frame
 //! size) so that one model serves frames of any size, exposure and bit depth.
 
-use rocktrack_contour::{Moments, hu_moments};
+use rocktrack_contour::{hu_moments, span_moments};
 use rocktrack_core::{BBox, Point};
 
 use crate::candidates::{Candidate, Prepared};
@@ -162,29 +162,12 @@ pub(crate) fn features(
 
     // Pixel statistics and moments of the candidate's own pixels.
     let mut abs_d = 0.0;
-    let mut m = [0.0f64; 10];
     for r in c.runs() {
-        let y = r.y as f64;
-        let (a, e) = (r.x_start as f64, r.x_end as f64);
-        let n = e - a;
-        let s1 = power_sum(1, a, e);
-        let s2 = power_sum(2, a, e);
-        let s3 = power_sum(3, a, e);
-        m[0] += n;
-        m[1] += s1;
-        m[2] += n * y;
-        m[3] += s2;
-        m[4] += y * s1;
-        m[5] += n * y * y;
-        m[6] += s3;
-        m[7] += y * s2;
-        m[8] += y * y * s1;
-        m[9] += n * y * y * y;
         for x in r.x_start..r.x_end {
             abs_d += f64::from(prep.detrended[[r.y, x]].abs());
         }
     }
-    let moments = Moments::from_spatial(m);
+    let moments = span_moments(c.runs().iter().map(|r| (r.y, r.x_start..r.x_end)));
     let hu = hu_moments(&moments);
     let (mu20, mu02, mu11) = (moments.mu20, moments.mu02, moments.mu11);
     let root = ((mu20 - mu02).powi(2) + 4.0 * mu11 * mu11).sqrt();
@@ -283,16 +266,6 @@ pub(crate) fn features(
         dark_down,
     ];
     (values, hu)
-}
-
-/// `Σ_{x=a}^{e−1} x^k` for integers `a < e` held as `f64` (k = 1, 2, 3).
-fn power_sum(k: u32, a: f64, e: f64) -> f64 {
-    let p = |n: f64| match k {
-        1 => n * (n - 1.0) / 2.0,
-        2 => (n - 1.0) * n * (2.0 * n - 1.0) / 6.0,
-        _ => (n * (n - 1.0) / 2.0).powi(2),
-    };
-    p(e) - p(a)
 }
 
 /// Area of the convex hull of the candidate's pixel squares (corner points of each run).
@@ -410,18 +383,6 @@ mod tests {
             area: (n * n) as f64,
             runs,
             scale: 1,
-        }
-    }
-
-    #[test]
-    fn power_sums_are_exact() {
-        for (a, e) in [(0.0, 1.0), (3.0, 9.0), (10.0, 11.0), (0.0, 640.0)] {
-            for k in 1..=3 {
-                let direct: f64 = (a as i64..e as i64)
-                    .map(|x| (x as f64).powi(k as i32))
-                    .sum();
-                assert_eq!(power_sum(k, a, e), direct, "k={k} [{a}, {e})");
-            }
         }
     }
 
