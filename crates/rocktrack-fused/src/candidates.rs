@@ -95,6 +95,11 @@ impl Prepared {
     /// Prepares `grey`; `ground` marks the pixels that count for the noise scale (the scene
     /// mask's complement).
     pub fn new(grey: Array2<u8>, ground: &Mask, params: &FusedParams) -> Self {
+        let grey = if grey.is_standard_layout() {
+            grey
+        } else {
+            grey.as_standard_layout().into_owned()
+        };
         let (h, w) = grey.dim();
         let block = ((h.min(w) as f64 * params.background_block).round() as usize).max(2);
         let background = background(grey.view(), block);
@@ -104,36 +109,41 @@ impl Prepared {
             .and(&background)
             .for_each(|d, &g, &b| *d = f32::from(g) - b);
         let sigma = noise_sigma(detrended.view(), ground);
-        let g: Vec<f64> = grey.iter().map(|&v| f64::from(v)).collect();
-        let g2: Vec<f64> = g.iter().map(|v| v * v).collect();
+        // Summed-area tables straight from the planes, in raster order (the frame is a
+        // fresh standard-layout array, so `iter` is raster order).
+        let values = || grey.iter().map(|&v| f64::from(v));
+        let sum_grey = Integral::from_raster(h, w, values());
+        let sum_grey2 = Integral::from_raster(h, w, values().map(|v| v * v));
         // Mean absolute central difference along x and y (replicated borders).
-        let mut grad = vec![0.0; h * w];
-        for y in 0..h {
+        // Invariant: `grey` was made standard layout above.
+        let g = grey.as_slice().expect("standard layout");
+        let grad = (0..h).flat_map(|y| {
             let (up, down) = (y.saturating_sub(1) * w, (y + 1).min(h - 1) * w);
             let row = &g[y * w..(y + 1) * w];
-            for x in 0..w {
-                let gx = row[(x + 1).min(w - 1)] - row[x.saturating_sub(1)];
-                let gy = g[down + x] - g[up + x];
-                grad[y * w + x] = 0.5 * (gx.abs() + gy.abs());
-            }
-        }
+            (0..w).map(move |x| {
+                let gx = f64::from(row[(x + 1).min(w - 1)]) - f64::from(row[x.saturating_sub(1)]);
+                let gy = f64::from(g[down + x]) - f64::from(g[up + x]);
+                0.5 * (gx.abs() + gy.abs())
+            })
+        });
+        let sum_grad = Integral::from_raster(h, w, grad);
         let t = (params.thresholds_sigma[0] * sigma) as f32;
-        let bright: Vec<f64> = detrended
-            .iter()
-            .zip(ground.iter())
-            .map(|(&d, &g)| f64::from(u8::from(g && d > t)))
-            .collect();
-        let dark: Vec<f64> = detrended
-            .iter()
-            .zip(ground.iter())
-            .map(|(&d, &g)| f64::from(u8::from(g && d < -t)))
-            .collect();
+        let side = |bright: bool| {
+            detrended
+                .iter()
+                .zip(ground.iter())
+                .map(move |(&d, &g)| f64::from(u8::from(g && if bright { d > t } else { d < -t })))
+        };
+        let (sum_bright, sum_dark) = (
+            Integral::from_raster(h, w, side(true)),
+            Integral::from_raster(h, w, side(false)),
+        );
         Self {
-            sum_bright: Integral::from_rows(h, w, &bright),
-            sum_dark: Integral::from_rows(h, w, &dark),
-            sum_grey: Integral::from_rows(h, w, &g),
-            sum_grey2: Integral::from_rows(h, w, &g2),
-            sum_grad: Integral::from_rows(h, w, &grad),
+            sum_bright,
+            sum_dark,
+            sum_grey,
+            sum_grey2,
+            sum_grad,
             grey,
             background,
             detrended,
@@ -232,6 +242,15 @@ pub(crate) fn reduce_u8(img: ArrayView2<'_, u8>, f: usize) -> Array2<u8> {
         return img.to_owned();
     }
     let (h, w) = img.dim();
+    if f == 2 && h % 2 == 0 && w % 2 == 0 {
+        return reduce_u8_by_two(img);
+    }
+    reduce_u8_blocks(img, f)
+}
+
+/// [`reduce_u8`] for any frame and factor.
+fn reduce_u8_blocks(img: ArrayView2<'_, u8>, f: usize) -> Array2<u8> {
+    let (h, w) = img.dim();
     let (rh, rw) = (h.div_ceil(f), w.div_ceil(f));
     let mut values = Vec::with_capacity(rh * rw);
     let mut sums = vec![0u32; rw];
@@ -259,6 +278,25 @@ pub(crate) fn reduce_u8(img: ArrayView2<'_, u8>, f: usize) -> Array2<u8> {
         for (bx, &s) in sums.iter().enumerate() {
             let n = rows * (((bx + 1) * f).min(w) - bx * f) as u32;
             values.push(((s + n / 2) / n) as u8);
+        }
+    }
+    // Invariant: `values` holds `rh · rw` values.
+    Array2::from_shape_vec((rh, rw), values).expect("rh x rw values")
+}
+
+/// [`reduce_u8`] by 2 of a frame of even height and width: every block is whole, so each
+/// value is `(a + b + c + d + 2) / 4`, the same rounding as the general path.
+fn reduce_u8_by_two(img: ArrayView2<'_, u8>) -> Array2<u8> {
+    let (h, w) = img.dim();
+    let (rh, rw) = (h / 2, w / 2);
+    let mut values = vec![0u8; rh * rw];
+    let (mut top, mut bottom) = (Vec::new(), Vec::new());
+    for (by, dst) in values.chunks_exact_mut(rw.max(1)).enumerate().take(rh) {
+        let a = rocktrack_core::row_slice(img, 2 * by, &mut top);
+        let b = rocktrack_core::row_slice(img, 2 * by + 1, &mut bottom);
+        for ((d, p), q) in dst.iter_mut().zip(a.chunks_exact(2)).zip(b.chunks_exact(2)) {
+            let s = u16::from(p[0]) + u16::from(p[1]) + u16::from(q[0]) + u16::from(q[1]);
+            *d = ((s + 2) / 4) as u8;
         }
     }
     // Invariant: `values` holds `rh · rw` values.
@@ -578,6 +616,18 @@ pub(crate) fn noise_sigma(d: ArrayView2<'_, f32>, ground: &Mask) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reduction_by_two_equals_the_general_path() {
+        for (h, w) in [(2, 2), (4, 6), (48, 64), (30, 2)] {
+            let img = Array2::from_shape_fn((h, w), |(y, x)| ((y * 37 + x * 101) % 256) as u8);
+            assert_eq!(reduce_u8(img.view(), 2), reduce_u8_blocks(img.view(), 2));
+            // A non-contiguous view (every other column of a wider frame).
+            let wide = Array2::from_shape_fn((h, 2 * w), |(y, x)| ((y * 13 + x * 7) % 256) as u8);
+            let view = wide.slice_axis(ndarray::Axis(1), ndarray::Slice::new(0, None, 2));
+            assert_eq!(reduce_u8(view, 2), reduce_u8_blocks(view, 2));
+        }
+    }
 
     #[test]
     fn reductions_average_and_or_their_blocks() {

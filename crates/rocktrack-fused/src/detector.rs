@@ -12,7 +12,7 @@ use crate::features::{
     FEATURE_NAMES, FrameContext, N_FEATURES, ShadingDirection, contained, features, parts,
     shading_direction,
 };
-use crate::integral::Integral;
+use crate::integral::{Integral, MaskedArea};
 use crate::{FusedError, FusedParams};
 
 /// The verifier model shipped with the crate, trained by `cargo xtask train` on procedural
@@ -209,7 +209,8 @@ impl CandidateStage {
             height: b.height * scale,
         };
         let max_masked = self.scene.params().max_masked_fraction;
-        candidates.retain(|c| scene.keeps(&to_frame(&c.bbox), max_masked));
+        let masked_area = MaskedArea::new(&scene);
+        candidates.retain(|c| masked_area.fraction(&to_frame(&c.bbox)) <= max_masked);
         cap(&mut candidates, self.params.max_candidates);
         let all_parts: Vec<_> = candidates.iter().map(|c| parts(c, &prep)).collect();
         let shading = shading_direction(&candidates, &all_parts);
@@ -222,7 +223,7 @@ impl CandidateStage {
         let scene_of = |c: &Candidate| {
             (
                 scene.depth_below_horizon(to_frame_point(c.centroid)),
-                scene.masked_fraction(&to_frame(&c.bbox)),
+                masked_area.fraction(&to_frame(&c.bbox)),
             )
         };
         let (wh, ww) = prep.dim();

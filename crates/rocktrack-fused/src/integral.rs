@@ -25,15 +25,29 @@ impl Integral {
     /// If `values` does not hold `height · width` values.
     pub(crate) fn from_rows(height: usize, width: usize, values: &[f64]) -> Self {
         assert_eq!(values.len(), height * width, "one value per cell");
+        Self::from_raster(height, width, values.iter().copied())
+    }
+
+    /// The table of a `height × width` grid whose values `values` yields in raster order
+    /// (no intermediate plane; the same sums, in the same order, as [`Integral::from_rows`]).
+    ///
+    /// # Panics
+    /// If `values` yields fewer than `height · width` values.
+    pub(crate) fn from_raster(
+        height: usize,
+        width: usize,
+        mut values: impl Iterator<Item = f64>,
+    ) -> Self {
         let stride = width + 1;
         let mut data = vec![0.0; (height + 1) * stride];
-        for (y, row_values) in values.chunks_exact(width.max(1)).enumerate().take(height) {
+        for y in 0..height {
             let (above, below) = data.split_at_mut((y + 1) * stride);
             let above = &above[y * stride..];
             let below = &mut below[..stride];
             let mut row = 0.0;
             for x in 0..width {
-                row += row_values[x];
+                // Invariant (documented panic): the caller yields height · width values.
+                row += values.next().expect("one value per cell");
                 below[x + 1] = above[x + 1] + row;
             }
         }
@@ -53,6 +67,55 @@ impl Integral {
         let s = self.width + 1;
         self.data[y1 * s + x1] - self.data[y0 * s + x1] - self.data[y1 * s + x0]
             + self.data[y0 * s + x0]
+    }
+}
+
+/// Masked fractions of boxes on a frame's scene mask, the same values as
+/// [`SceneMask::masked_fraction`](rocktrack_scene::SceneMask::masked_fraction) at O(1) per
+/// box: a frame with no masked pixel gives 0 for every box, and a box on whole pixels (every
+/// candidate box) is counted in an exact integer summed-area table. Other boxes fall back to
+/// the scene mask's own weighted count.
+pub(crate) struct MaskedArea<'a> {
+    scene: &'a rocktrack_scene::SceneMask,
+    /// `(width + 1) · (height + 1)` counts, or `None` when nothing is masked.
+    counts: Option<Vec<u32>>,
+}
+
+impl<'a> MaskedArea<'a> {
+    pub(crate) fn new(scene: &'a rocktrack_scene::SceneMask) -> Self {
+        let (h, w) = scene.masked.dim();
+        let counts = scene.masked.iter().any(|&m| m).then(|| {
+            let stride = w + 1;
+            let mut data = vec![0u32; (h + 1) * stride];
+            for (y, row) in scene.masked.rows().into_iter().enumerate() {
+                let mut run = 0u32;
+                for (x, &m) in row.iter().enumerate() {
+                    run += u32::from(m);
+                    data[(y + 1) * stride + x + 1] = data[y * stride + x + 1] + run;
+                }
+            }
+            data
+        });
+        Self { scene, counts }
+    }
+
+    /// Fraction of `bbox` (clipped to the frame) that is masked, in `[0, 1]`.
+    pub(crate) fn fraction(&self, bbox: &rocktrack_core::BBox) -> f64 {
+        let Some(counts) = &self.counts else {
+            return 0.0;
+        };
+        let (h, w) = self.scene.masked.dim();
+        let Some(c) = bbox.clip(w as f64, h as f64) else {
+            return 0.0;
+        };
+        let (x0, x1, y0, y1) = (c.x, c.right(), c.y, c.bottom());
+        if [x0, x1, y0, y1].iter().any(|v| v.fract() != 0.0) {
+            return self.scene.masked_fraction(bbox);
+        }
+        let (a, b, p, q) = (x0 as usize, x1 as usize, y0 as usize, y1 as usize);
+        let s = w + 1;
+        let n = counts[q * s + b] + counts[p * s + a] - counts[p * s + b] - counts[q * s + a];
+        (f64::from(n) / ((x1 - x0) * (y1 - y0))).clamp(0.0, 1.0)
     }
 }
 
@@ -79,5 +142,40 @@ mod tests {
             }
             assert_eq!(t.sum(x0, y0, x1, y1), direct, "{x0} {y0} {x1} {y1}");
         }
+    }
+
+    #[test]
+    fn masked_area_equals_the_scene_masks_own_count() {
+        use rocktrack_core::BBox;
+        let mut masked = rocktrack_core::Mask::from_elem((12, 17), false);
+        for y in 0..12 {
+            for x in 0..17 {
+                masked[[y, x]] = (x * 3 + y * 5) % 7 < 3 || y < 2;
+            }
+        }
+        let scene = rocktrack_scene::SceneMask {
+            masked,
+            horizon: None,
+            sky_fraction: 0.0,
+        };
+        let fast = MaskedArea::new(&scene);
+        for (x, y, w, h) in [
+            (0.0, 0.0, 17.0, 12.0),
+            (3.0, 1.0, 5.0, 4.0),
+            (15.0, 10.0, 6.0, 6.0),
+            (-2.0, -3.0, 5.0, 5.0),
+            (2.5, 1.25, 3.5, 2.0),
+            (40.0, 40.0, 2.0, 2.0),
+        ] {
+            let b = BBox::new(x, y, w, h).unwrap();
+            assert_eq!(fast.fraction(&b), scene.masked_fraction(&b), "{b:?}");
+        }
+        let clear = rocktrack_scene::SceneMask {
+            masked: rocktrack_core::Mask::from_elem((12, 17), false),
+            horizon: None,
+            sky_fraction: 0.0,
+        };
+        let b = BBox::new(1.0, 1.0, 4.0, 4.0).unwrap();
+        assert_eq!(MaskedArea::new(&clear).fraction(&b), 0.0);
     }
 }
