@@ -3,7 +3,7 @@
 use crate::LearnError;
 
 /// Labelled samples for training and cross-validation: `n` rows of `d` named `f64` features
-/// (row-major), one label and one group id per row.
+/// (row-major), one label, one group id and one weight per row.
 ///
 /// Features may be NaN (missing); infinite values are rejected (a threshold between a finite
 /// value and infinity could not be stored in JSON). The group id ties samples that must stay
@@ -22,10 +22,14 @@ pub struct Dataset {
     pub labels: Vec<bool>,
     /// Group id of each sample (image or sequence id) for grouped folds.
     pub groups: Vec<u64>,
+    /// Weight of each sample in training (finite, `> 0`; 1 unless given to
+    /// [`Dataset::push_weighted`]): a sample of weight 2 counts as two copies of it in the
+    /// gradients, the hessians and the base score. Cross-validation scores are unweighted.
+    pub weights: Vec<f64>,
 }
 
 impl Dataset {
-    /// A checked dataset.
+    /// A checked dataset, every sample of weight 1.
     ///
     /// # Errors
     ///
@@ -37,11 +41,13 @@ impl Dataset {
         labels: Vec<bool>,
         groups: Vec<u64>,
     ) -> Result<Self, LearnError> {
+        let weights = vec![1.0; labels.len()];
         let data = Self {
             feature_names,
             features,
             labels,
             groups,
+            weights,
         };
         data.validate()?;
         Ok(data)
@@ -61,12 +67,19 @@ impl Dataset {
         check_names(&self.feature_names)?;
         let d = self.feature_names.len();
         let n = self.labels.len();
-        if self.features.len() != n * d || self.groups.len() != n {
+        if self.features.len() != n * d || self.groups.len() != n || self.weights.len() != n {
             return Err(LearnError::ShapeMismatch {
                 n_values: self.features.len(),
                 n_features: d,
                 n_labels: n,
                 n_groups: self.groups.len(),
+                n_weights: self.weights.len(),
+            });
+        }
+        if let Some(row) = self.weights.iter().position(|w| !valid_weight(*w)) {
+            return Err(LearnError::InvalidWeight {
+                row,
+                value: self.weights[row],
             });
         }
         if let Some(at) = self.features.iter().position(|v| v.is_infinite()) {
@@ -99,13 +112,35 @@ impl Dataset {
         &self.features[i * d..(i + 1) * d]
     }
 
-    /// Appends one sample.
+    /// Appends one sample of weight 1.
     ///
     /// # Errors
     ///
     /// [`LearnError::RowLength`] or [`LearnError::InfiniteFeature`]; the dataset is unchanged
     /// on error.
     pub fn push(&mut self, row: &[f64], label: bool, group: u64) -> Result<(), LearnError> {
+        self.push_weighted(row, label, group, 1.0)
+    }
+
+    /// Appends one sample of weight `weight`.
+    ///
+    /// # Errors
+    ///
+    /// [`LearnError::RowLength`], [`LearnError::InfiniteFeature`] or
+    /// [`LearnError::InvalidWeight`]; the dataset is unchanged on error.
+    pub fn push_weighted(
+        &mut self,
+        row: &[f64],
+        label: bool,
+        group: u64,
+        weight: f64,
+    ) -> Result<(), LearnError> {
+        if !valid_weight(weight) {
+            return Err(LearnError::InvalidWeight {
+                row: self.n_samples(),
+                value: weight,
+            });
+        }
         if row.len() != self.n_features() {
             return Err(LearnError::RowLength {
                 expected: self.n_features(),
@@ -122,6 +157,7 @@ impl Dataset {
         self.features.extend_from_slice(row);
         self.labels.push(label);
         self.groups.push(group);
+        self.weights.push(weight);
         Ok(())
     }
 
@@ -140,8 +176,14 @@ impl Dataset {
             features,
             labels: rows.iter().map(|&i| self.labels[i]).collect(),
             groups: rows.iter().map(|&i| self.groups[i]).collect(),
+            weights: rows.iter().map(|&i| self.weights[i]).collect(),
         }
     }
+}
+
+/// Finite and `> 0`.
+fn valid_weight(w: f64) -> bool {
+    w.is_finite() && w > 0.0
 }
 
 /// Non-empty and unique.

@@ -18,9 +18,10 @@ pub enum LearnError {
         /// Position of its second occurrence.
         second: usize,
     },
-    /// The feature matrix, labels and groups do not describe the same number of samples.
+    /// The feature matrix, labels, groups and weights do not describe the same number of
+    /// samples.
     #[error(
-        "dataset shape mismatch: {n_values} feature values for {n_features} features, {n_labels} labels and {n_groups} groups"
+        "dataset shape mismatch: {n_values} feature values for {n_features} features, {n_labels} labels, {n_groups} groups and {n_weights} weights"
     )]
     ShapeMismatch {
         /// Length of the row-major feature vector.
@@ -31,6 +32,16 @@ pub enum LearnError {
         n_labels: usize,
         /// Number of group ids.
         n_groups: usize,
+        /// Number of weights.
+        n_weights: usize,
+    },
+    /// A sample weight is not finite and positive.
+    #[error("weight of sample {row} is {value}; weights must be finite and > 0")]
+    InvalidWeight {
+        /// Sample index.
+        row: usize,
+        /// The weight.
+        value: f64,
     },
     /// A row given to [`crate::Dataset::push`] has the wrong length.
     #[error("row has {found} values but the dataset has {expected} features")]

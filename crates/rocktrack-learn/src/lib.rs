@@ -24,15 +24,17 @@
 //!   values; a feature with at most `n_bins` distinct values gets one bin per value). Edges
 //!   sit halfway between neighbouring training values. NaN has a bin of its own. A feature
 //!   with fewer than two distinct non-NaN values is never split on.
-//! * **Weights and base score**: positives weigh [`GbdtParams::positive_weight`] (by default
-//!   `n_negative / n_positive`, balancing the classes), negatives 1. The base score is the
-//!   log-odds of the weighted prior, `ln(Σw₊ / Σw₋)` (0 when balanced).
+//! * **Weights and base score**: every sample has a weight `sᵢ` ([`Dataset::weights`], 1
+//!   unless given); positives weigh `sᵢ ·` [`GbdtParams::positive_weight`] (by default
+//!   `S₋ / S₊`, the ratio of the classes' total sample weights, balancing them), negatives
+//!   `sᵢ`. The base score is the log-odds of the weighted prior, `ln(Σw₊ / Σw₋)` (0 when
+//!   balanced).
 //! * **Trees**: each round computes `gᵢ = wᵢ(pᵢ − yᵢ)`, `hᵢ = wᵢ pᵢ(1 − pᵢ)` and grows a tree
 //!   depth-wise to [`GbdtParams::max_depth`]. A node splits on the (feature, edge, NaN side)
 //!   of highest gain `G_L²/(H_L+λ) + G_R²/(H_R+λ) − G²/(H+λ) > 0` that leaves at least
 //!   [`GbdtParams::min_samples_leaf`] samples on each side; equal gains go to the lowest
 //!   feature index, then the lowest edge, then NaN-left. Leaves hold
-//!   `−G/(H+λ) · learning_rate`.
+//!   `−G/(H+λ) · learning_rate`. `min_samples_leaf` counts samples, not weight.
 //! * **Splits** are stored as raw `f64` thresholds: `x <= threshold` goes left, NaN goes to
 //!   the side learned for it (left when training saw no NaN there), so prediction needs no
 //!   bins. [`Model::predict`] is the logistic of `base_score + Σ leaf values`.

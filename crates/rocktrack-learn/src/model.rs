@@ -67,8 +67,9 @@ pub struct TrainingSummary {
     pub n_samples: usize,
     /// Number of positive training samples.
     pub n_positive: usize,
-    /// The weight each positive had (a negative weighs 1.0): the given
-    /// [`GbdtParams::positive_weight`] or the automatic `n_negative / n_positive`.
+    /// The class weight of the positives (on top of each sample's own weight; a negative's is
+    /// 1.0): the given [`GbdtParams::positive_weight`] or the automatic ratio of the classes'
+    /// total sample weights (`n_negative / n_positive` when every sample weighs 1).
     pub positive_weight: f64,
 }
 

@@ -23,8 +23,10 @@ pub struct GbdtParams {
     pub n_bins: usize,
     /// L2 regularisation λ of the leaf values (`−G/(H+λ)`), finite and `>= 0`. Default 1.0.
     pub l2: f64,
-    /// Weight of every positive sample relative to a negative's 1.0, finite and `> 0`.
-    /// Default `None`: `n_negative / n_positive`, so both classes weigh the same in total.
+    /// Weight of every positive sample relative to a negative's 1.0 (on top of the samples'
+    /// own weights), finite and `> 0`. Default `None`: the negatives' total sample weight over
+    /// the positives' (`n_negative / n_positive` when every sample weighs 1), so both classes
+    /// weigh the same in total.
     pub positive_weight: Option<f64>,
 }
 

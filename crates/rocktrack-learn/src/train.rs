@@ -262,11 +262,18 @@ pub(crate) fn check_trainable(data: &Dataset, params: &GbdtParams) -> Result<usi
 pub(crate) fn train(data: &Dataset, params: &GbdtParams) -> Result<Model, LearnError> {
     let n_positive = check_trainable(data, params)?;
     let n = data.n_samples();
-    let n_negative = n - n_positive;
-    let positive_weight = params
-        .positive_weight
-        .unwrap_or(n_negative as f64 / n_positive as f64);
-    let base_score = (positive_weight * n_positive as f64 / n_negative as f64).ln();
+    // Total sample weight of each class (the counts when every weight is 1, exactly: sums
+    // of ones are exact in f64).
+    let (mut w_positive, mut w_negative) = (0.0, 0.0);
+    for (&y, &w) in data.labels.iter().zip(&data.weights) {
+        if y {
+            w_positive += w;
+        } else {
+            w_negative += w;
+        }
+    }
+    let positive_weight = params.positive_weight.unwrap_or(w_negative / w_positive);
+    let base_score = (positive_weight * w_positive / w_negative).ln();
 
     let binned = Binned::new(data, params.n_bins);
     let mut raw = vec![base_score; n];
@@ -274,12 +281,17 @@ pub(crate) fn train(data: &Dataset, params: &GbdtParams) -> Result<Model, LearnE
     let mut hist = vec![Slot::default(); SLOTS * data.n_features()];
     let mut trees = Vec::with_capacity(params.n_trees);
     for _ in 0..params.n_trees {
-        for ((gh, &z), &y) in grad.iter_mut().zip(&raw).zip(&data.labels) {
+        for (((gh, &z), &y), &sample_w) in grad
+            .iter_mut()
+            .zip(&raw)
+            .zip(&data.labels)
+            .zip(&data.weights)
+        {
             let p = 1.0 / (1.0 + (-z).exp());
             let (w, target) = if y {
-                (positive_weight, 1.0)
+                (positive_weight * sample_w, 1.0)
             } else {
-                (1.0, 0.0)
+                (sample_w, 0.0)
             };
             *gh = (w * (p - target), (w * p * (1.0 - p)).max(w * MIN_HESSIAN));
         }

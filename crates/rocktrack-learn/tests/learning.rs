@@ -184,6 +184,89 @@ fn class_weights_set_the_base_score() {
 }
 
 #[test]
+fn a_sample_of_weight_two_counts_as_two_copies() {
+    // Stumps on one feature with one bin per distinct value and leaves of one sample: the
+    // split search sees the same gradient and hessian sums either way.
+    let base = dataset(
+        60,
+        1,
+        13,
+        |rng, _| (rng.next_f64() * 8.0).floor(),
+        |_, row| row[0] >= 5.0,
+    );
+    let params = GbdtParams {
+        n_trees: 20,
+        max_depth: 1,
+        min_samples_leaf: 1,
+        n_bins: 16,
+        ..GbdtParams::default()
+    };
+    let mut weighted = Dataset::with_features(base.feature_names.clone()).unwrap();
+    let mut copied = weighted.clone();
+    for i in 0..base.n_samples() {
+        let (row, y, g) = (base.row(i), base.labels[i], base.groups[i]);
+        let twice = i % 3 == 0;
+        weighted
+            .push_weighted(row, y, g, if twice { 2.0 } else { 1.0 })
+            .unwrap();
+        copied.push(row, y, g).unwrap();
+        if twice {
+            copied.push(row, y, g).unwrap();
+        }
+    }
+    let a = Model::train(&weighted, &params).unwrap();
+    let b = Model::train(&copied, &params).unwrap();
+    assert!((a.base_score() - b.base_score()).abs() < 1e-12);
+    for v in 0..8 {
+        let x = [f64::from(v)];
+        assert!((a.predict(&x) - b.predict(&x)).abs() < 1e-9, "{v}");
+    }
+}
+
+#[test]
+fn weights_pull_the_model_towards_the_heavy_samples() {
+    // Two sources disagree about x > 0.5: the heavier one wins.
+    let mut data = Dataset::with_features(vec!["x".into()]).unwrap();
+    for i in 0..400u32 {
+        let x = f64::from(i % 100) / 100.0;
+        let (label, weight) = if i < 200 {
+            (x > 0.5, 3.0)
+        } else {
+            (x <= 0.5, 1.0)
+        };
+        data.push_weighted(&[x], label, u64::from(i / 50), weight)
+            .unwrap();
+    }
+    let model = Model::train(
+        &data,
+        &GbdtParams {
+            n_trees: 30,
+            min_samples_leaf: 5,
+            ..GbdtParams::default()
+        },
+    )
+    .unwrap();
+    assert!(model.predict(&[0.9]) > 0.6, "{}", model.predict(&[0.9]));
+    assert!(model.predict(&[0.1]) < 0.4, "{}", model.predict(&[0.1]));
+    // Unweighted, the two sources cancel out.
+    data.weights.fill(1.0);
+    let flat = Model::train(
+        &data,
+        &GbdtParams {
+            n_trees: 30,
+            min_samples_leaf: 5,
+            ..GbdtParams::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (flat.predict(&[0.9]) - 0.5).abs() < 0.1,
+        "{}",
+        flat.predict(&[0.9])
+    );
+}
+
+#[test]
 fn empty_and_one_class_datasets_are_refused() {
     let empty = Dataset::with_features(vec!["a".into()]).unwrap();
     let err = Model::train(&empty, &GbdtParams::default()).unwrap_err();

@@ -1,7 +1,9 @@
 //! Metrics against hand-computed values, and dataset checks.
 
 use proptest::prelude::*;
-use rocktrack_learn::{Dataset, LearnError, average_precision, log_loss, roc_auc};
+use rocktrack_learn::{
+    Dataset, GbdtParams, LearnError, Model, average_precision, log_loss, roc_auc,
+};
 
 #[test]
 fn roc_auc_hand_computed() {
@@ -86,7 +88,7 @@ fn dataset_checks_its_shape_and_values() {
         Dataset::new(names(), vec![1.0, 2.0, 3.0], vec![true, false], vec![0, 0])
             .unwrap_err()
             .to_string(),
-        "dataset shape mismatch: 3 feature values for 2 features, 2 labels and 2 groups"
+        "dataset shape mismatch: 3 feature values for 2 features, 2 labels, 2 groups and 2 weights"
     );
     assert_eq!(
         Dataset::new(names(), vec![1.0, f64::NEG_INFINITY], vec![true], vec![0])
@@ -97,6 +99,34 @@ fn dataset_checks_its_shape_and_values() {
     assert_eq!(
         Dataset::new(vec![], vec![], vec![], vec![]).unwrap_err(),
         LearnError::NoFeatures
+    );
+    // Weights: 1 by default, finite and positive when given; a bad one leaves the data as
+    // it was.
+    let mut wd = data.clone();
+    assert_eq!(wd.weights, vec![1.0, 1.0]);
+    wd.push_weighted(&[5.0, 6.0], true, 7, 2.5).unwrap();
+    assert_eq!(wd.weights, vec![1.0, 1.0, 2.5]);
+    for (bad, shown) in [
+        (0.0, "0"),
+        (-1.0, "-1"),
+        (f64::NAN, "NaN"),
+        (f64::INFINITY, "inf"),
+    ] {
+        assert_eq!(
+            wd.push_weighted(&[5.0, 6.0], true, 7, bad)
+                .unwrap_err()
+                .to_string(),
+            format!("weight of sample 3 is {shown}; weights must be finite and > 0")
+        );
+        assert_eq!(wd.n_samples(), 3);
+    }
+    assert_eq!(wd.select(&[2, 0]).weights, vec![2.5, 1.0]);
+    wd.weights[1] = 0.0;
+    assert_eq!(
+        Model::train(&wd, &GbdtParams::default())
+            .unwrap_err()
+            .to_string(),
+        "weight of sample 1 is 0; weights must be finite and > 0"
     );
     assert_eq!(
         Dataset::with_features(vec!["x".into(), "y".into(), "x".into()])

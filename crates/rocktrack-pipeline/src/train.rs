@@ -62,6 +62,11 @@ pub struct TrainData {
     /// DEFAULT 1.
     #[serde(default = "default_stride")]
     pub stride: usize,
+    /// Training weight of each of its samples (finite, `> 0`), e.g. to let a few real images
+    /// count as much as many near-duplicate rendered frames. Cross-validated scores are
+    /// unweighted. DEFAULT 1.
+    #[serde(default = "default_weight")]
+    pub weight: f64,
     /// The frames and their ground truth.
     pub dataset: DatasetSpec,
 }
@@ -77,6 +82,9 @@ fn default_label_iou() -> f64 {
 }
 fn default_eval_iou() -> f64 {
     0.2
+}
+fn default_weight() -> f64 {
+    1.0
 }
 fn default_stride() -> usize {
     1
@@ -172,12 +180,27 @@ impl TrainSpec {
                 format!("datasets `{}`: stride must be at least 1", d.name),
             ));
         }
+        if let Some(d) = spec
+            .datasets
+            .iter()
+            .find(|d| !(d.weight.is_finite() && d.weight > 0.0))
+        {
+            return Err(PipelineError::invalid(
+                path,
+                format!(
+                    "datasets `{}`: weight = {} must be finite and > 0",
+                    d.name, d.weight
+                ),
+            ));
+        }
         Ok(spec)
     }
 }
 
 /// The frames of one dataset with their candidates and ground truth.
 struct LabelledFrames {
+    /// Training weight of its samples.
+    weight: f64,
     name: String,
     frames: Vec<(FrameCandidates, Vec<BBox>)>,
     /// Group id of each frame (one per sequence, one per still).
@@ -236,6 +259,7 @@ pub fn train(
                 .sum::<usize>()
         ));
         sets.push(LabelledFrames {
+            weight: td.weight,
             name: td.name.clone(),
             frames,
             groups,
@@ -249,7 +273,7 @@ pub fn train(
             let labels = label_candidates(&fc.candidates, gt, spec.label_iou);
             for (row, label) in fc.features.iter().zip(labels) {
                 samples
-                    .push(row, label, group)
+                    .push_weighted(row, label, group, set.weight)
                     .map_err(|e| PipelineError::invalid(spec_path, e))?;
             }
         }

@@ -147,3 +147,14 @@ fn one_fold_is_refused() {
     assert!(msg.contains("folds = 1"), "{msg}");
     assert!(msg.contains("[2, 20]"), "{msg}");
 }
+
+#[test]
+fn a_weight_that_is_not_finite_and_positive_is_refused() {
+    for bad in ["0.0", "-1.0", "nan"] {
+        let text = tiny_with("weight = 2.0\n", &format!("weight = {bad}\n"));
+        let (path, msg) = refusal("bad-weight.toml", &text);
+        assert!(msg.starts_with(&path.display().to_string()), "{msg}");
+        assert!(msg.contains("datasets `roboflow-2`: weight ="), "{msg}");
+        assert!(msg.contains("must be finite and > 0"), "{msg}");
+    }
+}
