@@ -2,8 +2,11 @@
 //!
 //! The xtask is deliberately light: std only, and it shells out to cargo. Tasks:
 //!
-//! * `ci` — what a developer runs before pushing: `cargo fmt --check`, clippy with
-//!   `-D warnings`, the README's test command, and docs with warnings denied.
+//! * `ci` — the README's test command and what `.ci/run` runs (`ci.rs`): `cargo test
+//!   --workspace`, then the Python package's pytest suite in a virtual environment
+//!   `target/py-venv` with pinned packages and the package built by maturin.
+//! * `lint` — what a developer runs before pushing: `cargo fmt --check`, clippy with
+//!   `-D warnings` and docs with warnings denied.
 //! * `reproduce` — the main job: builds the `rocktrack` binary in release and runs every
 //!   experiment in `configs/paper`, `configs/fused` and `configs/real`, printing Tables 1 and
 //!   2 beside the paper's numbers and writing `target/reproduce/REPORT.md` with the figures,
@@ -16,6 +19,8 @@
 //!
 //! The tidy checks (`xtask/tests/tidy.rs`) run inside `cargo test`.
 
+mod ci;
+
 use std::env;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -26,7 +31,8 @@ const TEST_COMMAND: &[&str] = &["test", "--workspace"];
 fn main() -> ExitCode {
     let args: Vec<String> = env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
-        Some("ci") => ci(),
+        Some("ci") => ci::ci(),
+        Some("lint") => lint(),
         Some("reproduce") => reproduce(&[]),
         Some("experiment") if args.len() > 1 => reproduce(&args[1..]),
         Some("experiment") => Err("usage: cargo xtask experiment FILE...".to_string()),
@@ -43,7 +49,7 @@ fn main() -> ExitCode {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <ci | reproduce | experiment FILE... | train>".to_string()
+    "usage: cargo xtask <ci | lint | reproduce | experiment FILE... | train>".to_string()
 }
 
 fn workspace_root() -> PathBuf {
@@ -70,7 +76,7 @@ fn cargo(args: &[&str], envs: &[(&str, &str)]) -> Result<(), String> {
     }
 }
 
-fn ci() -> Result<(), String> {
+fn lint() -> Result<(), String> {
     cargo(&["fmt", "--all", "--", "--check"], &[])?;
     cargo(
         &[
@@ -83,7 +89,6 @@ fn ci() -> Result<(), String> {
         ],
         &[],
     )?;
-    cargo(TEST_COMMAND, &[])?;
     cargo(
         &["doc", "--workspace", "--no-deps"],
         &[("RUSTDOCFLAGS", "-D warnings")],
