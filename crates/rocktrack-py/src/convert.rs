@@ -1,7 +1,7 @@
 //! numpy arrays ↔ rocktrack values: images to [`Frame`]s, masks to [`Mask`]s, detections to and
 //! from columns, planes to `float32` arrays (moved, not copied).
 
-use numpy::ndarray::{Array1, Array2, ArrayView2, ArrayViewD, Axis, Ix2, Ix3};
+use numpy::ndarray::{Array1, Array2, ArrayView2, ArrayView3, ArrayViewD, Axis, Ix2, Ix3};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -19,6 +19,7 @@ trait Sample: Copy + numpy::Element {
 }
 
 impl Sample for u8 {
+    #[inline(always)]
     fn to_f32(self) -> f32 {
         f32::from(self)
     }
@@ -26,6 +27,7 @@ impl Sample for u8 {
 }
 
 impl Sample for u16 {
+    #[inline(always)]
     fn to_f32(self) -> f32 {
         f32::from(self) / 257.0
     }
@@ -33,6 +35,7 @@ impl Sample for u16 {
 }
 
 impl Sample for f32 {
+    #[inline(always)]
     fn to_f32(self) -> f32 {
         self
     }
@@ -40,6 +43,7 @@ impl Sample for f32 {
 }
 
 impl Sample for f64 {
+    #[inline(always)]
     fn to_f32(self) -> f32 {
         self as f32
     }
@@ -47,6 +51,7 @@ impl Sample for f64 {
 }
 
 impl Sample for bool {
+    #[inline(always)]
     fn to_f32(self) -> f32 {
         if self { 255.0 } else { 0.0 }
     }
@@ -59,6 +64,66 @@ fn plane_from<T: Copy>(view: ArrayView2<'_, T>, f: impl Fn(T) -> f32) -> Plane {
         view.mapv(f)
     } else {
         Array2::from_shape_fn(view.dim(), |ix| f(view[ix]))
+    }
+}
+
+/// The R, G, B planes of a C-contiguous H×W×C array (C = 3 or 4) in one pass over its
+/// memory; `None` for any other layout (the caller then reads channel by channel).
+fn deinterleave<T: Sample>(v: &ArrayView3<'_, T>) -> Option<(Plane, Plane, Plane)> {
+    let (h, w, c) = v.dim();
+    let data = v.as_slice()?;
+    match c {
+        3 => split_pixels::<T, 3>(data, (h, w)),
+        4 => split_pixels::<T, 4>(data, (h, w)),
+        _ => None,
+    }
+}
+
+/// `deinterleave` for `C` channels per pixel (fixed, so the loop has no bounds checks).
+fn split_pixels<T: Sample, const C: usize>(
+    data: &[T],
+    dim: (usize, usize),
+) -> Option<(Plane, Plane, Plane)> {
+    let (pixels, rest) = data.as_chunks::<C>();
+    if !rest.is_empty() {
+        return None;
+    }
+    let n = pixels.len();
+    let (mut r, mut g, mut b) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
+    rocktrack_core::simd::dispatch(Split {
+        pixels,
+        r: &mut r,
+        g: &mut g,
+        b: &mut b,
+    });
+    let plane = |p: Vec<f32>| Array2::from_shape_vec(dim, p).ok();
+    Some((plane(r)?, plane(g)?, plane(b)?))
+}
+
+/// The loop of [`split_pixels`], compiled for the widest instruction set the CPU has (the
+/// conversions are exact, so every path gives the same planes).
+struct Split<'a, T, const C: usize> {
+    pixels: &'a [[T; C]],
+    r: &'a mut [f32],
+    g: &'a mut [f32],
+    b: &'a mut [f32],
+}
+
+impl<T: Sample, const C: usize> rocktrack_core::simd::Kernel for Split<'_, T, C> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let out = self
+            .r
+            .iter_mut()
+            .zip(self.g.iter_mut())
+            .zip(self.b.iter_mut());
+        for (px, ((r, g), b)) in self.pixels.iter().zip(out) {
+            *r = px[0].to_f32();
+            *g = px[1].to_f32();
+            *b = px[2].to_f32();
+        }
     }
 }
 
@@ -78,12 +143,15 @@ fn frame_from_view<T: Sample>(view: ArrayViewD<'_, T>, name: &str) -> Result<Fra
         [h, w, 3 | 4] if *h > 0 && *w > 0 => {
             // Invariant: the match arm established the dimensionality.
             let v = view.into_dimensionality::<Ix3>().expect("3-D view");
-            let channel = |c: usize| plane_from(v.index_axis(Axis(2), c), T::to_f32);
             // Alpha (a fourth channel) is dropped, as rocktrack-io does when decoding.
-            Frame::Rgb(
-                RgbFrame::new(channel(0), channel(1), channel(2))
-                    .map_err(|e| Failure::value(format!("{name}: {e}")))?,
-            )
+            let (r, g, b) = match deinterleave(&v) {
+                Some(planes) => planes,
+                None => {
+                    let channel = |c: usize| plane_from(v.index_axis(Axis(2), c), T::to_f32);
+                    (channel(0), channel(1), channel(2))
+                }
+            };
+            Frame::Rgb(RgbFrame::new(r, g, b).map_err(|e| Failure::value(format!("{name}: {e}")))?)
         }
         _ => {
             return Err(Failure::value(format!(
