@@ -14,8 +14,24 @@ Build both in release first (from the repository root)::
     target/py-venv/bin/maturin develop --release -m crates/rocktrack-py/Cargo.toml
     target/py-venv/bin/python crates/rocktrack-py/bench/overhead.py [--quick]
 
-Measured on the 2-core AVX2 development host while other builds were running (medians;
-see the issue-19 report for the numbers of the run that closed it).
+Measured on the 2-core AVX2 development host, release builds, while other builds kept the
+load average at 5-6 (so wall-clock numbers are noisy; the instruction counts are not):
+
+* detect, callgrind (one LAB frame, ``threads=1``): ``Pipeline::detect`` runs 10.8 M
+  (saliency), 13.2 M (shape) and 70.5 M (fused) instructions in both the CLI and Python; the
+  Python call adds 2.5 M around it (the H×W×3 uint8 → three f32 planes conversion, which the
+  CLI does while decoding, and the call itself): +23 %, +19 %, +3.5 %. Wall clock (this
+  script, medians, loaded host): saliency 1.25 → 3.77 ms, shape 3.67 → 4.86 ms, fused
+  10.5 → 13.5 ms.
+* evaluate, 10⁴ frames × 20 objects: py-motmetrics 16.3 s; rocktrack 0.30 s from arrays with
+  every family and AP (54×), 0.51 s from files (32×), 0.40 s from files without AP (41×);
+  MOTA and IDF1 agree to the printed digits.
+
+To count instructions rather than time them::
+
+    valgrind --tool=callgrind target/release/rocktrack --threads 1 detect --pipeline shape one/ -o o.txt
+    valgrind --tool=callgrind python -c "import rocktrack as r; r.detect(r.read_image('one/000001.png'), 'shape', threads=1)"
+    callgrind_annotate --inclusive=yes callgrind.out.<pid> | grep -E "Pipeline::detect |cfunction_with_keywords|read_image"
 """
 
 import argparse
