@@ -52,8 +52,7 @@ fn read_image<'py>(
     path: std::path::PathBuf,
     max_pixels: Option<u64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use numpy::IntoPyArray;
-    use numpy::ndarray::{Array2, Array3};
+    use numpy::ndarray::Array2;
     use rocktrack_core::Frame;
 
     if !path.exists() {
@@ -75,31 +74,69 @@ fn read_image<'py>(
             vec![r, g, b]
         }
     };
-    let all = || planes.iter().flat_map(|p| p.iter().copied());
     let (h, w) = planes[0].dim();
-    let n_ch = planes.len();
-    let sample = |y: usize, x: usize, c: usize| planes[c][[y, x]];
-    macro_rules! build {
-        ($t:ty, $f:expr) => {{
-            let f = $f;
-            if n_ch == 1 {
-                Array2::from_shape_fn((h, w), |(y, x)| f(sample(y, x, 0)))
-                    .into_pyarray(py)
-                    .into_any()
-            } else {
-                Array3::from_shape_fn((h, w, n_ch), |(y, x, c)| f(sample(y, x, c)))
-                    .into_pyarray(py)
-                    .into_any()
-            }
-        }};
-    }
-    // 8-bit samples decode to integers; 16-bit samples s to s / 257, which round-trips.
-    if all().all(|v| v.fract() == 0.0) {
-        Ok(build!(u8, |v: f32| v as u8))
-    } else if all().all(|v| ((v * 257.0).round() - v * 257.0).abs() < 1e-2) {
-        Ok(build!(u16, |v: f32| (v * 257.0).round() as u16))
+    let all = |ok: fn(f32) -> bool| {
+        planes.iter().all(|p| match p.as_slice() {
+            Some(s) => s.iter().fold(true, |acc, &v| acc & ok(v)),
+            None => p.iter().all(|&v| ok(v)),
+        })
+    };
+    // 8-bit samples decode to the integers 0..=255; 16-bit samples s to s / 257, which
+    // round-trips (plain casts, no libm rounding calls: this runs over every sample). Samples
+    // are in [0, 255], so `x + 0.5` truncated is x rounded.
+    if all(|v| (v as u8) as f32 == v) {
+        interleaved_to_py(py, &planes, (h, w), |v| v as u8)
+    } else if all(|v| ((v * 257.0 + 0.5) as u16 as f32 - v * 257.0).abs() < 1e-2) {
+        interleaved_to_py(py, &planes, (h, w), |v| (v * 257.0 + 0.5) as u16)
     } else {
-        Ok(build!(f32, |v: f32| v))
+        interleaved_to_py(py, &planes, (h, w), |v| v)
+    }
+}
+
+/// One plane as an H×W array, three as an H×W×3 array (pixels interleaved), samples mapped
+/// by `f`.
+fn interleaved_to_py<'py, T: numpy::Element>(
+    py: Python<'py>,
+    planes: &[numpy::ndarray::Array2<f32>],
+    (h, w): (usize, usize),
+    f: impl Fn(f32) -> T,
+) -> PyResult<Bound<'py, PyAny>> {
+    use numpy::IntoPyArray;
+    use numpy::ndarray::{Array2, Array3};
+
+    let mut out = Vec::with_capacity(h * w * planes.len());
+    let shape_error = |e: numpy::ndarray::ShapeError| Failure::value(format!("image: {e}"));
+    match planes {
+        [grey] => {
+            out.extend(grey.iter().map(|&v| f(v)));
+            Ok(Array2::from_shape_vec((h, w), out)
+                .map_err(shape_error)?
+                .into_pyarray(py)
+                .into_any())
+        }
+        [r, g, b] => {
+            let (r, g, b) = (
+                r.as_standard_layout(),
+                g.as_standard_layout(),
+                b.as_standard_layout(),
+            );
+            // Invariant: standard-layout arrays are slices.
+            let (r, g, b) = (
+                r.as_slice().expect("standard layout"),
+                g.as_slice().expect("standard layout"),
+                b.as_slice().expect("standard layout"),
+            );
+            for ((&r, &g), &b) in r.iter().zip(g).zip(b) {
+                out.push(f(r));
+                out.push(f(g));
+                out.push(f(b));
+            }
+            Ok(Array3::from_shape_vec((h, w, 3), out)
+                .map_err(shape_error)?
+                .into_pyarray(py)
+                .into_any())
+        }
+        _ => Err(Failure::value(format!("image: {} planes", planes.len())).into()),
     }
 }
 
