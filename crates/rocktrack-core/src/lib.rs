@@ -17,10 +17,6 @@
 //!   `y ..= y + height - 1`, so its area is `width · height` pixels. This is the MOTChallenge
 //!   `x,y,w,h` convention without the old "+1" rule.
 //! * **Frames are numbered from 1** ([`FrameNumber`]), as in MOTChallenge files.
-//! * **Outputs never depend on the machine.** Hot loops may run through [`simd::dispatch`]
-//!   or [`simd::dispatch_avx2`] (AVX-512 or AVX2 when available); they perform the same
-//!   IEEE-754 operations in the same order, so results are bit-identical to the baseline
-//!   build.
 //!
 //! # Example
 //!
@@ -39,7 +35,6 @@ mod detection;
 mod error;
 mod frame;
 mod geom;
-pub mod simd;
 
 pub use detection::{Detection, FrameLabels, FrameNumber, LabelledBox, ShapeDescriptor, TrackId};
 pub use error::CoreError;
@@ -48,3 +43,8 @@ pub use geom::{BBox, Point};
 
 /// Re-exported so downstream crates name one `ndarray` version.
 pub use ndarray;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

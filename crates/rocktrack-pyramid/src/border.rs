@@ -50,9 +50,58 @@ impl Border {
     }
 }
 
+/// The reflect-101 index of `p` in `0..n` (`… 2 1 | 0 1 2 … n−1 | n−2 …`, repeated as often as
+/// needed; a 1-sample axis reflects onto itself): [`Border::Reflect101`]'s mapping, without
+/// its division for the one reflection every tap of a row of at least 3 samples needs. The
+/// one reflect-101 of the workspace; `n` must be at least 1.
+///
+/// ```
+/// use rocktrack_pyramid::reflect101;
+/// let got: Vec<usize> = (-5..8).map(|i| reflect101(i, 3)).collect();
+/// assert_eq!(got, [1, 0, 1, 2, 1, 0, 1, 2, 1, 0, 1, 2, 1]);
+/// assert_eq!(reflect101(-3, 1), 0);
+/// ```
+#[inline(always)]
+pub fn reflect101(p: isize, n: usize) -> usize {
+    let ni = n as isize;
+    if (0..ni).contains(&p) {
+        p as usize
+    } else if n > 2 && -ni < p && p < 0 {
+        (-p) as usize
+    } else if n > 2 && ni <= p && p < 2 * ni - 1 {
+        (2 * ni - 2 - p) as usize
+    } else {
+        // Invariant: reflect-101 always maps inside.
+        Border::Reflect101
+            .index(p, n)
+            .expect("reflect-101 maps inside")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reflect101_fast_paths_equal_the_periodic_rule() {
+        for n in 1..9usize {
+            let period = 2 * (n as isize - 1);
+            for i in -20..20isize {
+                let want = if n == 1 {
+                    0
+                } else {
+                    let m = i.rem_euclid(period);
+                    if m >= n as isize {
+                        (period - m) as usize
+                    } else {
+                        m as usize
+                    }
+                };
+                assert_eq!(reflect101(i, n), want, "i={i} n={n}");
+                assert_eq!(Border::Reflect101.index(i, n), Some(want), "i={i} n={n}");
+            }
+        }
+    }
 
     #[test]
     fn reflect101_matches_opencv_border_interpolate() {

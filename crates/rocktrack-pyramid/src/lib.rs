@@ -40,20 +40,29 @@
 mod border;
 mod convolve;
 mod error;
+mod fused;
 mod gabor;
 mod kernel;
 mod lanes;
 mod oriented;
 mod pyramid;
+mod resample;
 mod resize;
 
-pub use border::Border;
+pub use border::{Border, reflect101};
 pub use convolve::{convolve_separable, filter_2d};
 pub use error::PyramidError;
+pub use fused::{RowFill, pyr_down_rows};
 pub use gabor::{GaborPair, GaborParams, gabor_energies, gabor_energy};
 pub use kernel::{Kernel1d, Kernel2d};
 pub use oriented::{
     OrientationBank, OrientationFilter, OrientedPyramid, greenspan_energy, orientation_pyramids,
 };
-pub use pyramid::{Pyramid, SizeRule, pyr_down, pyr_down_into, reduce, reduce_into};
+pub use pyramid::{Pyramid, SizeRule, pyr_down, pyr_down_into, reduce, reduce_into, reduce_step};
+pub use resample::{AcrossScaleInterpolation, AxisMap, Resampler, RowResizer, resample};
 pub use resize::{Interpolation, across_scale_diff, resize};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

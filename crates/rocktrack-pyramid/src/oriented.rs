@@ -8,12 +8,15 @@ use std::ops::{Range, RangeInclusive};
 use ndarray::{ArrayView2, Zip};
 use rayon::prelude::*;
 use rocktrack_core::Plane;
+use serde::{Deserialize, Serialize};
 
 use crate::gabor::GaborPlan;
 use crate::{Border, GaborPair, GaborParams, Kernel1d, Pyramid, PyramidError, convolve_separable};
 
-/// Which oriented filter realises O(σ, θ).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Which oriented filter realises O(σ, θ). In a config: `filter = "gabor"` with `period`,
+/// `sigma`, `size`, or `filter = "greenspan"` with `k` (default 2.6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "filter", rename_all = "snake_case", deny_unknown_fields)]
 pub enum OrientationFilter {
     /// Spec §1.3 item 2 (DEFAULT): at every Gaussian level, `|I ⋆ even| + |I ⋆ odd|` with the
     /// [`GaborPair`] of these parameters at each θ, reflect-101 borders (the spec names no
@@ -38,8 +41,14 @@ pub enum OrientationFilter {
     /// constant factor, removed by the normalisation N(·) of spec §1.5).
     Greenspan {
         /// Carrier wave number in rad/pixel (2.6 for the 9-tap filters).
+        #[serde(default = "default_greenspan_k")]
         k: f32,
     },
+}
+
+/// Greenspan's wave number for the 9-tap filters.
+fn default_greenspan_k() -> f32 {
+    2.6
 }
 
 impl Default for OrientationFilter {

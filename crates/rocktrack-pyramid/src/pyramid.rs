@@ -12,16 +12,19 @@ use ndarray::ArrayView2;
 use rocktrack_core::Plane;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::convolve::{
     PAR_MIN_SAMPLES, as_slice, contiguous, for_each_row_scratch, plane_from_vec, with_window_rows,
 };
 use crate::lanes::Taps;
-use crate::{Border, Kernel1d};
-use rocktrack_core::simd::{Kernel, dispatch};
+use crate::{Border, Kernel1d, reflect101};
+use rocktrack_kernels::simd::{Kernel, dispatch};
 
-/// How the size of a reduced axis follows from the size `n` of its source axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the size of a reduced axis follows from the size `n` of its source axis (spec §1.2;
+/// `"ceil"` or `"floor"` in a config).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SizeRule {
     /// `⌈n/2⌉`, OpenCV `pyrDown` (the spec DEFAULT): 640×480 ends at level 8 as 3×2.
     #[default]
@@ -389,22 +392,13 @@ fn split_padded2(
     }
 }
 
-/// Reflect-101 index of `p` in `0..n` ([`Border::index`]'s result), without its division for
-/// the one reflection every tap of a row of at least 3 samples needs.
-#[inline(always)]
-fn reflect101(p: isize, n: usize) -> usize {
-    let ni = n as isize;
-    if (0..ni).contains(&p) {
-        p as usize
-    } else if n > 2 && -ni < p && p < 0 {
-        (-p) as usize
-    } else if n > 2 && ni <= p && p < 2 * ni - 1 {
-        (2 * ni - 2 - p) as usize
-    } else {
-        // Invariant: reflect-101 always maps inside.
-        Border::Reflect101
-            .index(p, n)
-            .expect("reflect-101 maps inside")
+/// One REDUCE step with the 5-tap binomial under `rule`: [`pyr_down`] (OpenCV `pyrDown`) for
+/// [`SizeRule::Ceil`], [`reduce`] with [`Kernel1d::binomial5`] for [`SizeRule::Floor`] (iNVT's
+/// sizes; reflect-101 borders, iNVT's border renormalisation is not reproduced).
+pub fn reduce_step(src: ArrayView2<'_, f32>, rule: SizeRule) -> Plane {
+    match rule {
+        SizeRule::Ceil => pyr_down(src),
+        SizeRule::Floor => reduce(src, &Kernel1d::binomial5(), SizeRule::Floor),
     }
 }
 
@@ -463,10 +457,15 @@ pub fn reduce_into(src: ArrayView2<'_, f32>, kernel: &Kernel1d, rule: SizeRule, 
 /// A Gaussian pyramid: level 0 is the input, level `k + 1` is REDUCE of level `k`.
 ///
 /// The levels are private and only built by the constructors, so the invariant holds by
-/// construction. Levels are indexed like Itti's scales σ (0-based, spec conventions).
+/// construction. Levels are indexed like Itti's scales σ (0-based, spec conventions). A
+/// pyramid built by [`Pyramid::from_level1`] does not hold level 0 (its caller computed level
+/// 1 without storing level 0); [`Pyramid::first_level`] says which is the finest it holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pyramid {
+    /// Levels `first ..`.
     levels: Vec<Plane>,
+    /// 0, or 1 for [`Pyramid::from_level1`].
+    first: usize,
     kernel: Kernel1d,
     rule: SizeRule,
     step: Step,
@@ -523,25 +522,61 @@ impl Pyramid {
         Self::build(src, n_levels, kernel.clone(), rule, Step::Reduce)
     }
 
+    /// The pyramid of the 5-tap binomial under `rule` ([`reduce_step`]: [`pyr_down`] for
+    /// [`SizeRule::Ceil`], which makes it [`Pyramid::gaussian_from_plane`]; [`reduce`] with
+    /// [`Kernel1d::binomial5`] for [`SizeRule::Floor`]), taking ownership of level 0.
+    ///
+    /// # Panics
+    /// If `n_levels == 0`.
+    pub fn binomial5(src: Plane, n_levels: usize, rule: SizeRule) -> Self {
+        let step = match rule {
+            SizeRule::Ceil => Step::PyrDown,
+            SizeRule::Floor => Step::Reduce,
+        };
+        Self::build_owned(src, n_levels, Kernel1d::binomial5(), rule, step)
+    }
+
+    /// [`Pyramid::binomial5`] from its level 1 (levels `1 .. n_levels`), for callers that
+    /// form level 1 without storing level 0; the pyramid holds no level 0
+    /// ([`Pyramid::first_level`] is 1).
+    ///
+    /// # Panics
+    /// If `n_levels < 2`.
+    pub fn from_level1(level1: Plane, n_levels: usize, rule: SizeRule) -> Self {
+        assert!(
+            n_levels >= 2,
+            "a pyramid from level 1 needs at least two levels"
+        );
+        let mut p = Self::binomial5(level1, n_levels - 1, rule);
+        p.first = 1;
+        p
+    }
+
     /// Level `k` (level 0 is the input).
     ///
     /// # Panics
-    /// If `k >= self.n_levels()`.
+    /// If `k >= self.n_levels()` or `k < self.first_level()`.
     pub fn level(&self, k: usize) -> ArrayView2<'_, f32> {
         assert!(
-            k < self.levels.len(),
-            "pyramid level {k} requested, the pyramid has {} levels",
-            self.levels.len()
+            (self.first..self.n_levels()).contains(&k),
+            "pyramid level {k} requested, the pyramid holds levels {}..{}",
+            self.first,
+            self.n_levels()
         );
-        self.levels[k].view()
+        self.levels[k - self.first].view()
     }
 
-    /// Number of levels, at least 1.
+    /// Number of levels (level 0 counted even when not held), at least 1.
     pub fn n_levels(&self) -> usize {
-        self.levels.len()
+        self.first + self.levels.len()
     }
 
-    /// All levels, finest first.
+    /// The finest level held: 0, or 1 for [`Pyramid::from_level1`].
+    pub fn first_level(&self) -> usize {
+        self.first
+    }
+
+    /// The levels held, finest ([`Pyramid::first_level`]) first.
     pub fn levels(&self) -> &[Plane] {
         &self.levels
     }
@@ -560,10 +595,10 @@ impl Pyramid {
     /// level buffers when `src` has the shape of the current level 0 (per-frame use). The
     /// result equals a freshly built pyramid bit for bit.
     pub fn refill(&mut self, src: ArrayView2<'_, f32>) {
-        if src.dim() != self.levels[0].dim() {
+        if self.first != 0 || src.dim() != self.levels[0].dim() {
             *self = Self::build(
                 src,
-                self.levels.len(),
+                self.n_levels(),
                 self.kernel.clone(),
                 self.rule,
                 self.step,
@@ -632,6 +667,7 @@ impl Pyramid {
         }
         Self {
             levels,
+            first: 0,
             kernel,
             rule,
             step,

@@ -2,14 +2,14 @@
 //! path: `profile_detect [iterations] [size] [stage]` runs the default detector on a parity
 //! frame and prints the minimum and median time per run. `stage` is `detect` (the default:
 //! frame → ROIs) or `rois` (only the ROI extraction of that frame's saliency map).
-//! `profile_detect N SIZE STAGE avx2,avx512` alternates the SIMD levels run by run in one
+//! `profile_detect N SIZE STAGE baseline,avx2` alternates the SIMD levels run by run in one
 //! process (fair on a noisy machine) and prints the figures of each.
 
 use std::hint::black_box;
 use std::path::Path;
 
-use rocktrack_core::simd::{SimdLevel, set_simd_cap, simd_cap};
 use rocktrack_io::{ReadOptions, read_frame};
+use rocktrack_kernels::simd::{SimdLevel, set_simd_cap, simd_cap};
 use rocktrack_saliency::{SaliencyDetector, SaliencyParams, extract_rois};
 
 fn main() {
@@ -20,7 +20,7 @@ fn main() {
     let levels: Vec<SimdLevel> = match args.get(4) {
         Some(list) => list
             .split(',')
-            .map(|l| SimdLevel::from_name(l).expect("levels: baseline, avx2, avx512"))
+            .map(|l| SimdLevel::from_name(l).expect("levels: baseline, avx2"))
             .collect(),
         None => vec![simd_cap()],
     };

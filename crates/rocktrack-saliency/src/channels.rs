@@ -5,7 +5,7 @@ use ndarray::{Array2, ArrayView2, Zip};
 use rocktrack_core::{Mask, Plane, row_slice};
 
 use crate::params::ColourMask;
-use crate::reduce;
+use rocktrack_pyramid::{RowFill, pyr_down_rows, reflect101};
 
 /// The broadly tuned colour channels `R, G, B, Y` of one pixel, each clamped at 0, from
 /// intensity-normalised `r, g, b` (Itti 1998 §2.1):
@@ -125,10 +125,10 @@ pub(crate) fn level1_opponents(
     b: ArrayView2<'_, f32>,
     mode: ColourMask,
 ) -> [Plane; 3] {
-    rocktrack_core::simd::dispatch(Level1 { r, g, b, mode })
+    rocktrack_kernels::simd::dispatch(Level1 { r, g, b, mode })
 }
 
-/// [`level1_opponents`] as a [`Kernel`](rocktrack_core::simd::Kernel), so its loops are also
+/// [`level1_opponents`] as a [`Kernel`](rocktrack_kernels::simd::Kernel), so its loops are also
 /// compiled for AVX2.
 struct Level1<'a> {
     r: ArrayView2<'a, f32>,
@@ -137,7 +137,7 @@ struct Level1<'a> {
     mode: ColourMask,
 }
 
-impl rocktrack_core::simd::Kernel for Level1<'_> {
+impl rocktrack_kernels::simd::Kernel for Level1<'_> {
     type Output = [Plane; 3];
 
     #[inline(always)]
@@ -163,7 +163,7 @@ fn level1_opponents_inline(
                 rows,
                 stats: SumStats::new(h),
             };
-            let mut planes = reduce::pyr_down_fused(h, w, &mut pass);
+            let mut planes = pyr_down_rows(h, w, &mut pass);
             let limit = pass.stats.max();
             // Output rows whose window holds a pixel with `10·Σ ≤ limit` (or a NaN sum).
             let masked: Vec<bool> = pass
@@ -178,7 +178,7 @@ fn level1_opponents_inline(
             return planes;
         }
     };
-    reduce::pyr_down_fused(h, w, Masked { rows, limit })
+    pyr_down_rows(h, w, Masked { rows, limit })
 }
 
 /// Recomputes, with the true `limit`, the level-1 samples whose 5×5 window holds a masked
@@ -188,7 +188,7 @@ fn level1_opponents_inline(
 /// rows only the affected output columns are redone: a source pixel at column `x` is read by
 /// the outputs `j` with `|2j − x| ≤ 2` (reflected border taps included). For each such output
 /// row the five window rows are recomputed over the column span those outputs read and the
-/// outputs are formed with the same operations, in the same order, as [`reduce`]'s vertical
+/// outputs are formed with the same operations, in the same order, as REDUCE's vertical
 /// and horizontal passes, so every sample equals the two-pass computation bit for bit.
 #[inline(always)]
 fn redo_masked(
@@ -245,7 +245,7 @@ fn redo_masked(
     let mut vert: [Vec<f32>; 3] = Default::default();
     for i in 0..h.div_ceil(2) {
         let c = 2 * i as isize;
-        let window = [-2, -1, 0, 1, 2].map(|d| reduce::reflect101(c + d, h));
+        let window = [-2, -1, 0, 1, 2].map(|d| reflect101(c + d, h));
         let Some((xlo, xhi)) = window
             .iter()
             .filter_map(|&y| spans[y])
@@ -281,7 +281,7 @@ fn redo_masked(
             );
         }
         for (plane, v) in planes.iter_mut().zip(&vert) {
-            let tap = |x: isize| v[reduce::reflect101(x, w) - xa];
+            let tap = |x: isize| v[reflect101(x, w) - xa];
             for j in jlo..=jhi {
                 let c = 2 * j as isize;
                 plane[[i, j]] =
@@ -306,26 +306,6 @@ impl<'a> RgbRows<'a> {
         }
     }
 
-    /// Whether every row is contiguous (so [`Self::rows4`] applies).
-    fn contiguous(&self) -> bool {
-        self.planes
-            .iter()
-            .all(|p| p.ncols() <= 1 || p.strides()[1] == 1)
-    }
-
-    /// Rows `y ..= y + 3`, each as `[r, g, b]`; the rows must be contiguous.
-    #[inline(always)]
-    fn rows4(&self, y: usize) -> [[&'a [f32]; 3]; 4] {
-        [y, y + 1, y + 2, y + 3].map(|y| {
-            self.planes.map(|p| {
-                // Invariant: checked by `contiguous` before pairs are used.
-                p.index_axis_move(ndarray::Axis(0), y)
-                    .to_slice()
-                    .expect("contiguous rows")
-            })
-        })
-    }
-
     #[inline(always)]
     fn row(&mut self, y: usize) -> [&[f32]; 3] {
         let [sr, sg, sb] = &mut self.scratch;
@@ -344,20 +324,11 @@ struct Masked<'a> {
     limit: f32,
 }
 
-impl reduce::RowFill<3> for Masked<'_> {
+impl RowFill<3> for Masked<'_> {
     #[inline(always)]
     fn fill(&mut self, y: usize, out: [&mut [f32]; 3]) {
         let [r, g, b] = self.rows.row(y);
         opponent_row(r, g, b, self.limit, out);
-    }
-
-    fn has_pairs(&self) -> bool {
-        self.rows.contiguous()
-    }
-
-    #[inline(always)]
-    fn fill_pair<const L: usize>(&mut self, y: usize, rows: reduce::PairRows<'_, L, 3>) {
-        rows.run(self.rows.rows4(y), MaskedOp(self.limit));
     }
 }
 
@@ -367,56 +338,12 @@ struct Unmasked<'a> {
     stats: SumStats,
 }
 
-impl reduce::RowFill<3> for &mut Unmasked<'_> {
+impl RowFill<3> for &mut Unmasked<'_> {
     #[inline(always)]
     fn fill(&mut self, y: usize, out: [&mut [f32]; 3]) {
         let [r, g, b] = self.rows.row(y);
         let bits = opponent_row_unmasked(r, g, b, out);
         self.stats.add_row(y, bits, [r, g, b]);
-    }
-
-    fn has_pairs(&self) -> bool {
-        self.rows.contiguous()
-    }
-
-    #[inline(always)]
-    fn fill_pair<const L: usize>(&mut self, y: usize, rows: reduce::PairRows<'_, L, 3>) {
-        let src = self.rows.rows4(y);
-        let bits = rows.run(src, UnmaskedOp);
-        for (k, (bits, rgb)) in bits.into_iter().zip(src).enumerate() {
-            self.stats.add_row(y + k, bits, rgb);
-        }
-    }
-}
-
-/// [`opponent`] under a known limit (the integer is unused).
-#[derive(Clone, Copy)]
-struct MaskedOp(f32);
-
-impl reduce::PixelMap<3> for MaskedOp {
-    #[inline(always)]
-    fn group<const L: usize>(self, [r, g, b]: [[f32; L]; 3]) -> ([[f32; L]; 3], [i32; L]) {
-        let [mut i, mut rg, mut by] = [[0.0f32; L]; 3];
-        for l in 0..L {
-            [i[l], rg[l], by[l]] = opponent(r[l], g[l], b[l], self.0);
-        }
-        ([i, rg, by], [0; L])
-    }
-}
-
-/// [`opponent_unmasked`].
-#[derive(Clone, Copy)]
-struct UnmaskedOp;
-
-impl reduce::PixelMap<3> for UnmaskedOp {
-    #[inline(always)]
-    fn group<const L: usize>(self, [r, g, b]: [[f32; L]; 3]) -> ([[f32; L]; 3], [i32; L]) {
-        let [mut i, mut rg, mut by] = [[0.0f32; L]; 3];
-        let mut bits = [0; L];
-        for l in 0..L {
-            ([i[l], rg[l], by[l]], bits[l]) = opponent_unmasked(r[l], g[l], b[l]);
-        }
-        ([i, rg, by], bits)
     }
 }
 
@@ -597,7 +524,7 @@ mod tests {
         mode: ColourMask,
     ) -> [Plane; 3] {
         let limit = mask_limit(r, g, b, mode);
-        reduce::pyr_down_fused(r.nrows(), r.ncols(), |y, out: [&mut [f32]; 3]| {
+        pyr_down_rows(r.nrows(), r.ncols(), |y, out: [&mut [f32]; 3]| {
             let row = |p: ArrayView2<'_, f32>| p.row(y).to_vec();
             opponent_row(&row(r), &row(g), &row(b), limit, out);
         })

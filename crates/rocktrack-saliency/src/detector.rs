@@ -6,7 +6,7 @@ use rocktrack_core::Frame;
 use crate::SaliencyError;
 use crate::model::{Model, SaliencyResult};
 use crate::params::SaliencyParams;
-use crate::roi::{Rois, extract_rois};
+use crate::roi::{RoiScratch, Rois, extract_rois_with};
 
 /// Saliency maps and ROIs of one frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -17,10 +17,24 @@ pub struct SaliencyDetection {
     pub rois: Rois,
 }
 
-/// Validated [`SaliencyParams`] plus the filters built from them.
-#[derive(Debug, Clone)]
+/// Validated [`SaliencyParams`] plus the filters built from them, and the tables and scratch
+/// buffers the detector keeps between frames (its own values: no thread-local state; a clone
+/// starts with empty ones, which give the same results).
+#[derive(Debug)]
 pub struct SaliencyDetector {
     model: Model,
+    /// ROI scratch, kept between frames; a concurrent `detect` that finds it taken uses a
+    /// fresh one.
+    rois: std::sync::Mutex<RoiScratch>,
+}
+
+impl Clone for SaliencyDetector {
+    fn clone(&self) -> Self {
+        Self {
+            model: self.model.clone(),
+            rois: std::sync::Mutex::new(RoiScratch::default()),
+        }
+    }
 }
 
 impl SaliencyDetector {
@@ -32,6 +46,7 @@ impl SaliencyDetector {
         params.validate()?;
         Ok(Self {
             model: Model::new(params)?,
+            rois: std::sync::Mutex::new(RoiScratch::default()),
         })
     }
 
@@ -54,7 +69,21 @@ impl SaliencyDetector {
     /// If the frame is empty.
     pub fn detect(&self, frame: &Frame) -> SaliencyDetection {
         let result = self.model.run(frame);
-        let rois = extract_rois(result.saliency.view(), frame.dim(), &self.model.params.roi);
+        let roi_params = &self.model.params.roi;
+        let rois = match self.rois.try_lock() {
+            Ok(mut scratch) => extract_rois_with(
+                result.saliency.view(),
+                frame.dim(),
+                roi_params,
+                &mut scratch,
+            ),
+            Err(_) => extract_rois_with(
+                result.saliency.view(),
+                frame.dim(),
+                roi_params,
+                &mut RoiScratch::default(),
+            ),
+        };
         SaliencyDetection { result, rois }
     }
 }

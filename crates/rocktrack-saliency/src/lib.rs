@@ -38,9 +38,7 @@ mod detector;
 mod error;
 mod model;
 mod normalize;
-mod ops;
 mod params;
-mod reduce;
 mod roi;
 
 pub use channels::{broadly_tuned, colour_mask, intensity};
@@ -49,8 +47,15 @@ pub use error::SaliencyError;
 pub use model::{FeatureKind, FeatureMap, NormRecord, NormTarget, SaliencyResult, saliency};
 pub use normalize::{NormStats, normalize, normalize_in_place};
 pub use params::{
-    AcrossScaleInterpolation, CentroidRule, ColourMask, NORM_RANGE, Normalization,
-    NormalizationOrder, Opponency, OrientationFilter, PyramidSize, Quantization, Rescale,
-    RoiConnectivity, RoiParams, SaliencyParams,
+    CentroidRule, ColourMask, NORM_RANGE, Normalization, NormalizationOrder, Opponency,
+    PyramidSize, Quantization, Rescale, RoiConnectivity, RoiParams, SaliencyParams,
 };
+/// The orientation filters, size rules and across-scale interpolations are
+/// `rocktrack-pyramid`'s own (one definition each).
+pub use rocktrack_pyramid::{AcrossScaleInterpolation, OrientationFilter, SizeRule};
 pub use roi::{Rois, ellipse_half_widths, extract_rois, grey_closing, grey_dilate, grey_erode};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

@@ -6,16 +6,15 @@ use std::collections::BTreeMap;
 
 use ndarray::{ArrayView2, CowArray, Ix2};
 use rocktrack_core::{Frame, Plane};
+use rocktrack_pyramid::{
+    AcrossScaleInterpolation, OrientationFilter, Pyramid, Resampler, SizeRule, reduce_step,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::channels;
 use crate::error::SaliencyError;
 use crate::normalize::{NormStats, normalize_add, normalize_in_place};
-use crate::params::{
-    AcrossScaleInterpolation, NormalizationOrder, Opponency, OrientationFilter, PyramidSize,
-    Rescale, SaliencyParams,
-};
-use crate::{ops, reduce};
+use crate::params::{NormalizationOrder, Opponency, Rescale, SaliencyParams};
 
 /// The feature a centre–surround map measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -150,6 +149,8 @@ pub fn saliency(frame: &Frame, params: &SaliencyParams) -> SaliencyResult {
 pub(crate) struct Model {
     pub(crate) params: SaliencyParams,
     orient: Orient,
+    /// The resampling tables of the across-scale steps, kept between frames.
+    pub(crate) resampler: Resampler,
 }
 
 /// The orientation filters, built once per parameter set.
@@ -191,7 +192,7 @@ impl Model {
             }
             OrientationFilter::Greenspan { k } => {
                 let bank = rocktrack_pyramid::OrientationBank::new(
-                    &rocktrack_pyramid::OrientationFilter::Greenspan { k },
+                    &OrientationFilter::Greenspan { k },
                     &params.orientations_deg,
                 )
                 .map_err(|e| SaliencyError::Filter {
@@ -201,7 +202,11 @@ impl Model {
                 Orient::Greenspan(bank)
             }
         };
-        Ok(Self { params, orient })
+        Ok(Self {
+            params,
+            orient,
+            resampler: Resampler::new(),
+        })
     }
 
     fn n_orientations(&self) -> usize {
@@ -212,7 +217,7 @@ impl Model {
     fn orientation_maps(
         &self,
         frame: &Frame,
-        pyr_i: &Pyr<'_>,
+        pyr_i: &Pyramid,
         levels: &[usize],
         top: usize,
     ) -> Vec<Vec<Plane>> {
@@ -230,15 +235,11 @@ impl Model {
                     Frame::Grey(p) => CowArray::from(p.view()),
                     Frame::Rgb(f) => CowArray::from(channels::intensity(f.r(), f.g(), f.b())),
                 };
-                let rule = match self.params.pyramid_size {
-                    PyramidSize::Ceil => rocktrack_pyramid::SizeRule::Ceil,
-                    PyramidSize::Floor => rocktrack_pyramid::SizeRule::Floor,
-                };
-                let gauss = rocktrack_pyramid::Pyramid::with_kernel(
+                let gauss = Pyramid::with_kernel(
                     i0.view(),
                     top + 1,
                     &rocktrack_pyramid::Kernel1d::binomial5(),
-                    rule,
+                    self.params.pyramid_size,
                 );
                 let (lo, hi) = (levels[0], levels[levels.len() - 1]);
                 // Invariant: `hi ≤ top` is a level of `gauss`.
@@ -268,19 +269,19 @@ impl Model {
         // Level 0 is only needed when a centre level or the map level is 0; otherwise the
         // colour planes go straight to level 1 without being stored whole.
         let needs_level0 =
-            p.map_level == 0 || p.centre_levels.contains(&0) || p.pyramid_size != PyramidSize::Ceil;
+            p.map_level == 0 || p.centre_levels.contains(&0) || p.pyramid_size != SizeRule::Ceil;
         let rule = p.pyramid_size;
         let (pyr_i, pyr_c) = match frame {
-            Frame::Grey(plane) => (Pyr::build(CowArray::from(plane.view()), top, rule), None),
+            Frame::Grey(plane) => (pyramid_of(CowArray::from(plane.view()), top, rule), None),
             Frame::Rgb(rgb) if !needs_level0 => {
                 let [i1, rg1, by1] =
                     channels::level1_opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
                 let (pi, pc) = join(
-                    || Pyr::from_level1(i1, top, rule),
+                    || Pyramid::from_level1(i1, top + 1, rule),
                     || {
                         join(
-                            || Pyr::from_level1(rg1, top, rule),
-                            || Pyr::from_level1(by1, top, rule),
+                            || Pyramid::from_level1(rg1, top + 1, rule),
+                            || Pyramid::from_level1(by1, top + 1, rule),
                         )
                     },
                 );
@@ -289,11 +290,11 @@ impl Model {
             Frame::Rgb(rgb) => {
                 let o = channels::opponents(rgb.r(), rgb.g(), rgb.b(), p.colour_mask);
                 let (pi, pc) = join(
-                    || Pyr::build(CowArray::from(o.intensity), top, rule),
+                    || Pyramid::binomial5(o.intensity, top + 1, rule),
                     || {
                         join(
-                            || Pyr::build(CowArray::from(o.red_green), top, rule),
-                            || Pyr::build(CowArray::from(o.blue_yellow), top, rule),
+                            || Pyramid::binomial5(o.red_green, top + 1, rule),
+                            || Pyramid::binomial5(o.blue_yellow, top + 1, rule),
                         )
                     },
                 );
@@ -322,6 +323,7 @@ impl Model {
 
         let ctx = Ctx {
             params: p,
+            resampler: &self.resampler,
             level_dims: &level_dims,
             map_dim,
         };
@@ -337,7 +339,7 @@ impl Model {
             let mut g = Group::new(&ctx);
             for (c, ss) in &by_centre {
                 let surrounds: Vec<_> = ss.iter().map(|&s| pyr_i.level(s)).collect();
-                let maps = centre_surround(pyr_i.level(*c), &surrounds, 1.0, p.across_scale);
+                let maps = centre_surround(&ctx, pyr_i.level(*c), &surrounds, 1.0);
                 for (&s, map) in ss.iter().zip(maps) {
                     g.push(FeatureKind::Intensity, *c, s, None, map);
                 }
@@ -353,9 +355,9 @@ impl Model {
                 };
                 let mut g = Group::new(&ctx);
                 for (c, ss) in &by_centre {
-                    let each = |pyr: &Pyr<'_>| {
+                    let each = |pyr: &Pyramid| {
                         let surrounds: Vec<_> = ss.iter().map(|&s| pyr.level(s)).collect();
-                        centre_surround(pyr.level(*c), &surrounds, sign, p.across_scale)
+                        centre_surround(&ctx, pyr.level(*c), &surrounds, sign)
                     };
                     let (maps_rg, maps_by) = (each(rg), each(by));
                     for ((&s, m_rg), m_by) in ss.iter().zip(maps_rg).zip(maps_by) {
@@ -372,8 +374,7 @@ impl Model {
             let mut g = Group::new(&ctx);
             for (c, ss) in &by_centre {
                 let surrounds: Vec<_> = ss.iter().map(|s| o_levels[s][t_idx].view()).collect();
-                let maps =
-                    centre_surround(o_levels[c][t_idx].view(), &surrounds, 1.0, p.across_scale);
+                let maps = centre_surround(&ctx, o_levels[c][t_idx].view(), &surrounds, 1.0);
                 for (&s, map) in ss.iter().zip(maps) {
                     g.push(FeatureKind::Orientation, *c, s, Some(theta), map);
                 }
@@ -444,51 +445,18 @@ impl Model {
     }
 }
 
-/// A Gaussian pyramid whose level 0 may be borrowed or absent.
-struct Pyr<'a> {
-    base: Option<CowArray<'a, f32, Ix2>>,
-    /// Levels `1 ..= top`.
-    levels: Vec<Plane>,
-}
-
-impl<'a> Pyr<'a> {
-    /// Levels `0 ..= top` by repeated REDUCE (spec §1.2); `top ≥ 1`.
-    fn build(base: CowArray<'a, f32, Ix2>, top: usize, rule: PyramidSize) -> Self {
-        let level1 = reduce::reduce_step(base.view(), rule);
-        let mut p = Self::from_level1(level1, top, rule);
-        p.base = Some(base);
-        p
-    }
-
-    /// Levels `1 ..= top` from level 1; level 0 is absent.
-    fn from_level1(level1: Plane, top: usize, rule: PyramidSize) -> Self {
-        let mut levels: Vec<Plane> = Vec::with_capacity(top);
-        levels.push(level1);
-        while levels.len() < top {
-            // Invariant: `levels` starts non-empty.
-            let next = reduce::reduce_step(levels.last().expect("non-empty").view(), rule);
-            levels.push(next);
-        }
-        Self { base: None, levels }
-    }
-
-    /// Level `l`.
-    ///
-    /// # Panics
-    /// For level 0 of a pyramid built from level 1 (the model only asks for it when a centre
-    /// or the map level is 0, and then builds from level 0).
-    fn level(&self, l: usize) -> ArrayView2<'_, f32> {
-        if l == 0 {
-            // Invariant: see the doc comment.
-            self.base.as_ref().expect("level 0 was built").view()
-        } else {
-            self.levels[l - 1].view()
-        }
+/// Levels `0 ..= top` of the 5-tap pyramid of `level0` under `rule` (spec §1.2); a borrowed
+/// level 0 is copied while the first REDUCE streams it (`Pyramid::gaussian`).
+fn pyramid_of(level0: CowArray<'_, f32, Ix2>, top: usize, rule: SizeRule) -> Pyramid {
+    match (level0.is_view(), rule) {
+        (true, SizeRule::Ceil) => Pyramid::gaussian(level0.view(), top + 1),
+        _ => Pyramid::binomial5(level0.into_owned(), top + 1, rule),
     }
 }
 
 struct Ctx<'a> {
     params: &'a SaliencyParams,
+    resampler: &'a Resampler,
     level_dims: &'a [(usize, usize)],
     map_dim: (usize, usize),
 }
@@ -553,7 +521,7 @@ impl<'a> Group<'a> {
                 self.log.push(NormRecord { target, stats });
             }
             NormalizationOrder::ReduceThenN => {
-                let mut m = rescale(map, c, p.map_level, self.ctx.level_dims, p);
+                let mut m = rescale(map, c, p.map_level, self.ctx);
                 let stats = normalize_add(&mut m, &p.normalization, &mut self.at_map);
                 self.log.push(NormRecord { target, stats });
             }
@@ -571,7 +539,7 @@ impl<'a> Group<'a> {
             if level < p.map_level && p.rescale == Rescale::Reduce {
                 let merged = match carry.take() {
                     Some((cl, cp)) => {
-                        let mut down = rescale(cp, cl, level, self.ctx.level_dims, p);
+                        let mut down = rescale(cp, cl, level, self.ctx);
                         add_assign(&mut down, &plane);
                         down
                     }
@@ -579,17 +547,11 @@ impl<'a> Group<'a> {
                 };
                 carry = Some((level, merged));
             } else {
-                add_assign(
-                    &mut sum,
-                    &rescale(plane, level, p.map_level, self.ctx.level_dims, p),
-                );
+                add_assign(&mut sum, &rescale(plane, level, p.map_level, self.ctx));
             }
         }
         if let Some((cl, cp)) = carry {
-            add_assign(
-                &mut sum,
-                &rescale(cp, cl, p.map_level, self.ctx.level_dims, p),
-            );
+            add_assign(&mut sum, &rescale(cp, cl, p.map_level, self.ctx));
         }
         GroupOut {
             sum,
@@ -604,7 +566,7 @@ impl<'a> Group<'a> {
 fn add_assign(acc: &mut Plane, x: &Plane) {
     assert_eq!(acc.dim(), x.dim(), "accumulated maps share one shape");
     match (acc.as_slice_mut(), x.as_slice()) {
-        (Some(a), Some(b)) => rocktrack_core::simd::dispatch(AddAssign(a, b)),
+        (Some(a), Some(b)) => rocktrack_kernels::simd::dispatch(AddAssign(a, b)),
         _ => *acc += x,
     }
 }
@@ -612,7 +574,7 @@ fn add_assign(acc: &mut Plane, x: &Plane) {
 /// The loop of [`add_assign`].
 struct AddAssign<'a>(&'a mut [f32], &'a [f32]);
 
-impl rocktrack_core::simd::Kernel for AddAssign<'_> {
+impl rocktrack_kernels::simd::Kernel for AddAssign<'_> {
     type Output = ();
 
     #[inline(always)]
@@ -627,38 +589,34 @@ impl rocktrack_core::simd::Kernel for AddAssign<'_> {
 /// Itti 1998 eq. 2–3, where the surround term is `−B`), the surround interpolated onto the
 /// centre grid (spec §1.4), for each of `surrounds` (in one pass over the centre).
 fn centre_surround(
+    ctx: &Ctx<'_>,
     centre: ArrayView2<'_, f32>,
     surrounds: &[ArrayView2<'_, f32>],
     sign: f32,
-    interp: AcrossScaleInterpolation,
 ) -> Vec<Plane> {
+    let (rs, interp) = (ctx.resampler, ctx.params.across_scale);
     if sign > 0.0 {
-        ops::resize_combine_each(centre, surrounds, interp, |c, s| (c - s).abs())
+        rs.combine_each(centre, surrounds, interp, |c, s| (c - s).abs())
     } else {
-        ops::resize_combine_each(centre, surrounds, interp, |c, s| (c + s).abs())
+        rs.combine_each(centre, surrounds, interp, |c, s| (c + s).abs())
     }
 }
 
 /// Moves a map from level `from` to level `to` (spec §1.6): REDUCE steps when going coarser
 /// with [`Rescale::Reduce`], one bilinear resize otherwise.
-fn rescale(
-    map: Plane,
-    from: usize,
-    to: usize,
-    level_dims: &[(usize, usize)],
-    p: &SaliencyParams,
-) -> Plane {
+fn rescale(map: Plane, from: usize, to: usize, ctx: &Ctx<'_>) -> Plane {
+    let (p, level_dims) = (ctx.params, ctx.level_dims);
     if from == to {
         return map;
     }
     if from < to && p.rescale == Rescale::Reduce {
         let mut m = map;
         for _ in from..to {
-            m = reduce::reduce_step(m.view(), p.pyramid_size);
+            m = reduce_step(m.view(), p.pyramid_size);
         }
         m
     } else {
-        ops::resize(
+        ctx.resampler.resize(
             map.view(),
             level_dims[to],
             AcrossScaleInterpolation::Bilinear,

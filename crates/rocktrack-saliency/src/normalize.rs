@@ -4,12 +4,11 @@
 
 use ndarray::{Array2, ArrayView2};
 use rocktrack_core::Plane;
+use rocktrack_kernels::maxima::{LocalMaxima, local_maxima};
+use rocktrack_segment::min_max;
 use serde::{Deserialize, Serialize};
 
 use crate::params::{NORM_RANGE, Normalization};
-
-mod maxima;
-use maxima::{LocalMaxima, local_maxima};
 
 /// What one N(·) call saw and did; the rows of the reference's `normalization_log`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -198,8 +197,8 @@ fn itti1998(
     // Invariant: standard layout (above).
     let data = map.as_slice_mut().expect("standard layout");
     match apply {
-        Apply::InPlace => rocktrack_core::simd::dispatch(Stretch { data, lo, scale }),
-        Apply::AddTo(acc) => rocktrack_core::simd::dispatch(AddStretched {
+        Apply::InPlace => rocktrack_kernels::simd::dispatch(Stretch { data, lo, scale }),
+        Apply::AddTo(acc) => rocktrack_kernels::simd::dispatch(AddStretched {
             acc,
             data,
             lo,
@@ -215,38 +214,6 @@ fn itti1998(
     }
 }
 
-/// `flags[p − (w + 1)] = 1` where pixel `p` (raster index in the standard-layout map `d`
-/// of width `w`, `w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its four neighbours and ≥ `v0`, else 0.
-/// The flags of the border columns inside that range compare with pixels of the adjacent
-/// rows and are meaningless; [`itti1998`] never reads them.
-struct FlagMaxima<'a> {
-    d: &'a [f32],
-    w: usize,
-    v0: f32,
-    flags: &'a mut [u8],
-}
-
-impl rocktrack_core::simd::Kernel for FlagMaxima<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn run(self) {
-        let Self { d, w, v0, flags } = self;
-        let len = flags.len();
-        let (c, l, r) = (
-            &d[w + 1..w + 1 + len],
-            &d[w..w + len],
-            &d[w + 2..w + 2 + len],
-        );
-        let (u, dn) = (&d[1..1 + len], &d[2 * w + 1..2 * w + 1 + len]);
-        for ((((f, &v), &u), &dn), (&l, &r)) in
-            flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
-        {
-            *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
-        }
-    }
-}
-
 /// `v ← (v − lo)·scale` over `data`.
 struct Stretch<'a> {
     data: &'a mut [f32],
@@ -254,7 +221,7 @@ struct Stretch<'a> {
     scale: f32,
 }
 
-impl rocktrack_core::simd::Kernel for Stretch<'_> {
+impl rocktrack_kernels::simd::Kernel for Stretch<'_> {
     type Output = ();
 
     #[inline(always)]
@@ -274,7 +241,7 @@ struct AddStretched<'a> {
     scale: f32,
 }
 
-impl rocktrack_core::simd::Kernel for AddStretched<'_> {
+impl rocktrack_kernels::simd::Kernel for AddStretched<'_> {
     type Output = ();
 
     #[inline(always)]
@@ -519,139 +486,6 @@ fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
         }
     }
     out
-}
-
-/// Minimum and maximum of a map (`(0, 0)` for an empty one); NaN values are skipped.
-///
-/// The defining order is eight lanes ([`min_max_lanes8`]); it only matters for the sign of a
-/// zero extremum (equal non-zero floats are the same bits, NaN is skipped in any order), so
-/// a contiguous map is first scanned with 32 lanes (four independent vector chains, AVX2
-/// when available) and only a zero extremum is recomputed in the defining order.
-pub(crate) fn min_max(map: ArrayView2<'_, f32>) -> (f32, f32) {
-    if let Some(s) = map.as_slice() {
-        let (lo, hi) = rocktrack_core::simd::dispatch_avx2(WideMinMax(s));
-        if lo != 0.0 && hi != 0.0 {
-            return if lo > hi { (0.0, 0.0) } else { (lo, hi) };
-        }
-    }
-    min_max_lanes8(map)
-}
-
-/// Minimum and maximum of a slice in 32 lanes (`(∞, −∞)` if empty or all NaN).
-///
-/// The AVX2 loop takes both in one pass (one load per vector for the two; the compiler keeps
-/// the portable selects in separate loops to turn them into `minps`/`maxps`).
-struct WideMinMax<'a>(&'a [f32]);
-
-impl rocktrack_core::simd::Avx2Kernel for WideMinMax<'_> {
-    type Output = (f32, f32);
-
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> (f32, f32) {
-        use core::arch::x86_64::__m256;
-        use rocktrack_core::simd::pulp::cast;
-        let s = self.0;
-        let avx = simd.avx;
-        // `minps(v, a)` is `v < a ? v : a` and `maxps(v, a)` is `v > a ? v : a`: the selects
-        // of the portable loop (a NaN `v` keeps the accumulator, which is never NaN).
-        let mut lo: [__m256; 4] = [avx._mm256_set1_ps(f32::INFINITY); 4];
-        let mut hi: [__m256; 4] = [avx._mm256_set1_ps(f32::NEG_INFINITY); 4];
-        let (chunks, rest) = s.as_chunks::<32>();
-        for c in chunks {
-            let vs: [[f32; 8]; 4] = cast(*c);
-            for k in 0..4 {
-                let v: __m256 = cast(vs[k]);
-                lo[k] = avx._mm256_min_ps(v, lo[k]);
-                hi[k] = avx._mm256_max_ps(v, hi[k]);
-            }
-        }
-        // Any order gives the same non-NaN extremes (and only a zero one's sign depends on
-        // the order, which the caller recomputes).
-        let lo: [f32; 8] = cast(avx._mm256_min_ps(
-            avx._mm256_min_ps(lo[0], lo[1]),
-            avx._mm256_min_ps(lo[2], lo[3]),
-        ));
-        let hi: [f32; 8] = cast(avx._mm256_max_ps(
-            avx._mm256_max_ps(hi[0], hi[1]),
-            avx._mm256_max_ps(hi[2], hi[3]),
-        ));
-        let (mut l, mut h) = (f32::INFINITY, f32::NEG_INFINITY);
-        for &v in lo.iter().chain(rest) {
-            l = if v < l { v } else { l };
-        }
-        for &v in hi.iter().chain(rest) {
-            h = if v > h { v } else { h };
-        }
-        (l, h)
-    }
-
-    fn portable(self) -> (f32, f32) {
-        const L: usize = 32;
-        let s = self.0;
-        let mut lo = [f32::INFINITY; L];
-        for c in s.chunks_exact(L) {
-            for (l, &v) in lo.iter_mut().zip(c) {
-                *l = if v < *l { v } else { *l };
-            }
-        }
-        let mut hi = [f32::NEG_INFINITY; L];
-        for c in s.chunks_exact(L) {
-            for (h, &v) in hi.iter_mut().zip(c) {
-                *h = if v > *h { v } else { *h };
-            }
-        }
-        for &v in s.chunks_exact(L).remainder() {
-            lo[0] = if v < lo[0] { v } else { lo[0] };
-            hi[0] = if v > hi[0] { v } else { hi[0] };
-        }
-        (
-            lo.iter()
-                .fold(f32::INFINITY, |a, &b| if b < a { b } else { a }),
-            hi.iter()
-                .fold(f32::NEG_INFINITY, |a, &b| if b > a { b } else { a }),
-        )
-    }
-}
-
-/// [`min_max`] in its defining order: eight lanes of `f32::min`/`max`, the tail in lane 0,
-/// lanes folded in order.
-fn min_max_lanes8(map: ArrayView2<'_, f32>) -> (f32, f32) {
-    let mut lo = [f32::INFINITY; 8];
-    let mut hi = [f32::NEG_INFINITY; 8];
-    let mut scan = |s: &[f32]| {
-        // Eight independent lanes. The accumulators are never NaN, so `lo.min(v)` is the
-        // select `v < lo ? v : lo` (NaN `v` skipped, ties keep `lo`: how x86 lowers
-        // `minnum`); written as selects, one pass each for the minimum and the maximum,
-        // they compile to plain `minps`/`maxps`.
-        let mut chunks = s.chunks_exact(8);
-        for c in &mut chunks {
-            for (l, &v) in lo.iter_mut().zip(c) {
-                *l = if v < *l { v } else { *l };
-            }
-        }
-        let mut chunks = s.chunks_exact(8);
-        for c in &mut chunks {
-            for (h, &v) in hi.iter_mut().zip(c) {
-                *h = if v > *h { v } else { *h };
-            }
-        }
-        for &v in chunks.remainder() {
-            lo[0] = if v < lo[0] { v } else { lo[0] };
-            hi[0] = if v > hi[0] { v } else { hi[0] };
-        }
-    };
-    match map.as_slice() {
-        Some(s) => scan(s),
-        None => {
-            for row in map.rows() {
-                scan(&row.to_vec());
-            }
-        }
-    }
-    let lo = lo.iter().fold(f32::INFINITY, |a, &b| a.min(b));
-    let hi = hi.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-    if lo > hi { (0.0, 0.0) } else { (lo, hi) }
 }
 
 fn max_of(map: ArrayView2<'_, f32>) -> f32 {

@@ -1,6 +1,7 @@
 //! Saliency and ROI parameters: spec §5.1 (defaults), §6 (every ambiguity that touches
 //! saliency is a typed option here) and §4 (the authors' port preset).
 
+use rocktrack_pyramid::{AcrossScaleInterpolation, OrientationFilter, SizeRule};
 use serde::{Deserialize, Serialize};
 
 use crate::SaliencyError;
@@ -50,16 +51,9 @@ pub struct SaliencyParams {
     pub roi: RoiParams,
 }
 
-/// Size of a reduced axis of `n` samples (spec §1.2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PyramidSize {
-    /// `⌈n/2⌉`, OpenCV `pyrDown`. DEFAULT.
-    Ceil,
-    /// `max(1, ⌊n/2⌋)`, iNVT (`rocktrack_pyramid::SizeRule::Floor`); same kernel and
-    /// reflect-101 borders (iNVT's border renormalisation is not reproduced).
-    Floor,
-}
+/// Size of a reduced axis of `n` samples (spec §1.2): `rocktrack_pyramid`'s [`SizeRule`]
+/// (`ceil`, OpenCV `pyrDown`, DEFAULT; `floor`, iNVT, same kernel and reflect-101 borders).
+pub type PyramidSize = SizeRule;
 
 /// Where the colour planes are normalised by intensity; elsewhere `r = g = b = 0`.
 ///
@@ -83,31 +77,6 @@ pub enum Opponency {
     /// Itti 1998 eq. 2–3 read literally (authors' port): `|(R−G)(c) ⊖ (G−R)(s)|`, which adds
     /// the surround instead of subtracting it.
     Literal,
-}
-
-/// Orientation filter applied to the intensity pyramid (spec §1.3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "filter", rename_all = "snake_case", deny_unknown_fields)]
-pub enum OrientationFilter {
-    /// A quadrature Gabor pair per orientation at every Gaussian level (realisation 2, STB):
-    /// kernels made zero-mean and unit-L2, response `|even| + |odd|`, reflect-101 borders.
-    Gabor {
-        /// Carrier period in pixels. DEFAULT 7.
-        period: f32,
-        /// Isotropic envelope σ in pixels. DEFAULT 7/3.
-        sigma: f32,
-        /// Odd kernel side in pixels. DEFAULT 9.
-        size: usize,
-    },
-    /// Itti's own steerable realisation (realisation 1, iNVT `buildPyrOriented`; Greenspan
-    /// et al. 1994) from `rocktrack-pyramid`: Laplacian levels of the 9-tap pyramid
-    /// modulated at wave number `k`, low-passed, quadrature energy, 5-pixel border
-    /// attenuation.
-    Greenspan {
-        /// Carrier wave number in rad/pixel. DEFAULT 2.6.
-        #[serde(default = "default_greenspan_k")]
-        k: f32,
-    },
 }
 
 /// The normalisation operator N(·) (spec §1.5).
@@ -140,21 +109,6 @@ pub enum NormalizationOrder {
     NThenReduce,
     /// iNVT / authors' port: rescale each centre–surround map to the map level, then N.
     ReduceThenN,
-}
-
-/// Interpolation of the coarser map onto the finer grid in the across-scale difference.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AcrossScaleInterpolation {
-    /// Half-pixel bilinear, OpenCV `INTER_LINEAR`. DEFAULT.
-    Bilinear,
-    /// OpenCV `INTER_NEAREST` (`src = floor(dst · in/out)`), pixel replication.
-    Nearest,
-    /// Bilinear on the REDUCE sample grid: `src = dst · in/out`, clamped. REDUCE keeps the
-    /// even samples, so level-`L` pixel `j` lies on level-0 pixel `2^L·j`; the half-pixel
-    /// rule instead places it at `2^L·j + (2^L − 1)/2` and shifts upsampled maps (and ROIs,
-    /// by 7.5 px from level 4) towards the bottom right. Not in the spec; off by default.
-    BilinearSampleGrid,
 }
 
 /// How a map at level `c` is brought to the map level.
@@ -215,16 +169,6 @@ pub struct RoiParams {
     pub connectivity: RoiConnectivity,
     /// Centroid reported for each ROI. DEFAULT mean of the pixels.
     pub centroid: CentroidRule,
-}
-
-impl Default for OrientationFilter {
-    fn default() -> Self {
-        OrientationFilter::Gabor {
-            period: 7.0,
-            sigma: 7.0 / 3.0,
-            size: 9,
-        }
-    }
 }
 
 impl Default for Normalization {
@@ -421,8 +365,4 @@ impl SaliencyParams {
 
 fn default_iterations() -> u32 {
     3
-}
-
-fn default_greenspan_k() -> f32 {
-    2.6
 }

@@ -1,11 +1,11 @@
-//! The detector gives the same bits on every instruction set `rocktrack_core::simd` can take
+//! The detector gives the same bits on every instruction set `rocktrack_kernels::simd` can take
 //! (baseline, AVX2, AVX-512; the levels the CPU lacks fall back to the next narrower one), on
 //! a parity frame with dark (colour-masked) pixels and in the authors' port preset.
 
 use std::path::Path;
 
-use rocktrack_core::simd::{SimdLevel, set_simd_cap};
 use rocktrack_io::{ReadOptions, read_frame};
+use rocktrack_kernels::simd::{SimdLevel, report_levels_not_run, set_simd_cap};
 use rocktrack_saliency::{SaliencyDetection, SaliencyDetector, SaliencyParams};
 
 fn bits(d: &SaliencyDetection) -> (Vec<u32>, Vec<u8>, u8, usize) {
@@ -29,13 +29,14 @@ fn every_simd_level_gives_the_same_detection() {
         let det = SaliencyDetector::new(params).expect("valid preset");
         set_simd_cap(SimdLevel::Baseline);
         let base = det.detect(&frame);
-        for level in [SimdLevel::Avx2, SimdLevel::Avx512] {
+        report_levels_not_run("every_simd_level_gives_the_same_detection");
+        for level in SimdLevel::ALL.into_iter().filter(|l| l.is_available()) {
             set_simd_cap(level);
             let got = det.detect(&frame);
             assert_eq!(bits(&got), bits(&base), "{level:?}");
             assert_eq!(got, base, "{level:?}");
         }
-        set_simd_cap(SimdLevel::Avx512);
+        set_simd_cap(SimdLevel::Avx2);
         // Not a vacuous comparison: the frame has ROIs.
         assert!(!base.rois.detections.is_empty());
     }

@@ -168,7 +168,7 @@ pub fn connected_components(mask: ArrayView2<'_, bool>, conn: Connectivity) -> C
 /// Connected components of `mask` as labelled runs and blob statistics, without building a
 /// label image.
 pub fn label_runs(mask: ArrayView2<'_, bool>, conn: Connectivity) -> RunComponents {
-    let (runs, parent) = rocktrack_core::simd::dispatch(RunsAndUnions { mask, conn });
+    let (runs, parent) = rocktrack_kernels::simd::dispatch(RunsAndUnions { mask, conn });
     resolve(runs, parent, mask.dim())
 }
 
@@ -188,7 +188,7 @@ impl RunComponents {
             let rc = label_runs(mask.view(), conn);
             return (mask, rc);
         };
-        let (runs, parent) = rocktrack_core::simd::dispatch_avx2(LevelsAbove {
+        let (runs, parent) = rocktrack_kernels::simd::dispatch_avx2(LevelsAbove {
             levels: slice,
             dim,
             level,
@@ -243,12 +243,12 @@ struct LevelsAbove<'a> {
     conn: Connectivity,
 }
 
-impl rocktrack_core::simd::Avx2Kernel for LevelsAbove<'_> {
+impl rocktrack_kernels::simd::Avx2Kernel for LevelsAbove<'_> {
     type Output = (Vec<Run>, Vec<u32>);
 
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> Self::Output {
+    fn avx2(self, simd: rocktrack_kernels::simd::pulp::x86::V3) -> Self::Output {
         let Self {
             levels,
             dim,
@@ -306,7 +306,7 @@ impl RowBits for LevelRows<'_> {
 /// [`LevelRows`] with the bit sets taken from AVX2 compares of the levels (`movemask`).
 #[cfg(target_arch = "x86_64")]
 struct LevelRowsAvx2<'a> {
-    simd: rocktrack_core::simd::pulp::x86::V3,
+    simd: rocktrack_kernels::simd::pulp::x86::V3,
     levels: &'a [u8],
     width: usize,
     level: u8,
@@ -317,7 +317,7 @@ impl RowBits for LevelRowsAvx2<'_> {
     #[inline(always)]
     fn pack_row(&mut self, y: usize, words: &mut [u64]) {
         use core::arch::x86_64::__m256i;
-        use rocktrack_core::simd::pulp::{cast, u8x32};
+        use rocktrack_kernels::simd::pulp::{cast, u8x32};
         let (simd, w, level) = (self.simd, self.width, self.level);
         let row = &self.levels[y * w..(y + 1) * w];
         let threshold = simd.splat_u8x32(level);
@@ -347,7 +347,7 @@ struct RunsAndUnions<'a> {
     conn: Connectivity,
 }
 
-impl rocktrack_core::simd::Kernel for RunsAndUnions<'_> {
+impl rocktrack_kernels::simd::Kernel for RunsAndUnions<'_> {
     type Output = (Vec<Run>, Vec<u32>);
 
     #[inline(always)]
@@ -701,8 +701,8 @@ mod tests {
                         mask: m.view(),
                         conn,
                     };
-                    let fast = rocktrack_core::simd::dispatch(k());
-                    let plain = rocktrack_core::simd::dispatch_baseline(k());
+                    let fast = rocktrack_kernels::simd::dispatch(k());
+                    let plain = rocktrack_kernels::simd::dispatch_baseline(k());
                     assert_eq!(fast, plain, "{h}x{w} density {density} {conn:?}");
                 }
             }
@@ -747,8 +747,8 @@ mod tests {
                             level,
                             conn,
                         };
-                        let fast = rocktrack_core::simd::dispatch_avx2(k());
-                        let plain = rocktrack_core::simd::dispatch_portable(k());
+                        let fast = rocktrack_kernels::simd::dispatch_avx2(k());
+                        let plain = rocktrack_kernels::simd::dispatch_portable(k());
                         assert_eq!(fast, plain, "{h}x{w} level {level} {conn:?}");
                     }
                 }

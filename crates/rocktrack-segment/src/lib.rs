@@ -1,7 +1,8 @@
 //! Segmentation primitives of rocktrack: 256-bin histograms, Otsu's level with OpenCV's exact
 //! semantics (Otsu 1979; spec §1.8), the two percentile levels of the paper's "MAT" step
 //! (spec §2.2), binarisation modes, OpenCV-exact grey conversion (spec §2.1) and 8-bit
-//! quantisation (spec §1.7), connected components with area, box and centroid, and the blob
+//! quantisation (spec §1.7; also streamed, with its histogram, from a map given by
+//! interpolated rows), connected components with area, box and centroid, and the blob
 //! area filter (spec §2.3).
 //!
 //! Every decision value is computed first and applied second (`otsu_level` then
@@ -39,6 +40,7 @@ mod grey;
 mod histogram;
 mod otsu;
 mod percentile;
+mod quantize;
 
 pub use binarize::{ThresholdMode, Thresholds, binarize, binarize_above, thresholds_for};
 pub use components::{
@@ -53,5 +55,14 @@ pub use grey::{
 pub use histogram::Histogram;
 pub use otsu::{OtsuSplit, otsu_level, otsu_mask};
 pub use percentile::{PercentileLevels, TailFraction, percentile_levels};
+pub use quantize::{
+    LerpRows, QuantizeScratch, min_max, min_max_lanes8, quantize_lerp_rows,
+    quantize_lerp_rows_portable, u8_from_plane_minmax_f32,
+};
 
 pub use rocktrack_core::Mask;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

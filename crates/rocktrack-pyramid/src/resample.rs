@@ -1,20 +1,40 @@
-//! Private image primitives tuned for the saliency hot path: half-pixel resize and the fused
-//! across-scale difference (REDUCE lives in [`crate::reduce`]).
+//! Resampling for the across-scale operations of the saliency model (spec §1.4, §1.6,
+//! §1.7): tables per axis ([`AxisMap`]) in `f64` positions, the resize fused with a pointwise
+//! combination (the across-scale difference `|c − s↑|` without an upsampled plane), and a
+//! resize consumed row by row ([`RowResizer`]: the frame-size upsampling of S is never
+//! stored). Three rules ([`AcrossScaleInterpolation`]): OpenCV `INTER_LINEAR` and
+//! `INTER_NEAREST` and the REDUCE sample-grid bilinear.
 //!
-//! Each reproduces an OpenCV operation to float32 rounding (spec §1.2–§1.4); the parity
-//! tests against `rocktrack-pyramid` and the OpenCV references live in the test suite.
+//! Positions are formed in `f64` and the weights rounded once to `f32`; [`crate::resize`]
+//! forms them in `f32` as OpenCV's float path does, so the two bilinear resizes differ by
+//! float32 rounding only (tested below). The tables a caller reuses (every frame needs the
+//! same few) are kept in a [`Resampler`] the caller owns.
 
-use std::cell::RefCell;
-use std::rc::Rc;
+use std::sync::{Arc, Mutex};
 
 use ndarray::{Array2, ArrayView2};
 use rocktrack_core::Plane;
+use serde::{Deserialize, Serialize};
 
-use crate::params::AcrossScaleInterpolation;
+/// Interpolation of a coarser map onto a finer grid (the across-scale difference of spec
+/// §1.4 and the upsampling of S, §1.7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AcrossScaleInterpolation {
+    /// Half-pixel bilinear, OpenCV `INTER_LINEAR`. DEFAULT.
+    Bilinear,
+    /// OpenCV `INTER_NEAREST` (`src = floor(dst · in/out)`), pixel replication.
+    Nearest,
+    /// Bilinear on the REDUCE sample grid: `src = dst · in/out`, clamped. REDUCE keeps the
+    /// even samples, so level-`L` pixel `j` lies on level-0 pixel `2^L·j`; the half-pixel
+    /// rule instead places it at `2^L·j + (2^L − 1)/2` and shifts upsampled maps (and ROIs,
+    /// by 7.5 px from level 4) towards the bottom right. Not in the spec; off by default.
+    BilinearSampleGrid,
+}
 
 /// Sampling table of one axis: for each output index, two source indices and the weight of
 /// the second (bilinear), or one index with weight 0 (nearest).
-pub(crate) struct AxisMap {
+pub struct AxisMap {
     idx0: Vec<usize>,
     idx1: Vec<usize>,
     frac: Vec<f32>,
@@ -31,7 +51,11 @@ pub(crate) struct AxisMap {
 impl AxisMap {
     /// OpenCV `INTER_LINEAR` (`src = (dst + 0.5)·in/out − 0.5`, clamped) or `INTER_NEAREST`
     /// (`src = floor(dst·in/out)`).
-    pub(crate) fn new(n_in: usize, n_out: usize, interp: AcrossScaleInterpolation) -> Self {
+    ///
+    /// # Panics
+    /// If `n_in` is 0.
+    pub fn new(n_in: usize, n_out: usize, interp: AcrossScaleInterpolation) -> Self {
+        assert!(n_in > 0, "an axis table needs a non-empty source axis");
         let scale = n_in as f64 / n_out as f64;
         let mut idx0 = Vec::with_capacity(n_out);
         let mut idx1 = Vec::with_capacity(n_out);
@@ -111,33 +135,165 @@ impl AxisMap {
     }
 }
 
-/// How many axis tables [`axis_map`] keeps per thread (a frame needs about eight).
-const AXIS_CACHE_SIZE: usize = 32;
-
-/// One memoised axis table: `(n_in, n_out, interp, table)`.
-type AxisCacheEntry = (usize, usize, AcrossScaleInterpolation, Rc<AxisMap>);
-
-thread_local! {
-    /// Recently built axis tables by `(n_in, n_out, interp)`: the same few sizes recur in
-    /// every across-scale difference and every frame. Pure values, so caching cannot change
-    /// any result.
-    static AXIS_CACHE: RefCell<Vec<AxisCacheEntry>> =
-        const { RefCell::new(Vec::new()) };
+/// The axis tables of the resamplings a caller repeats, built on first use and kept: the same
+/// few sizes recur in every across-scale difference and every frame. Owned by the caller (a
+/// detector holds one), shared between threads behind a lock taken only to look a table up.
+/// Tables are pure values, so keeping them cannot change any result.
+#[derive(Default)]
+pub struct Resampler {
+    tables: Mutex<Vec<AxisCacheEntry>>,
 }
 
-/// The `(x, y)` tables ([`AxisMap::new`], memoised per thread) of a resize from `(sh, sw)`
-/// to `(h, w)`, with one cache access.
-fn axis_maps(
-    (sh, sw): (usize, usize),
-    (h, w): (usize, usize),
-    interp: AcrossScaleInterpolation,
-) -> (Rc<AxisMap>, Rc<AxisMap>) {
-    AXIS_CACHE.with(|cache| {
-        let mut cache = cache.borrow_mut();
+/// One kept axis table: `(n_in, n_out, interp, table)`.
+type AxisCacheEntry = (usize, usize, AcrossScaleInterpolation, Arc<AxisMap>);
+
+/// How many axis tables a [`Resampler`] keeps (a frame needs about twenty).
+const AXIS_CACHE_SIZE: usize = 64;
+
+impl std::fmt::Debug for Resampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Resampler").finish_non_exhaustive()
+    }
+}
+
+impl Clone for Resampler {
+    /// A resampler with no tables yet (they are rebuilt on use, to the same values).
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl Resampler {
+    /// A resampler with no tables yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The `(x, y)` tables of a resize from `(sh, sw)` to `(h, w)`, with one lock.
+    fn axis_maps(
+        &self,
+        (sh, sw): (usize, usize),
+        (h, w): (usize, usize),
+        interp: AcrossScaleInterpolation,
+    ) -> (Arc<AxisMap>, Arc<AxisMap>) {
+        // A poisoned lock only means another thread panicked while holding it; the tables
+        // in it are complete values either way.
+        let mut cache = self.tables.lock().unwrap_or_else(|e| e.into_inner());
         let xm = cached_map(&mut cache, sw, w, interp);
         let ym = cached_map(&mut cache, sh, h, interp);
         (xm, ym)
-    })
+    }
+
+    /// Resizes `src` to `(h, w)` with `interp` ([`resample`]).
+    pub fn resize(
+        &self,
+        src: ArrayView2<'_, f32>,
+        dim: (usize, usize),
+        interp: AcrossScaleInterpolation,
+    ) -> Plane {
+        let mut out = Array2::<f32>::zeros(dim);
+        self.resize_apply(src, &mut out, interp, |_, v| v);
+        out
+    }
+
+    /// `out[y, x] = f(out[y, x], resized_src[y, x])`: resizing fused with a pointwise
+    /// operation so that the across-scale difference needs no intermediate plane.
+    ///
+    /// Every source row is first resampled horizontally once (sources are the coarser
+    /// maps, so this is cheap); each output row is then one vectorisable lerp between two of
+    /// them.
+    pub fn resize_apply(
+        &self,
+        src: ArrayView2<'_, f32>,
+        out: &mut Plane,
+        interp: AcrossScaleInterpolation,
+        f: impl Fn(f32, f32) -> f32,
+    ) {
+        let (xm, ym) = self.axis_maps(src.dim(), out.dim(), interp);
+        let rows = resample_rows(src, &xm);
+        rocktrack_kernels::simd::dispatch(ApplyRows {
+            rows: &rows,
+            ym: &ym,
+            out,
+            f,
+        });
+    }
+
+    /// `f(centre[y, x], resized_surround[y, x])` as a new plane of `centre`'s shape for each
+    /// of `surrounds`, row by row: each centre row is read once for all of them (it stays in
+    /// L1 between them), where one call per surround would stream the centre level from
+    /// memory once per surround. The values of [`Resampler::resize_apply`] on a copy of
+    /// `centre`, without the copy.
+    pub fn combine_each(
+        &self,
+        centre: ArrayView2<'_, f32>,
+        surrounds: &[ArrayView2<'_, f32>],
+        interp: AcrossScaleInterpolation,
+        f: impl Fn(f32, f32) -> f32,
+    ) -> Vec<Plane> {
+        let (h, w) = centre.dim();
+        let mut maps = Vec::with_capacity(surrounds.len());
+        let mut total = 0;
+        for s in surrounds {
+            let (sh, sw) = s.dim();
+            let (xm, ym) = self.axis_maps((sh, sw), (h, w), interp);
+            maps.push((*s, sh, sw, xm, ym));
+            total += sh * w;
+        }
+        // The surround rows resampled horizontally, one block of `sh × w` per surround.
+        let mut buf = vec![0.0f32; total];
+        let mut rest = &mut buf[..];
+        let mut rows: Vec<(&[f32], &AxisMap)> = Vec::with_capacity(maps.len());
+        for (s, sh, sw, xm, ym) in &maps {
+            let (block, tail) = rest.split_at_mut(sh * w);
+            let mut copy = Vec::new();
+            let src = contiguous(*s, &mut copy);
+            rocktrack_kernels::simd::dispatch(ResampleRows {
+                src,
+                sw: *sw,
+                xm,
+                rows: block,
+            });
+            rows.push((block, ym));
+            rest = tail;
+        }
+        let data = rocktrack_kernels::simd::dispatch(CombineRows {
+            centre,
+            rows: &rows,
+            f,
+        });
+        let mut planes = Vec::with_capacity(data.len());
+        for d in data {
+            // Invariant: one value per centre pixel, in standard order.
+            planes.push(Plane::from_shape_vec((h, w), d).expect("h · w values"));
+        }
+        planes
+    }
+
+    /// A [`RowResizer`] of `src` to `(h, w)` with `interp`.
+    pub fn row_resizer(
+        &self,
+        src: ArrayView2<'_, f32>,
+        dim: (usize, usize),
+        interp: AcrossScaleInterpolation,
+    ) -> RowResizer {
+        let (xm, ym) = self.axis_maps(src.dim(), dim, interp);
+        let rows = resample_rows(src, &xm);
+        RowResizer { ym, rows, w: dim.1 }
+    }
+}
+
+/// Resizes `src` to `(h, w)` with `interp` (positions in `f64`, see the module docs); for
+/// repeated sizes keep a [`Resampler`].
+///
+/// # Panics
+/// If `src` is empty.
+pub fn resample(
+    src: ArrayView2<'_, f32>,
+    dim: (usize, usize),
+    interp: AcrossScaleInterpolation,
+) -> Plane {
+    Resampler::new().resize(src, dim, interp)
 }
 
 /// The table for `(n_in, n_out, interp)` from `cache`, built and inserted if missing.
@@ -146,18 +302,18 @@ fn cached_map(
     n_in: usize,
     n_out: usize,
     interp: AcrossScaleInterpolation,
-) -> Rc<AxisMap> {
+) -> Arc<AxisMap> {
     if let Some(e) = cache
         .iter()
         .find(|e| e.0 == n_in && e.1 == n_out && e.2 == interp)
     {
-        return Rc::clone(&e.3);
+        return Arc::clone(&e.3);
     }
-    let map = Rc::new(AxisMap::new(n_in, n_out, interp));
+    let map = Arc::new(AxisMap::new(n_in, n_out, interp));
     if cache.len() >= AXIS_CACHE_SIZE {
         cache.remove(0);
     }
-    cache.push((n_in, n_out, interp, Rc::clone(&map)));
+    cache.push((n_in, n_out, interp, Arc::clone(&map)));
     map
 }
 
@@ -167,7 +323,7 @@ fn resample_rows(src: ArrayView2<'_, f32>, xm: &AxisMap) -> Vec<f32> {
     let mut rows = vec![0.0f32; sh * xm.idx0.len()];
     let mut scratch = Vec::new();
     let src = contiguous(src, &mut scratch);
-    rocktrack_core::simd::dispatch(ResampleRows {
+    rocktrack_kernels::simd::dispatch(ResampleRows {
         src,
         sw,
         xm,
@@ -196,7 +352,7 @@ struct ResampleRows<'a> {
     rows: &'a mut [f32],
 }
 
-impl rocktrack_core::simd::Kernel for ResampleRows<'_> {
+impl rocktrack_kernels::simd::Kernel for ResampleRows<'_> {
     type Output = ();
 
     #[inline(always)]
@@ -235,41 +391,7 @@ fn resample_rows_into(src: &[f32], sw: usize, xm: &AxisMap, rows: &mut [f32]) {
     }
 }
 
-/// Resizes `src` to `(h, w)` with OpenCV's `INTER_LINEAR` or `INTER_NEAREST` rule.
-pub(crate) fn resize(
-    src: ArrayView2<'_, f32>,
-    (h, w): (usize, usize),
-    interp: AcrossScaleInterpolation,
-) -> Plane {
-    let mut out = Array2::<f32>::zeros((h, w));
-    resize_apply(src, &mut out, interp, |_, v| v);
-    out
-}
-
-/// `out[y, x] = f(out[y, x], resized_src[y, x])`: resizing fused with a pointwise operation so
-/// that the across-scale difference needs no intermediate plane.
-///
-/// Every source row is first resampled horizontally once (sources are the coarser maps, so
-/// this is cheap); each output row is then one vectorisable lerp between two of them.
-pub(crate) fn resize_apply(
-    src: ArrayView2<'_, f32>,
-    out: &mut Plane,
-    interp: AcrossScaleInterpolation,
-    f: impl Fn(f32, f32) -> f32,
-) {
-    let (h, w) = out.dim();
-    let (sh, sw) = src.dim();
-    let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
-    let rows = resample_rows(src, &xm);
-    rocktrack_core::simd::dispatch(ApplyRows {
-        rows: &rows,
-        ym: &ym,
-        out,
-        f,
-    });
-}
-
-/// The vertical pass of [`resize_apply`]: `out[y, x] = f(out[y, x], lerp of two rows)`.
+/// The vertical pass of [`Resampler::resize_apply`]: `out[y, x] = f(out[y, x], lerp of two rows)`.
 struct ApplyRows<'a, F> {
     rows: &'a [f32],
     ym: &'a AxisMap,
@@ -277,7 +399,7 @@ struct ApplyRows<'a, F> {
     f: F,
 }
 
-impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for ApplyRows<'_, F> {
+impl<F: Fn(f32, f32) -> f32> rocktrack_kernels::simd::Kernel for ApplyRows<'_, F> {
     type Output = ();
 
     #[inline(always)]
@@ -305,81 +427,7 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for ApplyRows<'_, F> {
     }
 }
 
-/// `f(centre[y, x], resized_surround[y, x])` as a new plane of `centre`'s shape: the same
-/// values as [`resize_apply`] on a copy of `centre`, without the copy (for the across-scale
-/// difference `|c − s↑|`, where the copy of the centre level is pure overhead).
-#[cfg(test)]
-pub(crate) fn resize_combine(
-    centre: ArrayView2<'_, f32>,
-    surround: ArrayView2<'_, f32>,
-    interp: AcrossScaleInterpolation,
-    f: impl Fn(f32, f32) -> f32,
-) -> Plane {
-    let mut planes = resize_combine_each(centre, &[surround], interp, f);
-    // Invariant: one plane per surround.
-    planes.pop().expect("one plane")
-}
-
-/// [`resize_combine`] of one centre with each of `surrounds`, row by row: each centre row is
-/// read once for all of them (it stays in L1 between them), where one call per surround
-/// would stream the centre level from memory once per surround.
-pub(crate) fn resize_combine_each(
-    centre: ArrayView2<'_, f32>,
-    surrounds: &[ArrayView2<'_, f32>],
-    interp: AcrossScaleInterpolation,
-    f: impl Fn(f32, f32) -> f32,
-) -> Vec<Plane> {
-    let (h, w) = centre.dim();
-    let mut maps = Vec::with_capacity(surrounds.len());
-    let mut total = 0;
-    for s in surrounds {
-        let (sh, sw) = s.dim();
-        let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
-        maps.push((*s, sh, sw, xm, ym));
-        total += sh * w;
-    }
-    let data = COMBINE_ROWS.with(|buf| {
-        let mut buf = buf.borrow_mut();
-        if buf.len() < total {
-            buf.resize(total, 0.0);
-        }
-        // The surround rows resampled horizontally, one block of `sh × w` per surround.
-        let mut rest = &mut buf[..total];
-        let mut rows: Vec<(&[f32], &AxisMap)> = Vec::with_capacity(maps.len());
-        for (s, sh, sw, xm, ym) in &maps {
-            let (block, tail) = rest.split_at_mut(sh * w);
-            let mut copy = Vec::new();
-            let src = contiguous(*s, &mut copy);
-            rocktrack_core::simd::dispatch(ResampleRows {
-                src,
-                sw: *sw,
-                xm,
-                rows: block,
-            });
-            rows.push((block, ym));
-            rest = tail;
-        }
-        rocktrack_core::simd::dispatch(CombineRows {
-            centre,
-            rows: &rows,
-            f,
-        })
-    });
-    let mut planes = Vec::with_capacity(data.len());
-    for d in data {
-        // Invariant: one value per centre pixel, in standard order.
-        planes.push(Plane::from_shape_vec((h, w), d).expect("h · w values"));
-    }
-    planes
-}
-
-thread_local! {
-    /// The horizontally resampled surround rows of [`resize_combine_each`], reused: every
-    /// value is written before it is read.
-    static COMBINE_ROWS: RefCell<Vec<f32>> = const { RefCell::new(Vec::new()) };
-}
-
-/// The vertical pass of [`resize_combine_each`]: each output row of each surround combined
+/// The vertical pass of [`Resampler::combine_each`]: each output row of each surround combined
 /// with the lerp of two of its horizontally resampled rows.
 struct CombineRows<'a, 'b, F> {
     centre: ArrayView2<'a, f32>,
@@ -388,7 +436,7 @@ struct CombineRows<'a, 'b, F> {
     f: F,
 }
 
-impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for CombineRows<'_, '_, F> {
+impl<F: Fn(f32, f32) -> f32> rocktrack_kernels::simd::Kernel for CombineRows<'_, '_, F> {
     type Output = Vec<Vec<f32>>;
 
     #[inline(always)]
@@ -420,28 +468,27 @@ impl<F: Fn(f32, f32) -> f32> rocktrack_core::simd::Kernel for CombineRows<'_, '_
 
 /// A resize that is never stored: calls `f(y, row)` with each output row in order, so a
 /// frame-size upsampling can be consumed row by row (spec §1.7) without a frame-size plane.
-pub(crate) struct RowResizer {
-    ym: Rc<AxisMap>,
+pub struct RowResizer {
+    ym: Arc<AxisMap>,
     /// Horizontally resampled source rows, row-major `sh × w`.
     rows: Vec<f32>,
     w: usize,
 }
 
 impl RowResizer {
-    pub(crate) fn new(
+    /// The resize of `src` to `(h, w)` with `interp` (its tables built for this call; see
+    /// [`Resampler::row_resizer`]).
+    pub fn new(
         src: ArrayView2<'_, f32>,
-        (h, w): (usize, usize),
+        dim: (usize, usize),
         interp: AcrossScaleInterpolation,
     ) -> Self {
-        let (sh, sw) = src.dim();
-        let (xm, ym) = axis_maps((sh, sw), (h, w), interp);
-        let rows = resample_rows(src, &xm);
-        Self { ym, rows, w }
+        Resampler::new().row_resizer(src, dim, interp)
     }
 
     /// The two horizontally resampled source rows output row `y` interpolates and the weight
     /// of the second: output row `y` is `a + (b − a)·fy` element by element.
-    pub(crate) fn pair(&self, y: usize) -> (&[f32], &[f32], f32) {
+    pub fn pair(&self, y: usize) -> (&[f32], &[f32], f32) {
         let w = self.w;
         let (i0, i1) = (self.ym.idx0[y], self.ym.idx1[y]);
         (
@@ -454,19 +501,18 @@ impl RowResizer {
     /// The source rows output row `y` interpolates, `(i0, i1, fy)`: the row is
     /// `a + (b − a)·fy` with `a`, `b` from [`Self::source_row`] `i0`, `i1`.
     #[inline(always)]
-    pub(crate) fn source_rows(&self, y: usize) -> (usize, usize, f32) {
+    pub fn source_rows(&self, y: usize) -> (usize, usize, f32) {
         (self.ym.idx0[y], self.ym.idx1[y], self.ym.frac[y])
     }
 
     /// Horizontally resampled source row `i` (`w` long).
     #[inline(always)]
-    pub(crate) fn source_row(&self, i: usize) -> &[f32] {
+    pub fn source_row(&self, i: usize) -> &[f32] {
         &self.rows[i * self.w..(i + 1) * self.w]
     }
 
     /// Output row `y` into `out` (`w` long).
-    #[cfg(test)]
-    pub(crate) fn row(&self, y: usize, out: &mut [f32]) {
+    pub fn row(&self, y: usize, out: &mut [f32]) {
         let (r0, r1, fy) = self.pair(y);
         for ((o, &a), &b) in out.iter_mut().zip(r0).zip(r1) {
             *o = a + (b - a) * fy;
@@ -500,7 +546,7 @@ impl RowResizer {
 
     /// Minimum and maximum over every output pixel, evaluating every pixel (NaN skipped;
     /// `(∞, −∞)` if all are NaN). The reference for [`Self::extrema`].
-    pub(crate) fn extrema_brute_force(&self) -> (f32, f32) {
+    pub fn extrema_brute_force(&self) -> (f32, f32) {
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
         for y in 0..self.ym.idx0.len() {
             let (l, u) = self.row_extrema(y);
@@ -522,8 +568,8 @@ impl RowResizer {
     /// result is bit-identical (the order of `min`/`max` does not matter for NaN-free data
     /// up to the sign of a zero extremum, which the callers' quantisation ignores).
     /// Non-finite or huge samples fall back to the brute force.
-    pub(crate) fn extrema(&self) -> (f32, f32) {
-        rocktrack_core::simd::dispatch(Extrema(self))
+    pub fn extrema(&self) -> (f32, f32) {
+        rocktrack_kernels::simd::dispatch(Extrema(self))
     }
 
     /// The body of [`Self::extrema`], inlined into its dispatched kernel.
@@ -634,7 +680,7 @@ const ABS: f64 = 1.0e-40;
 /// [`RowResizer::extrema`] as a dispatched kernel.
 struct Extrema<'a>(&'a RowResizer);
 
-impl rocktrack_core::simd::Kernel for Extrema<'_> {
+impl rocktrack_kernels::simd::Kernel for Extrema<'_> {
     type Output = (f32, f32);
 
     #[inline(always)]
@@ -647,8 +693,7 @@ impl rocktrack_core::simd::Kernel for Extrema<'_> {
 ///
 /// NaN is detected from the largest magnitude bit pattern (`|v|` as an integer above that of
 /// `+∞`), in a loop of its own: a `bool` lane OR of `is_nan()` beside the float lanes
-/// compiled to scalar compares in the AVX-512 copy (about 10 µs of a 640×480 frame's ROI
-/// extraction).
+/// compiled to scalar compares in the (since removed) AVX-512 copy.
 #[inline(always)]
 fn plain_extrema(s: &[f32]) -> (f32, f32, bool) {
     const MAGNITUDE: u32 = 0x7fff_ffff;
@@ -658,7 +703,7 @@ fn plain_extrema(s: &[f32]) -> (f32, f32, bool) {
     let mut mag = [0u32; 8];
     let (chunks, rest) = s.as_chunks::<8>();
     // Two loops: with the float and the integer lanes in one, LLVM's SLP vectoriser mixed
-    // scalar and 128-bit code in the AVX-512 copy.
+    // scalar and 128-bit code (seen in the since removed AVX-512 copy).
     for c in chunks {
         for k in 0..8 {
             let v = c[k];
@@ -704,248 +749,4 @@ fn argbest(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use rocktrack_pyramid as pyr;
-
-    fn sample(h: usize, w: usize) -> Plane {
-        Plane::from_shape_fn((h, w), |(y, x)| ((x * 37 + y * 91 + x * y) % 256) as f32)
-    }
-
-    fn max_abs_diff(a: &Plane, b: &Plane) -> f32 {
-        assert_eq!(a.dim(), b.dim());
-        a.iter()
-            .zip(b.iter())
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f32::max)
-    }
-
-    #[test]
-    fn resize_matches_rocktrack_pyramid() {
-        for ((h, w), (oh, ow)) in [((2, 3), (7, 5)), ((5, 4), (40, 30)), ((30, 40), (480, 640))] {
-            let s = sample(h, w);
-            for (ours, theirs) in [
-                (
-                    AcrossScaleInterpolation::Bilinear,
-                    pyr::Interpolation::Bilinear,
-                ),
-                (
-                    AcrossScaleInterpolation::Nearest,
-                    pyr::Interpolation::Nearest,
-                ),
-            ] {
-                let a = resize(s.view(), (oh, ow), ours);
-                let b = pyr::resize(s.view(), (oh, ow), theirs);
-                let d = max_abs_diff(&a, &b);
-                assert!(d <= 1e-3, "{h}x{w} -> {oh}x{ow} {ours:?}: {d}");
-            }
-        }
-    }
-
-    /// A deterministic pseudo-random map; `spread` sets how far values are from `base`.
-    fn noisy(h: usize, w: usize, seed: u64, base: f32, spread: f32) -> Plane {
-        let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-        Plane::from_shape_fn((h, w), |_| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            let u = (state >> 40) as f32 / (1u64 << 24) as f32;
-            base + spread * (u - 0.5)
-        })
-    }
-
-    const INTERPS: [AcrossScaleInterpolation; 3] = [
-        AcrossScaleInterpolation::Bilinear,
-        AcrossScaleInterpolation::BilinearSampleGrid,
-        AcrossScaleInterpolation::Nearest,
-    ];
-
-    fn assert_extrema_agree(src: &Plane, out: (usize, usize)) {
-        for interp in INTERPS {
-            let rs = RowResizer::new(src.view(), out, interp);
-            let fast = rs.extrema();
-            let slow = rs.extrema_brute_force();
-            // `==` identifies ±0, the only freedom `extrema` takes.
-            assert!(
-                fast.0 == slow.0 && fast.1 == slow.1,
-                "{:?} -> {out:?} {interp:?}: {fast:?} vs {slow:?}",
-                src.dim()
-            );
-            // And both are the extrema of the stored resize.
-            let mut lo = f32::INFINITY;
-            let mut hi = f32::NEG_INFINITY;
-            let mut row = vec![0.0; out.1];
-            for y in 0..out.0 {
-                rs.row(y, &mut row);
-                for &v in &row {
-                    lo = lo.min(v);
-                    hi = hi.max(v);
-                }
-            }
-            assert!(lo == fast.0 && hi == fast.1);
-        }
-    }
-
-    #[test]
-    fn upsample_extrema_match_brute_force() {
-        let shapes = [
-            ((1, 1), (1, 1)),
-            ((1, 1), (7, 9)),
-            ((1, 5), (3, 80)),
-            ((6, 1), (95, 2)),
-            ((2, 2), (32, 32)),
-            ((30, 40), (480, 640)),
-            ((24, 32), (384, 512)),
-            ((7, 9), (5, 4)),
-            ((13, 11), (13, 11)),
-            ((19, 15), (301, 239)),
-        ];
-        for (k, &(src, out)) in shapes.iter().enumerate() {
-            let seed = k as u64;
-            // Plain, large offset (rounding in every lerp), tiny spread, and negative values.
-            for (base, spread) in [(100.0, 200.0), (1.0e6, 3.0), (5.0, 1.0e-5), (-3.0, 4.0)] {
-                assert_extrema_agree(&noisy(src.0, src.1, seed, base, spread), out);
-            }
-            // Flat maps and a single spike.
-            assert_extrema_agree(&Plane::from_elem(src, 2.5), out);
-            assert_extrema_agree(&Plane::zeros(src), out);
-            let mut spike = Plane::zeros(src);
-            spike[[src.0 / 2, src.1 / 2]] = 1.0;
-            assert_extrema_agree(&spike, out);
-        }
-    }
-
-    /// `plain_extrema` against the plain definition, with a NaN (either sign, quiet or
-    /// signalling) at every position of the vector chunks and of the tail.
-    #[test]
-    fn plain_extrema_flags_every_nan() {
-        let naive = |s: &[f32]| {
-            let lo = s
-                .iter()
-                .filter(|v| !v.is_nan())
-                .fold(f32::INFINITY, |m, &v| m.min(v));
-            let hi = s
-                .iter()
-                .filter(|v| !v.is_nan())
-                .fold(f32::NEG_INFINITY, |m, &v| m.max(v));
-            (lo, hi, s.iter().any(|v| v.is_nan()))
-        };
-        let nans = [
-            f32::NAN,
-            -f32::NAN,
-            f32::from_bits(0x7f80_0001),
-            f32::from_bits(0xff80_0001),
-        ];
-        for len in 0..27 {
-            let base: Vec<f32> = (0..len).map(|i| ((i * 7) % 11) as f32 - 5.0).collect();
-            assert_eq!(plain_extrema(&base), naive(&base), "len {len}");
-            let mut inf = base.clone();
-            if let Some(v) = inf.last_mut() {
-                *v = f32::NEG_INFINITY;
-                assert_eq!(plain_extrema(&inf), naive(&inf), "len {len}, -inf");
-            }
-            for at in 0..len {
-                for &nan in &nans {
-                    let mut s = base.clone();
-                    s[at] = nan;
-                    let (lo, hi, flag) = plain_extrema(&s);
-                    let want = naive(&s);
-                    assert!(flag, "len {len}, NaN {:#x} at {at}", nan.to_bits());
-                    assert_eq!((lo, hi), (want.0, want.1), "len {len}, NaN at {at}");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn upsample_extrema_with_non_finite_samples_fall_back() {
-        let mut m = noisy(5, 6, 3, 10.0, 5.0);
-        m[[2, 3]] = f32::NAN;
-        let rs = RowResizer::new(m.view(), (40, 48), AcrossScaleInterpolation::Bilinear);
-        let (fast, slow) = (rs.extrema(), rs.extrema_brute_force());
-        assert!(fast.0 == slow.0 && fast.1 == slow.1);
-        m[[2, 3]] = f32::INFINITY;
-        let rs = RowResizer::new(m.view(), (40, 48), AcrossScaleInterpolation::Bilinear);
-        let (fast, slow) = (rs.extrema(), rs.extrema_brute_force());
-        assert_eq!(fast.1.to_bits(), slow.1.to_bits());
-        assert_eq!(fast.0.is_nan(), slow.0.is_nan());
-    }
-
-    proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
-        #[test]
-        fn upsample_extrema_match_brute_force_prop(
-            sh in 1usize..8, sw in 1usize..8, oh in 1usize..32, ow in 1usize..32,
-            seed in 0u64..1000, base in -1.0e4f32..1.0e4, spread in 1.0e-4f32..1.0e3,
-        ) {
-            assert_extrema_agree(&noisy(sh, sw, seed, base, spread), (oh, ow));
-        }
-    }
-
-    #[test]
-    fn resample_rows_equals_per_output_lerp() {
-        for sw in [1usize, 2, 3, 5, 10, 20, 40] {
-            for w in [1usize, 3, 7, 8, 9, 15, 16, 17, 40, 80, 160, 13] {
-                let src = noisy(3, sw, (sw * 1000 + w) as u64, 1.0, 30.0);
-                for interp in INTERPS {
-                    let xm = AxisMap::new(sw, w, interp);
-                    let rows = resample_rows(src.view(), &xm);
-                    for y in 0..3 {
-                        for d in 0..w {
-                            let (ra, rb) = (src[[y, xm.idx0[d]]], src[[y, xm.idx1[d]]]);
-                            let want = ra + (rb - ra) * xm.frac[d];
-                            assert_eq!(
-                                rows[y * w + d].to_bits(),
-                                want.to_bits(),
-                                "{sw} -> {w} {interp:?} at ({y}, {d})"
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn resize_combine_each_equals_one_call_per_surround() {
-        let c = noisy(30, 41, 21, 3.0, 50.0);
-        let ss = [
-            noisy(4, 6, 22, 2.0, 40.0),
-            noisy(2, 3, 23, 1.0, 9.0),
-            noisy(30, 41, 24, 0.0, 5.0),
-        ];
-        let views: Vec<_> = ss.iter().map(|s| s.view()).collect();
-        let bits = |p: &Plane| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        for interp in INTERPS {
-            for k in 0..=views.len() {
-                let got = resize_combine_each(c.view(), &views[..k], interp, |c, s| (c - s).abs());
-                assert_eq!(got.len(), k);
-                for (g, s) in got.iter().zip(&views) {
-                    let want = resize_combine(c.view(), *s, interp, |c, s| (c - s).abs());
-                    assert_eq!(bits(g), bits(&want), "{interp:?} {:?}", s.dim());
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn resize_combine_equals_resize_apply_on_a_copy() {
-        for (centre, surround) in [((120, 160), (15, 20)), ((7, 5), (2, 3)), ((1, 9), (1, 2))] {
-            let c = noisy(centre.0, centre.1, 11, 3.0, 50.0);
-            let s = noisy(surround.0, surround.1, 12, 2.0, 40.0);
-            for interp in INTERPS {
-                let mut want = c.clone();
-                resize_apply(s.view(), &mut want, interp, |c, s| (c - s).abs());
-                let got = resize_combine(c.view(), s.view(), interp, |c, s| (c - s).abs());
-                let bits = |p: &Plane| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&got), bits(&want), "{centre:?} {interp:?}");
-                // A non-contiguous centre.
-                let ct = c.t().to_owned();
-                let mut want = ct.t().to_owned();
-                resize_apply(s.view(), &mut want, interp, |c, s| (c + s).abs());
-                let got = resize_combine(ct.t(), s.view(), interp, |c, s| (c + s).abs());
-                assert_eq!(bits(&got), bits(&want));
-            }
-        }
-    }
-}
+mod tests;

@@ -1,12 +1,17 @@
-//! Runtime dispatch of autovectorised loops to the widest instruction set the CPU has.
+//! Runtime dispatch of hot loops to AVX2 when the CPU has it.
 //!
 //! The crates' hot loops are plain Rust written so that the compiler vectorises them. Built
 //! for baseline x86-64 that means SSE2 (4 `f32` lanes); [`dispatch`] compiles a [`Kernel`]
-//! again with AVX-512 (pulp's `x86-v4`: 16 lanes) and with AVX2 (8 lanes) enabled and picks
-//! the widest copy the CPU runs (through [`pulp`], which keeps the dispatch safe: no `unsafe`
-//! in rocktrack, no `target-cpu` flag, and the binaries still run on any x86-64 or AArch64
-//! machine). [`set_simd_cap`] (or the `ROCKTRACK_SIMD` environment variable) caps the width,
-//! for comparisons and for CPUs that slow their clock down for 512-bit code.
+//! again with AVX2 and FMA enabled (pulp's `x86-v3`: 8 lanes) and runs that copy when the
+//! CPU has them (through [`pulp`], which keeps the dispatch safe: no `unsafe` in rocktrack, no
+//! `target-cpu` flag, and the binaries still run on any x86-64 or AArch64 machine).
+//! [`set_simd_cap`] (or the `ROCKTRACK_SIMD` environment variable) caps the level, for
+//! comparisons.
+//!
+//! There is no AVX-512 level: the AVX-512 kernels were removed (issue 18: an AVX-512 kernel
+//! stays only where it saves at least 10 % of a whole frame on an AVX-512 host and is tested
+//! there, and none was measured so). Each monomorphised copy of a kernel costs compile time,
+//! so a dispatched loop has two: baseline and AVX2.
 //!
 //! **Outputs do not depend on the path taken.** Vectorising never reorders floating-point
 //! operations (Rust forbids the compiler to reassociate or to fuse a multiply and an add), so
@@ -23,44 +28,85 @@ pub enum SimdLevel {
     Baseline,
     /// AVX2 and FMA (pulp's `x86::V3`).
     Avx2,
-    /// AVX-512 F/BW/CD/DQ/VL (pulp's `x86::V4`).
-    Avx512,
 }
 
 impl SimdLevel {
-    /// Parses `baseline`, `avx2` or `avx512` (the values of `ROCKTRACK_SIMD`).
+    /// Every level, narrowest first.
+    pub const ALL: [SimdLevel; 2] = [SimdLevel::Baseline, SimdLevel::Avx2];
+
+    /// Parses `baseline` or `avx2` (the values of `ROCKTRACK_SIMD`).
     pub fn from_name(name: &str) -> Option<Self> {
         match name.trim().to_ascii_lowercase().as_str() {
             "baseline" | "portable" | "scalar" => Some(Self::Baseline),
             "avx2" | "v3" => Some(Self::Avx2),
-            "avx512" | "v4" => Some(Self::Avx512),
             _ => None,
         }
     }
+
+    /// The lowercase name [`SimdLevel::from_name`] parses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Baseline => "baseline",
+            Self::Avx2 => "avx2",
+        }
+    }
+
+    /// Whether this CPU can run the level (whatever the cap).
+    pub fn is_available(self) -> bool {
+        match self {
+            Self::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => pulp::x86::V3::try_new().is_some(),
+            #[cfg(not(target_arch = "x86_64"))]
+            Self::Avx2 => false,
+        }
+    }
+}
+
+/// The levels of [`SimdLevel::ALL`] this CPU cannot run: a test that compares the paths at
+/// every level runs the others and reports these with [`report_levels_not_run`].
+pub fn levels_not_run() -> Vec<SimdLevel> {
+    SimdLevel::ALL
+        .into_iter()
+        .filter(|l| !l.is_available())
+        .collect()
+}
+
+/// Prints (to stderr, shown by `cargo test -- --nocapture` and by `cargo xtask ci`'s SIMD
+/// report) which levels `test` could not run on this CPU, and returns them.
+pub fn report_levels_not_run(test: &str) -> Vec<SimdLevel> {
+    let missing = levels_not_run();
+    for l in &missing {
+        eprintln!(
+            "simd: {test}: level {} not run (this CPU lacks it)",
+            l.name()
+        );
+    }
+    missing
 }
 
 /// The cap as `SimdLevel as u8`; `UNSET` until first read.
 static CAP: AtomicU8 = AtomicU8::new(UNSET);
 const UNSET: u8 = u8::MAX;
 
-/// Caps the instruction set of [`dispatch`] and [`dispatch_avx2`] (the CPU's widest set is
-/// used up to `level`). Results are the same at every level; only speed changes.
+/// Caps the instruction set of [`dispatch`], [`dispatch_avx2`] and [`dispatch_add`] (the
+/// CPU's widest set is used up to `level`). Results are the same at every level; only speed
+/// changes.
 pub fn set_simd_cap(level: SimdLevel) {
     CAP.store(level as u8, Ordering::Relaxed);
 }
 
 /// The current cap: the last [`set_simd_cap`], else `ROCKTRACK_SIMD` when it names a level,
-/// else [`SimdLevel::Avx512`] (no cap).
+/// else [`SimdLevel::Avx2`] (no cap).
 pub fn simd_cap() -> SimdLevel {
     match CAP.load(Ordering::Relaxed) {
         0 => SimdLevel::Baseline,
         1 => SimdLevel::Avx2,
-        2 => SimdLevel::Avx512,
         _ => {
             let level = std::env::var("ROCKTRACK_SIMD")
                 .ok()
                 .and_then(|v| SimdLevel::from_name(&v))
-                .unwrap_or(SimdLevel::Avx512);
+                .unwrap_or(SimdLevel::Avx2);
             // A concurrent `set_simd_cap` wins over the environment.
             let _ = CAP.compare_exchange(UNSET, level as u8, Ordering::Relaxed, Ordering::Relaxed);
             simd_cap()
@@ -73,9 +119,6 @@ pub fn simd_level() -> SimdLevel {
     let cap = simd_cap();
     #[cfg(target_arch = "x86_64")]
     {
-        if cap >= SimdLevel::Avx512 && pulp::x86::V4::try_new().is_some() {
-            return SimdLevel::Avx512;
-        }
         if cap >= SimdLevel::Avx2 && pulp::x86::V3::try_new().is_some() {
             return SimdLevel::Avx2;
         }
@@ -101,11 +144,11 @@ pub trait Kernel {
     fn run(self) -> Self::Output;
 }
 
-/// Runs `kernel`, compiled for AVX-512 or AVX2 when the CPU supports them (up to
-/// [`simd_cap`]) and for the baseline otherwise.
+/// Runs `kernel`, compiled for AVX2 when the CPU supports it (up to [`simd_cap`]) and for the
+/// baseline otherwise.
 ///
 /// ```
-/// use rocktrack_core::simd::{Kernel, dispatch};
+/// use rocktrack_kernels::simd::{Kernel, dispatch};
 ///
 /// struct Halve<'a>(&'a mut [f32]);
 ///
@@ -127,13 +170,7 @@ pub trait Kernel {
 pub fn dispatch<K: Kernel>(kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
     {
-        let cap = simd_cap();
-        if cap >= SimdLevel::Avx512
-            && let Some(simd) = pulp::x86::V4::try_new()
-        {
-            return pulp::Simd::vectorize(simd, Adapter(kernel));
-        }
-        if cap >= SimdLevel::Avx2
+        if simd_cap() >= SimdLevel::Avx2
             && let Some(simd) = pulp::x86::V3::try_new()
         {
             return pulp::Simd::vectorize(simd, Adapter(kernel));
@@ -218,9 +255,127 @@ impl<K: Avx2Kernel> pulp::NullaryFnOnce for Avx2Call<K> {
     }
 }
 
+/// How a loop adds two samples, for [`dispatch_add`]. In passes whose sums outnumber their
+/// products, and on CPUs whose adds run on fewer ports than their multiplies and FMAs (AMD
+/// Zen 4: two ports each), the adds bound the pass. [`FmaAdd`] computes some of them as
+/// `x · 1 + y` on the multiply ports instead: the same IEEE result, since `x · 1` is exact and
+/// an FMA rounds once. Loops use it only for sums whose order and operands stay the same, so
+/// every output keeps its bits.
+pub trait Adder: Copy + Send + Sync {
+    /// `a + b`.
+    fn add(self, a: f32, b: f32) -> f32;
+}
+
+/// `a + b` as written.
+#[derive(Debug, Clone, Copy)]
+pub struct PlainAdd;
+
+impl Adder for PlainAdd {
+    #[inline(always)]
+    fn add(self, a: f32, b: f32) -> f32 {
+        a + b
+    }
+}
+
+/// `a + b` as the fused multiply-add `a · one + b` with `one == 1.0` (the same value, see
+/// [`Adder`]). Only for code compiled with FMA (run through [`dispatch_add`]): elsewhere
+/// `mul_add` is a library call.
+#[derive(Debug, Clone, Copy)]
+pub struct FmaAdd {
+    /// 1.0, hidden from the optimiser, which would otherwise turn `a · 1 + b` back into an add.
+    one: f32,
+}
+
+impl FmaAdd {
+    /// The adder (its `1.0` behind [`std::hint::black_box`]).
+    #[inline(always)]
+    pub fn new() -> Self {
+        Self {
+            one: std::hint::black_box(1.0),
+        }
+    }
+}
+
+impl Default for FmaAdd {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Adder for FmaAdd {
+    #[inline(always)]
+    fn add(self, a: f32, b: f32) -> f32 {
+        a.mul_add(self.one, b)
+    }
+}
+
+/// A loop generic over its [`Adder`], for [`dispatch_add`].
+pub trait AddKernel {
+    /// What the loop returns.
+    type Output;
+    /// The loop; mark it `#[inline(always)]` (see [`Kernel`]).
+    fn run<A: Adder>(self, add: A) -> Self::Output;
+}
+
+/// Runs `kernel` as [`dispatch`] would (AVX2 when the CPU has it, up to [`simd_cap`]), with
+/// [`FmaAdd`] in the AVX2 copy (AVX2 hosts have FMA) and [`PlainAdd`] in the baseline one.
+/// Same bits on every path.
+#[inline(always)]
+pub fn dispatch_add<K: AddKernel>(kernel: K) -> K::Output {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd_cap() >= SimdLevel::Avx2
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            return pulp::Simd::vectorize(simd, FmaAdapter(kernel));
+        }
+        kernel.run(PlainAdd)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    dispatch(PlainAdapter(kernel))
+}
+
+/// Runs `kernel` with [`PlainAdd`] compiled for the baseline only: the reference
+/// [`dispatch_add`] is tested against.
+#[inline(always)]
+pub fn dispatch_add_baseline<K: AddKernel>(kernel: K) -> K::Output {
+    kernel.run(PlainAdd)
+}
+
+/// An [`AddKernel`] with [`FmaAdd`], inlined into pulp's AVX2 entry point.
+#[cfg(target_arch = "x86_64")]
+struct FmaAdapter<K>(K);
+
+#[cfg(target_arch = "x86_64")]
+impl<K: AddKernel> pulp::WithSimd for FmaAdapter<K> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> K::Output {
+        self.0.run(FmaAdd::new())
+    }
+}
+
+/// An [`AddKernel`] with [`PlainAdd`], as a [`Kernel`].
+#[cfg(not(target_arch = "x86_64"))]
+struct PlainAdapter<K>(K);
+
+#[cfg(not(target_arch = "x86_64"))]
+impl<K: AddKernel> Kernel for PlainAdapter<K> {
+    type Output = K::Output;
+
+    #[inline(always)]
+    fn run(self) -> K::Output {
+        self.0.run(PlainAdd)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Serialises the tests that move the process-wide cap.
+    static CAP_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
     /// A loop with the operations the hot paths use (division, min/max, abs, select).
     #[inline(always)]
@@ -281,7 +436,9 @@ mod tests {
             .collect();
         let mut plain = vec![0.0f32; src.len()];
         dispatch_baseline(Run(&src, &mut plain));
-        for level in [SimdLevel::Baseline, SimdLevel::Avx2, SimdLevel::Avx512] {
+        let _cap = CAP_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        report_levels_not_run("every_level_agrees_bit_for_bit");
+        for level in SimdLevel::ALL {
             set_simd_cap(level);
             assert!(simd_level() <= level);
             let mut fast = vec![0.0f32; src.len()];
@@ -290,16 +447,21 @@ mod tests {
                 assert_eq!(a.to_bits(), b.to_bits(), "{level:?}: {a} vs {b}");
             }
         }
-        set_simd_cap(SimdLevel::Avx512);
+        set_simd_cap(SimdLevel::Avx2);
     }
 
     #[test]
     fn level_names_parse() {
-        assert_eq!(SimdLevel::from_name(" AVX512 "), Some(SimdLevel::Avx512));
-        assert_eq!(SimdLevel::from_name("avx2"), Some(SimdLevel::Avx2));
+        assert_eq!(SimdLevel::from_name(" AVX2 "), Some(SimdLevel::Avx2));
         assert_eq!(SimdLevel::from_name("baseline"), Some(SimdLevel::Baseline));
+        assert_eq!(SimdLevel::from_name("avx512"), None);
         assert_eq!(SimdLevel::from_name("sse9"), None);
-        assert!(SimdLevel::Baseline < SimdLevel::Avx2 && SimdLevel::Avx2 < SimdLevel::Avx512);
+        for l in SimdLevel::ALL {
+            assert_eq!(SimdLevel::from_name(l.name()), Some(l));
+        }
+        assert!(SimdLevel::Baseline < SimdLevel::Avx2);
+        assert!(SimdLevel::Baseline.is_available());
+        assert!(!levels_not_run().contains(&SimdLevel::Baseline));
     }
 
     /// Sums in eight lanes (`i mod 8`), the tail in lane 0, through both paths.
@@ -346,5 +508,43 @@ mod tests {
         assert_eq!(fast.map(f32::to_bits), plain.map(f32::to_bits));
         // A wrong lane structure would differ: the lanes are not all equal.
         assert_ne!(plain[0].to_bits(), plain[1].to_bits());
+    }
+
+    /// Sums in a fixed order through the [`Adder`].
+    struct AddSums<'a>(&'a [f32]);
+
+    impl AddKernel for AddSums<'_> {
+        type Output = Vec<f32>;
+        #[inline(always)]
+        fn run<A: Adder>(self, add: A) -> Vec<f32> {
+            self.0
+                .windows(3)
+                .map(|w| add.add(add.add(w[0], w[1]), w[2]))
+                .collect()
+        }
+    }
+
+    #[test]
+    fn fma_adds_equal_plain_adds_at_every_level() {
+        let src: Vec<f32> = (0..2049)
+            .map(|i| (i as f32 * 0.913).cos() * 1e4 + (i % 7) as f32 * 1e-3)
+            .chain([0.0, -0.0, 1e-40, -1e-40, f32::MAX, f32::MAX, f32::NAN])
+            .collect();
+        let plain = dispatch_add_baseline(AddSums(&src));
+        let _cap = CAP_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        report_levels_not_run("fma_adds_equal_plain_adds_at_every_level");
+        for level in SimdLevel::ALL.into_iter().filter(|l| l.is_available()) {
+            set_simd_cap(level);
+            let fast = dispatch_add(AddSums(&src));
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&plain), "{level:?}");
+        }
+        set_simd_cap(SimdLevel::Avx2);
+        // FmaAdd itself (a library call where FMA is not compiled in) gives the same sums.
+        let fma = AddSums(&src).run(FmaAdd::new());
+        assert_eq!(fma.len(), plain.len());
+        for (a, b) in fma.iter().zip(&plain) {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
     }
 }

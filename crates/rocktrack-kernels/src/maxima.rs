@@ -1,52 +1,51 @@
-//! N(·)'s local-maxima scan (spec §1.5): the count and mean of the interior local maxima
-//! of a map, in eight f32 lanes, with explicit AVX2 and AVX-512 kernels beside the portable
-//! loop. Moved out of `normalize.rs` unchanged.
+//! The local-maxima scan of the saliency model's N(·) (spec §1.5; Itti, Koch & Niebur 1998):
+//! the count and the sum of the stretched values of the interior local maxima of a map, in
+//! eight `f32` lanes, with an explicit AVX2 kernel beside the portable loop (same bits).
 
-use super::*;
-
-/// Runs `kernel` with AVX-512 when the CPU has it (and [`rocktrack_core::simd::simd_cap`]
-/// allows it), else through [`rocktrack_core::simd::dispatch_avx2`].
-pub(super) fn local_maxima(kernel: LocalMaxima<'_>) -> (usize, f64, Option<usize>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use rocktrack_core::simd::{SimdLevel, pulp::x86, simd_cap};
-        if simd_cap() >= SimdLevel::Avx512
-            && let (Some(simd), Some(v3)) = (x86::V4::try_new(), x86::V3::try_new())
-        {
-            return simd.vectorize(Avx512Call { kernel, simd, v3 });
-        }
-    }
-    rocktrack_core::simd::dispatch_avx2(kernel)
+/// Runs `kernel` through [`crate::simd::dispatch_avx2`].
+pub fn local_maxima(kernel: LocalMaxima<'_>) -> (usize, f64, Option<usize>) {
+    crate::simd::dispatch_avx2(kernel)
 }
 
 /// The local maxima of the interior of a standard-layout map `d` of width `w` (pixels ≥ their
 /// four neighbours and ≥ `v0`): their number, the f64 sum of their stretched values
 /// `(v − lo)·scale`, and the raster index of the first one equal to `hi`.
 ///
-/// The plain definition ([`itti1998_reference`]) sums the stretched maxima of each row in
+/// The plain definition (`rocktrack_saliency`'s `itti1998_reference`) sums the stretched
+/// maxima of each row in
 /// eight f32 lanes (interior index mod 8, the tail in lane 0) and adds the lanes in f64.
 /// Adding the zeros of non-maxima changes nothing (the lane sums are ≥ `+0`), so the portable
 /// loop flags the maxima in one vectorised pass and visits only the flagged ones, while the
 /// AVX2 loop adds every pixel's stretched value or `+0` to its lane of one `f32x8`, in the
 /// same order and without branches (maxima are a few percent of the pixels, too many to visit
 /// one by one cheaply).
+///
+/// `d` holds `h ≥ 3` rows of `w ≥ 3` samples (a NaN neighbour fails the comparisons);
+/// `lo ≤ hi` are the map's extrema and `v0` the smallest raw value
+/// that passes N(·)'s `M/10` test.
 #[derive(Clone, Copy)]
-pub(super) struct LocalMaxima<'a> {
-    pub(super) d: &'a [f32],
-    pub(super) w: usize,
-    pub(super) v0: f32,
-    pub(super) lo: f32,
-    pub(super) hi: f32,
-    pub(super) scale: f32,
+pub struct LocalMaxima<'a> {
+    /// The map, row-major.
+    pub d: &'a [f32],
+    /// Its width.
+    pub w: usize,
+    /// Maxima must be at least this.
+    pub v0: f32,
+    /// The stretch `(v − lo)·scale`.
+    pub lo: f32,
+    /// The value whose first maximum's raster index is returned.
+    pub hi: f32,
+    /// The stretch factor.
+    pub scale: f32,
 }
 
-impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
+impl crate::simd::Avx2Kernel for LocalMaxima<'_> {
     type Output = (usize, f64, Option<usize>);
 
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn avx2(self, simd: rocktrack_core::simd::pulp::x86::V3) -> (usize, f64, Option<usize>) {
-        use rocktrack_core::simd::pulp::cast;
+    fn avx2(self, simd: crate::simd::pulp::x86::V3) -> (usize, f64, Option<usize>) {
+        use crate::simd::pulp::cast;
         let Self {
             d,
             w,
@@ -103,14 +102,11 @@ impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
         let n = w - 2;
         let n8 = n / 8 * 8;
         let (mut n_maxima, mut sum, mut first_hi) = (0usize, 0.0f64, None);
-        FLAGS.with(|cell| {
-            let mut flags = cell.borrow_mut();
+        {
             let len = (h - 2) * w - 2;
-            if flags.len() < len {
-                flags.resize(len, 0);
-            }
-            let flags = &mut flags[..len];
-            rocktrack_core::simd::dispatch(FlagMaxima { d, w, v0, flags });
+            let mut flags = vec![0u8; len];
+            let flags = &mut flags[..];
+            crate::simd::dispatch(FlagMaxima { d, w, v0, flags });
             for yi in 0..h - 2 {
                 let y = yi + 1;
                 // `flags[p − (w + 1)]` belongs to pixel `p`: the interior of row `y` starts at
@@ -150,16 +146,9 @@ impl rocktrack_core::simd::Avx2Kernel for LocalMaxima<'_> {
                     sum += lane_sum.iter().map(|&v| f64::from(v)).sum::<f64>();
                 }
             }
-        });
+        }
         (n_maxima, sum, first_hi)
     }
-}
-
-/// The first `n16` values of `s` as groups of sixteen (a slice of them).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn sixteens(s: &[f32], n16: usize) -> &[[f32; 16]] {
-    s[..n16].as_chunks::<16>().0
 }
 
 /// The first `n16` values of `s` as groups of sixteen.
@@ -185,7 +174,7 @@ fn halves(p: &[f32; 16]) -> [&[f32; 8]; 2] {
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 struct Avx2Groups {
-    simd: rocktrack_core::simd::pulp::x86::V3,
+    simd: crate::simd::pulp::x86::V3,
     v0: core::arch::x86_64::__m256,
     lo: core::arch::x86_64::__m256,
     scale: core::arch::x86_64::__m256,
@@ -196,7 +185,7 @@ struct Avx2Groups {
 /// rows (the order of integer sums is free).
 #[cfg(target_arch = "x86_64")]
 struct Avx2Acc {
-    simd: rocktrack_core::simd::pulp::x86::V3,
+    simd: crate::simd::pulp::x86::V3,
     lanes: core::arch::x86_64::__m256,
     row_max: core::arch::x86_64::__m256,
     count: core::arch::x86_64::__m256i,
@@ -205,7 +194,7 @@ struct Avx2Acc {
 #[cfg(target_arch = "x86_64")]
 impl Avx2Acc {
     #[inline(always)]
-    fn new(simd: rocktrack_core::simd::pulp::x86::V3) -> Self {
+    fn new(simd: crate::simd::pulp::x86::V3) -> Self {
         Self {
             simd,
             lanes: simd.avx._mm256_setzero_ps(),
@@ -223,7 +212,7 @@ impl Avx2Acc {
     /// Whether some pixel of the row's groups equals `hi` (> 0).
     #[inline(always)]
     fn row_reached(&self, hi: f32) -> bool {
-        use rocktrack_core::simd::pulp::cast;
+        use crate::simd::pulp::cast;
         let simd = self.simd;
         let eq = simd.cmp_eq_f32x8(cast(self.row_max), simd.splat_f32x8(hi));
         simd.avx._mm256_movemask_ps(cast(eq)) != 0
@@ -233,7 +222,7 @@ impl Avx2Acc {
 #[cfg(target_arch = "x86_64")]
 impl Avx2Groups {
     #[inline(always)]
-    fn new(simd: rocktrack_core::simd::pulp::x86::V3, v0: f32, lo: f32, scale: f32) -> Self {
+    fn new(simd: crate::simd::pulp::x86::V3, v0: f32, lo: f32, scale: f32) -> Self {
         let avx = simd.avx;
         Self {
             simd,
@@ -256,8 +245,8 @@ impl Avx2Groups {
         l: &[f32; 8],
         r: &[f32; 8],
     ) -> core::arch::x86_64::__m256 {
+        use crate::simd::pulp::cast;
         use core::arch::x86_64::{__m256, _CMP_GE_OQ};
-        use rocktrack_core::simd::pulp::cast;
         let avx = self.simd.avx;
         let ge = |b: __m256| avx._mm256_cmp_ps::<_CMP_GE_OQ>(v, b);
         let l0 = avx._mm256_max_ps(self.v0, cast(*l));
@@ -277,7 +266,7 @@ impl Avx2Groups {
         l: &[f32; 8],
         r: &[f32; 8],
     ) -> u32 {
-        use rocktrack_core::simd::pulp::cast;
+        use crate::simd::pulp::cast;
         let m = self.mask(cast(*c), u, dn, l, r);
         self.simd.avx._mm256_movemask_ps(m) as u32
     }
@@ -294,7 +283,7 @@ impl Avx2Groups {
         l: &[f32; 8],
         r: &[f32; 8],
     ) {
-        use rocktrack_core::simd::pulp::cast;
+        use crate::simd::pulp::cast;
         let (avx, avx2) = (self.simd.avx, self.simd.avx2);
         let v = cast(*c);
         let m = self.mask(v, u, dn, l, r);
@@ -407,7 +396,7 @@ impl Avx2Groups {
         row: &Row<'_>,
         scan: &mut RowScan,
     ) {
-        use rocktrack_core::simd::pulp::cast;
+        use crate::simd::pulp::cast;
         let Row { y, c, u, dn, l, r } = *row;
         let (n, n8, n16) = (scan.n, scan.n8, scan.n16);
         let (lo, hi, scale) = (m.lo, m.hi, m.scale);
@@ -451,204 +440,37 @@ impl Avx2Groups {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl LocalMaxima<'_> {
-    /// [`Avx2Kernel::avx2`] with AVX-512 for the groups of sixteen: the five comparisons
-    /// straight into a mask register (no `and`s), the stretched maxima zero-masked, and each
-    /// group of sixteen added to the row's eight lanes as its two groups of eight, in index
-    /// order (so the lanes hold the same sums, bit for bit). Those additions are one chain
-    /// per row, the bound of the loop; two rows are scanned side by side so that two chains
-    /// overlap. The rest of each row goes through the AVX2 code.
-    #[inline(always)]
-    fn avx512(
-        self,
-        simd: rocktrack_core::simd::pulp::x86::V4,
-        v3: rocktrack_core::simd::pulp::x86::V3,
-    ) -> (usize, f64, Option<usize>) {
-        use rocktrack_core::simd::pulp::cast;
-        let Self {
-            d,
-            w,
-            v0,
-            lo,
-            scale,
-            ..
-        } = self;
-        let n = w - 2;
-        if n < 16 {
-            // No full group of sixteen.
-            return rocktrack_core::simd::Avx2Kernel::avx2(self, v3);
-        }
-        let h = d.len() / w;
-        let k3 = Avx2Groups::new(v3, v0, lo, scale);
-        let k5 = Avx512Groups::new(simd, v0, lo, scale);
-        let mut scan = RowScan::new(n);
-        let mut acc = [Avx2Acc::new(v3), Avx2Acc::new(v3)];
-        let mut count = 0usize;
-        let mut y = 1;
-        while y + 1 < h - 1 {
-            let rows = [Row::new(d, w, y), Row::new(d, w, y + 1)];
-            k5.row_pair(&rows[0], &rows[1], &mut acc, &mut count, scan.n16);
-            for (a, row) in acc.iter_mut().zip(&rows) {
-                k3.finish_row(&self, a, row, &mut scan);
-            }
-            y += 2;
-        }
-        if y < h - 1 {
-            let row = Row::new(d, w, y);
-            k5.row(&row, &mut acc[0], &mut count, scan.n16);
-            k3.finish_row(&self, &mut acc[0], &row, &mut scan);
-        }
-        // Maxima of the groups of sixteen, then of the groups of eight after them.
-        let [c0, c1]: [[u32; 8]; 2] = [cast(acc[0].count), cast(acc[1].count)];
-        let n_maxima =
-            count + c0.iter().chain(&c1).map(|&k| k as usize).sum::<usize>() + scan.tail_count;
-        (n_maxima, scan.sum, scan.first_hi)
-    }
+/// `flags[p − (w + 1)] = 1` where pixel `p` (raster index in the standard-layout map `d`
+/// of width `w`, `w + 1 ≤ p < (h − 1)·w − 1`) is ≥ its four neighbours and ≥ `v0`, else 0.
+/// The flags of the border columns inside that range compare with pixels of the adjacent
+/// rows and are meaningless; the scan never reads them.
+struct FlagMaxima<'a> {
+    d: &'a [f32],
+    w: usize,
+    v0: f32,
+    flags: &'a mut [u8],
 }
 
-/// [`LocalMaxima::avx512`] as the function [`pulp::x86::V4::vectorize`] compiles with AVX-512.
-#[cfg(target_arch = "x86_64")]
-struct Avx512Call<'a> {
-    kernel: LocalMaxima<'a>,
-    simd: rocktrack_core::simd::pulp::x86::V4,
-    v3: rocktrack_core::simd::pulp::x86::V3,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl rocktrack_core::simd::pulp::NullaryFnOnce for Avx512Call<'_> {
-    type Output = (usize, f64, Option<usize>);
+impl crate::simd::Kernel for FlagMaxima<'_> {
+    type Output = ();
 
     #[inline(always)]
-    fn call(self) -> Self::Output {
-        self.kernel.avx512(self.simd, self.v3)
-    }
-}
-
-/// The groups of sixteen of [`LocalMaxima::avx512`].
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-struct Avx512Groups {
-    simd: rocktrack_core::simd::pulp::x86::V4,
-    v0: core::arch::x86_64::__m512,
-    lo: core::arch::x86_64::__m512,
-    scale: core::arch::x86_64::__m512,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Avx512Groups {
-    #[inline(always)]
-    fn new(simd: rocktrack_core::simd::pulp::x86::V4, v0: f32, lo: f32, scale: f32) -> Self {
-        let f = simd.avx512f;
-        Self {
-            simd,
-            v0: f._mm512_set1_ps(v0),
-            lo: f._mm512_set1_ps(lo),
-            scale: f._mm512_set1_ps(scale),
-        }
-    }
-
-    /// One group of sixteen pixels `c`: each maximum's stretched value `(v − lo)·scale` (or
-    /// +0) into its lane of the row's eight sums, the first eight before the second eight
-    /// (index order), its pixels into the row's maxima and its maxima into `count`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn step(
-        &self,
-        lanes: &mut core::arch::x86_64::__m256,
-        row_max: &mut core::arch::x86_64::__m512,
-        count: &mut usize,
-        c: &[f32; 16],
-        u: &[f32; 16],
-        dn: &[f32; 16],
-        l: &[f32; 16],
-        r: &[f32; 16],
-    ) {
-        use core::arch::x86_64::{__m512, _CMP_GE_OQ};
-        use rocktrack_core::simd::pulp::cast;
-        let (f, dq, avx) = (self.simd.avx512f, self.simd.avx512dq, self.simd.avx);
-        let v: __m512 = cast(*c);
-        // `maxps` returns its second operand when either is NaN, so a NaN `l` fails.
-        let l0 = f._mm512_max_ps(self.v0, cast(*l));
-        let mut m = f._mm512_cmp_ps_mask::<_CMP_GE_OQ>(v, cast(*u));
-        m = f._mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(m, v, cast(*dn));
-        m = f._mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(m, v, l0);
-        m = f._mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(m, v, cast(*r));
-        // The stretched maxima, +0 elsewhere (`+0·scale = +0`).
-        let s = f._mm512_mul_ps(f._mm512_maskz_sub_ps(m, v, self.lo), self.scale);
-        *lanes = avx._mm256_add_ps(*lanes, f._mm512_castps512_ps256(s));
-        *lanes = avx._mm256_add_ps(*lanes, dq._mm512_extractf32x8_ps::<1>(s));
-        // On scalar ports: the vector ones are the loop's bound.
-        *count += m.count_ones() as usize;
-        // `maxps` keeps its second operand, never NaN, when `v` is NaN.
-        *row_max = f._mm512_max_ps(v, *row_max);
-    }
-
-    /// The row's eight lane sums and lane maxima into `acc`.
-    #[inline(always)]
-    fn store(
-        &self,
-        lanes: core::arch::x86_64::__m256,
-        row_max: core::arch::x86_64::__m512,
-        acc: &mut Avx2Acc,
-    ) {
-        let (f, dq, avx) = (self.simd.avx512f, self.simd.avx512dq, self.simd.avx);
-        acc.lanes = lanes;
-        let top = dq._mm512_extractf32x8_ps::<1>(row_max);
-        acc.row_max = avx._mm256_max_ps(f._mm512_castps512_ps256(row_max), top);
-    }
-
-    /// The groups of sixteen (`..n16`) of one row into `acc` (started afresh), its maxima
-    /// into `count`.
-    #[inline(always)]
-    fn row(&self, a: &Row<'_>, acc: &mut Avx2Acc, count: &mut usize, n16: usize) {
-        let (f, avx) = (self.simd.avx512f, self.simd.avx);
-        let (mut lanes, mut row_max) = (avx._mm256_setzero_ps(), f._mm512_setzero_ps());
-        let g = |s| sixteens(s, n16);
-        for (((c, u), dn), (l, r)) in g(a.c)
-            .iter()
-            .zip(g(a.u))
-            .zip(g(a.dn))
-            .zip(g(a.l).iter().zip(g(a.r)))
+    fn run(self) {
+        let Self { d, w, v0, flags } = self;
+        let len = flags.len();
+        let (c, l, r) = (
+            &d[w + 1..w + 1 + len],
+            &d[w..w + len],
+            &d[w + 2..w + 2 + len],
+        );
+        let (u, dn) = (&d[1..1 + len], &d[2 * w + 1..2 * w + 1 + len]);
+        for ((((f, &v), &u), &dn), (&l, &r)) in
+            flags.iter_mut().zip(c).zip(u).zip(dn).zip(l.iter().zip(r))
         {
-            self.step(&mut lanes, &mut row_max, count, c, u, dn, l, r);
+            *f = u8::from((v >= u) & (v >= dn) & (v >= l) & (v >= r) & (v >= v0));
         }
-        self.store(lanes, row_max, acc);
-    }
-
-    /// [`Self::row`] for two consecutive rows `a` and `b` side by side (so that their chains
-    /// of additions overlap): `a`'s pixels are `b`'s upper neighbours and `b`'s are `a`'s
-    /// lower ones, eight streams in all.
-    #[inline(always)]
-    fn row_pair(
-        &self,
-        a: &Row<'_>,
-        b: &Row<'_>,
-        acc: &mut [Avx2Acc; 2],
-        count: &mut usize,
-        n16: usize,
-    ) {
-        debug_assert!(core::ptr::eq(a.dn, b.c) && core::ptr::eq(b.u, a.c));
-        let (f, avx) = (self.simd.avx512f, self.simd.avx);
-        let (mut lanes_a, mut max_a) = (avx._mm256_setzero_ps(), f._mm512_setzero_ps());
-        let (mut lanes_b, mut max_b) = (lanes_a, max_a);
-        let g = |s| sixteens(s, n16);
-        for (((ca, ua), (la, ra)), ((cb, db), (lb, rb))) in g(a.c)
-            .iter()
-            .zip(g(a.u))
-            .zip(g(a.l).iter().zip(g(a.r)))
-            .zip(g(b.c).iter().zip(g(b.dn)).zip(g(b.l).iter().zip(g(b.r))))
-        {
-            self.step(&mut lanes_a, &mut max_a, count, ca, ua, cb, la, ra);
-            self.step(&mut lanes_b, &mut max_b, count, cb, ca, db, lb, rb);
-        }
-        let [acc_a, acc_b] = acc;
-        self.store(lanes_a, max_a, acc_a);
-        self.store(lanes_b, max_b, acc_b);
     }
 }
 
-thread_local! {
-    /// Scratch flags of [`itti1998`], reused across calls (every used byte is rewritten).
-    static FLAGS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
-}
+#[cfg(test)]
+mod tests;
