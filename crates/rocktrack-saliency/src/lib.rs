@@ -39,6 +39,7 @@ mod error;
 mod model;
 mod normalize;
 mod params;
+pub mod reference;
 mod roi;
 
 pub use channels::{broadly_tuned, colour_mask, intensity};
