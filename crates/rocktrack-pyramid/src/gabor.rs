@@ -18,8 +18,7 @@
 //! exactly (θ = 0° and 90°) are skipped. The result equals [`filter_2d`](crate::filter_2d)
 //! with the pair's kernels up to `f32` rounding (tested against both).
 
-use std::cell::{Cell, RefCell};
-use std::rc::Rc;
+use std::cell::Cell;
 
 use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
@@ -153,38 +152,12 @@ pub fn gabor_energy(src: ArrayView2<'_, f32>, pair: &GaborPair, border: Border) 
 /// [`gabor_energy`] for several pairs on one plane, sharing the 1-D passes they have in
 /// common; one output per pair, in order.
 ///
-/// The shared-pass plan of `pairs` is kept per thread for the next call with the same pairs
-/// (the per-level calls of one frame, and the next frames), so it is built once.
+/// The shared-pass plan is built for this call; a caller that filters many planes with the
+/// same pairs keeps it in an [`OrientationBank`](crate::OrientationBank) instead
+/// ([`OrientationBank::gabor_energies`](crate::OrientationBank::gabor_energies)): no state is
+/// kept between calls.
 pub fn gabor_energies(src: ArrayView2<'_, f32>, pairs: &[GaborPair], border: Border) -> Vec<Plane> {
-    thread_local! {
-        /// The last plan built on this thread, with the parameters of its pairs.
-        static LAST_PLAN: RefCell<Option<(Vec<GaborParams>, Rc<GaborPlan>)>> =
-            const { RefCell::new(None) };
-    }
-    // A pair is a pure function of its parameters (compared bit for bit), and so is the plan.
-    let same = |a: &GaborParams, b: &GaborParams| {
-        a.period.to_bits() == b.period.to_bits()
-            && a.sigma.to_bits() == b.sigma.to_bits()
-            && a.theta_deg.to_bits() == b.theta_deg.to_bits()
-            && a.size == b.size
-    };
-    let plan = LAST_PLAN.with(|last| {
-        let mut last = last.borrow_mut();
-        match &*last {
-            Some((params, plan))
-                if params.len() == pairs.len()
-                    && params.iter().zip(pairs).all(|(a, p)| same(a, &p.params)) =>
-            {
-                Rc::clone(plan)
-            }
-            _ => {
-                let plan = Rc::new(GaborPlan::new(pairs));
-                *last = Some((pairs.iter().map(|p| p.params).collect(), Rc::clone(&plan)));
-                plan
-            }
-        }
-    });
-    plan.energies(src, border)
+    GaborPlan::new(pairs).energies(src, border)
 }
 
 /// The shared 1-D passes of a set of Gabor pairs, built once (see the module docs).

@@ -185,6 +185,17 @@ impl OrientationBank {
         }
     }
 
+    /// The Gabor energies `|src ⋆ even| + |src ⋆ odd|` of one plane for every θ (in
+    /// [`Self::thetas_deg`] order) with the bank's shared-pass plan, built once with the bank
+    /// (so a caller that keeps the bank never rebuilds it); `None` for the Greenspan filter.
+    /// Equal to [`gabor_energies`](crate::gabor_energies) of [`Self::gabor_pairs`].
+    pub fn gabor_energies(&self, src: ArrayView2<'_, f32>, border: Border) -> Option<Vec<Plane>> {
+        match &self.kind {
+            BankKind::Gabor { plan, .. } => Some(plan.energies(src, border)),
+            BankKind::Greenspan { .. } => None,
+        }
+    }
+
     /// The orientations, in output order.
     pub fn thetas_deg(&self) -> &[f32] {
         &self.thetas_deg

@@ -156,7 +156,8 @@ pub(crate) struct Model {
 /// The orientation filters, built once per parameter set.
 #[derive(Debug, Clone)]
 enum Orient {
-    Gabor(Vec<rocktrack_pyramid::GaborPair>),
+    /// A Gabor bank: its pairs and the shared-pass plan, built once.
+    Gabor(rocktrack_pyramid::OrientationBank),
     Greenspan(rocktrack_pyramid::OrientationBank),
 }
 
@@ -167,29 +168,16 @@ impl Model {
     /// [`SaliencyError::Filter`] when `rocktrack-pyramid` rejects the orientation filter.
     pub(crate) fn new(params: SaliencyParams) -> Result<Self, SaliencyError> {
         let orient = match params.orientation {
-            OrientationFilter::Gabor {
-                period,
-                sigma,
-                size,
-            } => {
-                let pairs = params
-                    .orientations_deg
-                    .iter()
-                    .map(|&theta_deg| {
-                        rocktrack_pyramid::GaborPair::new(&rocktrack_pyramid::GaborParams {
-                            period,
-                            sigma,
-                            theta_deg,
-                            size,
-                        })
-                    })
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(|e| SaliencyError::Filter {
-                        what: "gabor pair",
-                        detail: e.to_string(),
-                    })?;
-                Orient::Gabor(pairs)
-            }
+            OrientationFilter::Gabor { .. } => Orient::Gabor(
+                rocktrack_pyramid::OrientationBank::new(
+                    &params.orientation,
+                    &params.orientations_deg,
+                )
+                .map_err(|e| SaliencyError::Filter {
+                    what: "gabor pair",
+                    detail: e.to_string(),
+                })?,
+            ),
             OrientationFilter::Greenspan { k } => {
                 let bank = rocktrack_pyramid::OrientationBank::new(
                     &OrientationFilter::Greenspan { k },
@@ -222,12 +210,10 @@ impl Model {
         top: usize,
     ) -> Vec<Vec<Plane>> {
         match &self.orient {
-            Orient::Gabor(pairs) => rayon_map(levels, |&l| {
-                rocktrack_pyramid::gabor_energies(
-                    pyr_i.level(l),
-                    pairs,
-                    rocktrack_pyramid::Border::Reflect101,
-                )
+            Orient::Gabor(bank) => rayon_map(levels, |&l| {
+                bank.gabor_energies(pyr_i.level(l), rocktrack_pyramid::Border::Reflect101)
+                    // Invariant: `Orient::Gabor` holds a Gabor bank.
+                    .expect("a Gabor bank")
             }),
             Orient::Greenspan(bank) => {
                 // The steerable filters start from the 9-tap pyramid of level 0.

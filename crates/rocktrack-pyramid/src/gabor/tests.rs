@@ -40,7 +40,7 @@ fn invalid_parameters() {
 }
 
 #[test]
-fn cached_plans_follow_the_pairs() {
+fn plans_follow_the_pairs() {
     let src = Plane::from_shape_fn((11, 14), |(y, x)| ((y * 13 + x * 7) % 17) as f32);
     let set = |thetas: &[f32], size| -> Vec<GaborPair> {
         thetas
@@ -59,6 +59,33 @@ fn cached_plans_follow_the_pairs() {
         let fresh = GaborPlan::new(pairs).energies(src.view(), Border::Reflect101);
         assert_eq!(gabor_energies(src.view(), pairs, Border::Reflect101), fresh);
     }
+}
+
+#[test]
+fn a_banks_kept_plan_gives_the_free_functions_energies() {
+    let src = Plane::from_shape_fn((23, 31), |(y, x)| ((y * 29 + x * 11) % 37) as f32);
+    let filter = crate::OrientationFilter::Gabor {
+        period: 7.0,
+        sigma: 7.0 / 3.0,
+        size: 9,
+    };
+    let bank = crate::OrientationBank::new(&filter, &[0.0, 45.0, 90.0, 135.0]).unwrap();
+    for border in [Border::Reflect101, Border::Replicate] {
+        let kept = bank
+            .gabor_energies(src.view(), border)
+            .expect("a Gabor bank");
+        let each_call = gabor_energies(src.view(), bank.gabor_pairs(), border);
+        assert_eq!(kept.len(), 4);
+        assert_eq!(kept, each_call);
+    }
+    let greenspan =
+        crate::OrientationBank::new(&crate::OrientationFilter::Greenspan { k: 2.6 }, &[0.0])
+            .unwrap();
+    assert!(
+        greenspan
+            .gabor_energies(src.view(), Border::Reflect101)
+            .is_none()
+    );
 }
 
 #[test]
