@@ -64,25 +64,9 @@ fn iterative_and_divide_stay_finite_and_non_negative() {
     }
 }
 
-/// The former `min_max` (NaN-ignoring `f32::min`/`max` lanes), for bit-exact comparison.
+/// The defining-order extrema (eight lanes), from `rocktrack-segment`.
 fn min_max_reference(map: ArrayView2<'_, f32>) -> (f32, f32) {
-    let mut lo = [f32::INFINITY; 8];
-    let mut hi = [f32::NEG_INFINITY; 8];
-    let v: Vec<f32> = map.iter().copied().collect();
-    let mut chunks = v.chunks_exact(8);
-    for c in &mut chunks {
-        for k in 0..8 {
-            lo[k] = lo[k].min(c[k]);
-            hi[k] = hi[k].max(c[k]);
-        }
-    }
-    for &x in chunks.remainder() {
-        lo[0] = lo[0].min(x);
-        hi[0] = hi[0].max(x);
-    }
-    let lo = lo.iter().fold(f32::INFINITY, |a, &b| a.min(b));
-    let hi = hi.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-    if lo > hi { (0.0, 0.0) } else { (lo, hi) }
+    rocktrack_segment::min_max_lanes8(map)
 }
 
 /// Pseudo-random maps with plateaus (values on a coarse grid), of shape `(h, w)`.
