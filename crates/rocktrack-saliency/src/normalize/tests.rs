@@ -64,25 +64,9 @@ fn iterative_and_divide_stay_finite_and_non_negative() {
     }
 }
 
-/// The former `min_max` (NaN-ignoring `f32::min`/`max` lanes), for bit-exact comparison.
+/// The defining-order extrema (eight lanes), from `rocktrack-segment`.
 fn min_max_reference(map: ArrayView2<'_, f32>) -> (f32, f32) {
-    let mut lo = [f32::INFINITY; 8];
-    let mut hi = [f32::NEG_INFINITY; 8];
-    let v: Vec<f32> = map.iter().copied().collect();
-    let mut chunks = v.chunks_exact(8);
-    for c in &mut chunks {
-        for k in 0..8 {
-            lo[k] = lo[k].min(c[k]);
-            hi[k] = hi[k].max(c[k]);
-        }
-    }
-    for &x in chunks.remainder() {
-        lo[0] = lo[0].min(x);
-        hi[0] = hi[0].max(x);
-    }
-    let lo = lo.iter().fold(f32::INFINITY, |a, &b| a.min(b));
-    let hi = hi.iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-    if lo > hi { (0.0, 0.0) } else { (lo, hi) }
+    rocktrack_segment::min_max_lanes8(map)
 }
 
 /// Pseudo-random maps with plateaus (values on a coarse grid), of shape `(h, w)`.
@@ -121,65 +105,6 @@ fn assert_itti_matches_reference(m: &Plane) {
         assert_eq!(fast_stats.factor.to_bits(), slow_stats.factor.to_bits());
         assert_eq!(fast_stats.min_in.to_bits(), slow_stats.min_in.to_bits());
         assert_eq!(fast_stats.max_in.to_bits(), slow_stats.max_in.to_bits());
-    }
-}
-
-#[test]
-fn local_maxima_paths_agree() {
-    use rocktrack_core::simd::{dispatch_avx2, dispatch_portable};
-    for (k, &(h, w)) in [
-        (3, 3),
-        (3, 10),
-        (5, 17),
-        (13, 27),
-        (30, 40),
-        (7, 18),
-        (9, 11),
-        // Interior widths for the groups of sixteen: exactly one, one and a group of
-        // eight, two and a tail, several with both; even and odd interior row counts.
-        (4, 18),
-        (6, 26),
-        (3, 26),
-        (8, 35),
-        (5, 42),
-        (11, 57),
-        (12, 162),
-    ]
-    .iter()
-    .enumerate()
-    {
-        for (levels, offset) in [(3, 0.0), (40, 0.5), (1000, 2.0)] {
-            let mut m = plateau_map(h, w, k as u64 + 3, levels, offset);
-            let (lo, hi) = min_max_reference(m.view());
-            // The maximum reached again inside, in the tail columns too.
-            m[[h / 2, w / 2]] = hi;
-            m[[h - 2, w - 2]] = hi;
-            // NaN neighbours (a NaN `l` must fail `v ≥ max(v0, l)`) and a NaN pixel.
-            let mut with_nan = m.clone();
-            with_nan[[h / 2, w / 2 - 1]] = f32::NAN;
-            with_nan[[h - 2, w - 3]] = f32::NAN;
-            with_nan[[1, w - 2]] = f32::NAN;
-            with_nan[[h - 2, 1]] = f32::NAN;
-            for m in [&m, &with_nan] {
-                let d = m.as_slice().expect("standard layout");
-                for v0 in [lo, (lo + hi) / 2.0, hi, f32::INFINITY] {
-                    let kernel = || LocalMaxima {
-                        d,
-                        w,
-                        v0,
-                        lo,
-                        hi,
-                        scale: NORM_RANGE / (hi - lo),
-                    };
-                    let (n_p, sum_p, first_p) = dispatch_portable(kernel());
-                    // AVX2, and AVX-512 where the CPU has it.
-                    for (n_a, sum_a, first_a) in [dispatch_avx2(kernel()), local_maxima(kernel())] {
-                        assert_eq!((n_a, first_a), (n_p, first_p), "{h}x{w} v0 {v0}");
-                        assert_eq!(sum_a.to_bits(), sum_p.to_bits(), "{h}x{w} v0 {v0}");
-                    }
-                }
-            }
-        }
     }
 }
 
@@ -280,109 +205,6 @@ fn normalize_add_is_normalize_then_add() {
             let mut scratch = m.clone();
             normalize_add(&mut scratch, method, &mut t_acc);
             assert_eq!(bits(&t_acc), bits(&want_acc));
-        }
-    }
-}
-
-#[test]
-fn min_max_matches_the_nan_ignoring_definition() {
-    let cases: Vec<Vec<f32>> = vec![
-        vec![0.0, -0.0, 0.0, -0.0, 1.0, -0.0, 0.0, 0.0, -0.0],
-        vec![-0.0; 11],
-        vec![
-            0.0,
-            -0.0,
-            f32::NAN,
-            3.0,
-            -0.0,
-            0.0,
-            0.0,
-            -0.0,
-            0.0,
-            f32::NAN,
-        ],
-        vec![f32::NAN; 3],
-        vec![
-            f32::NAN,
-            2.0,
-            -1.0,
-            f32::INFINITY,
-            0.5,
-            -0.0,
-            0.0,
-            7.0,
-            1.0,
-            -5.0,
-            0.0,
-        ],
-        vec![3.0],
-        // Long enough for the 32-lane scan: a zero minimum (both signs) and a
-        // non-zero one.
-        (0..77)
-            .map(|i| if i % 5 == 0 { -0.0 } else { (i % 7) as f32 })
-            .collect(),
-        (0..77).map(|i| ((i * 13) % 17) as f32 - 3.5).collect(),
-        (0..70).map(|i| -((i % 4) as f32)).collect(),
-    ];
-    for c in cases {
-        for w in [1, c.len()] {
-            let m = Plane::from_shape_vec((c.len() / w, w), c[..c.len() / w * w].to_vec())
-                .expect("shape");
-            let (a, b) = min_max(m.view());
-            let (ra, rb) = min_max_reference(m.view());
-            assert_eq!(
-                (a.to_bits(), b.to_bits()),
-                (ra.to_bits(), rb.to_bits()),
-                "{c:?}"
-            );
-        }
-    }
-    let p = plateau_map(23, 19, 3, 50, -3.0);
-    let (a, b) = min_max(p.view());
-    assert_eq!((a, b), min_max_reference(p.view()));
-    let (a, b) = min_max(p.t());
-    assert_eq!((a, b), min_max_reference(p.t()));
-}
-
-#[test]
-fn wide_min_max_paths_agree() {
-    use rocktrack_core::simd::{dispatch_avx2, dispatch_portable};
-    for len in [0, 1, 7, 31, 32, 33, 64, 100, 131] {
-        let base: Vec<f32> = (0..len).map(|i| ((i * 37) % 23) as f32 - 11.5).collect();
-        let mut cases = vec![base.clone()];
-        // NaN first, last and in every vector lane position; infinities; all NaN.
-        let mut v = base.clone();
-        for i in (0..len).step_by(5) {
-            v[i] = f32::NAN;
-        }
-        if let Some(x) = v.last_mut() {
-            *x = f32::NAN;
-        }
-        cases.push(v);
-        let mut v = base.clone();
-        if len > 2 {
-            v[len / 2] = f32::INFINITY;
-            v[len / 3] = f32::NEG_INFINITY;
-        }
-        cases.push(v);
-        cases.push(vec![f32::NAN; len]);
-        // The extremes only in the tail after the 32-lane blocks.
-        let mut v = vec![1.0; len];
-        if let Some(x) = v.last_mut() {
-            *x = 9.0;
-        }
-        if len > 1 {
-            v[len - 2] = -9.0;
-        }
-        cases.push(v);
-        for c in &cases {
-            let (a, b) = dispatch_avx2(WideMinMax(c));
-            let (pa, pb) = dispatch_portable(WideMinMax(c));
-            assert_eq!(
-                (a.to_bits(), b.to_bits()),
-                (pa.to_bits(), pb.to_bits()),
-                "{c:?}"
-            );
         }
     }
 }
