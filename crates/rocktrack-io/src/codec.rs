@@ -446,6 +446,13 @@ fn decode_dynamic(bytes: &[u8], path: &Path, opts: &ReadOptions) -> Result<Dynam
             limit: opts.max_pixels,
         });
     }
+    if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) && !jpeg_has_end(bytes) {
+        // The JPEG decoder fills a truncated scan with grey and reports success.
+        return Err(IoError::Decode {
+            path: path.to_path_buf(),
+            reason: "truncated JPEG (no end-of-image marker after the last scan)".into(),
+        });
+    }
     let mut r = reader(bytes, path)?;
     let mut limits = Limits::default();
     // Room for the largest accepted image at 16-bit RGBA plus decoder working memory.
@@ -459,6 +466,18 @@ fn decode_dynamic(bytes: &[u8], path: &Path, opts: &ReadOptions) -> Result<Dynam
         });
     }
     DynamicImage::from_decoder(decoder).map_err(|e| image_err(path, e))
+}
+
+/// Whether a JPEG stream has an end-of-image marker (`FF D9`) after its last start-of-scan
+/// (`FF DA`). Inside entropy-coded data every `FF` byte is followed by `00` or a restart
+/// marker, so both markers are unambiguous; an embedded thumbnail's end marker comes before
+/// the main image's scans.
+fn jpeg_has_end(bytes: &[u8]) -> bool {
+    let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    match last_sos {
+        Some(i) => bytes[i..].windows(2).any(|w| w == [0xFF, 0xD9]),
+        None => true,
+    }
 }
 
 fn image_err(path: &Path, e: ImageError) -> IoError {

@@ -129,10 +129,23 @@ impl IoError {
         IoError::Parse {
             path: path.to_path_buf(),
             line,
-            field: field.into(),
-            message: message.into(),
+            field: cut(field.into()),
+            message: cut(message.into()),
         }
     }
+}
+
+/// The most characters of a field or message echoed into an error: a 5 MB malformed field
+/// must not become a 5 MB message.
+const MAX_ECHO: usize = 200;
+
+/// `text` cut to [`MAX_ECHO`] characters, noting the original length.
+fn cut(text: String) -> String {
+    if text.chars().count() <= MAX_ECHO {
+        return text;
+    }
+    let head: String = text.chars().take(MAX_ECHO).collect();
+    format!("{head}… (cut, {} bytes in all)", text.len())
 }
 
 /// `path:line`, or just `path` for line 0.

@@ -6,7 +6,8 @@
 //! (MOTChallenge text, COCO JSON boxes, YOLO box/polygon files, label masks). Every error is a
 //! typed [`IoError`] that names the file (and line/field for text formats); every writer writes
 //! a temporary file next to the destination and renames it, so a failure never leaves a
-//! half-written output. It deliberately does no image processing: no resizing, no colour
+//! half-written output; [`OutputDir`] does the same for whole folders (sibling temporary
+//! folder, rename, lock file against a concurrent writer). It deliberately does no image processing: no resizing, no colour
 //! conversion beyond dropping alpha, no connected components (turning masks into boxes is the
 //! shape/segment crates' job).
 //!
@@ -18,7 +19,7 @@
 //! | masks | [`read_binary_mask`], [`read_label_mask`] |
 //! | sequences | [`list_frames`], [`read_sequence`], [`Sequence::open`], [`read_seqinfo`], [`write_seqinfo`], [`MotSequenceWriter`], [`write_mot_sequence`], [`natural_cmp`] |
 //! | labels | [`read_mot`], [`write_mot`], [`read_coco`], [`write_coco`], [`read_yolo`], [`write_yolo`], [`read_yolo_dataset`] |
-//! | files | [`write_atomic`] |
+//! | files | [`write_atomic`], [`OutputDir`] (atomic folders with a lock), [`holds_tmp_entry`] |
 //!
 //! # Value scaling
 //!
@@ -65,6 +66,7 @@ mod coco;
 mod codec;
 mod error;
 mod mot;
+mod outdir;
 mod sequence;
 mod yolo;
 
@@ -80,6 +82,7 @@ pub use codec::{
 };
 pub use error::IoError;
 pub use mot::{mot_to_string, parse_mot, read_mot, write_mot};
+pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};
 pub use sequence::{
     IMAGE_EXTENSIONS, MotSequenceWriter, SeqInfo, Sequence, list_frames, natural_cmp,
     parse_seqinfo, read_seqinfo, read_sequence, seqinfo_to_string, write_mot_sequence,

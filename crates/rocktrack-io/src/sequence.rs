@@ -71,8 +71,19 @@ impl Sequence {
     ///
     /// # Errors
     /// Errors of [`list_frames`], [`read_seqinfo`] and [`read_mot`]; [`IoError::Parse`] naming
-    /// `seqinfo.ini` when its `seqLength` differs from the number of frame files.
+    /// `seqinfo.ini` when its `seqLength` differs from the number of frame files;
+    /// [`IoError::Open`] when `dir` holds a `.rocktrack-tmp-*` entry.
     pub fn open(dir: &Path) -> Result<Self, IoError> {
+        if let Some(tmp) = crate::outdir::holds_tmp_entry(dir) {
+            return Err(IoError::Open {
+                path: dir.to_path_buf(),
+                source: std::io::Error::other(format!(
+                    "holds {}, left by an interrupted rocktrack run: the folder may be \
+                     incomplete; regenerate it or remove that entry",
+                    tmp.file_name().unwrap_or_default().to_string_lossy()
+                )),
+            });
+        }
         let ini = dir.join("seqinfo.ini");
         let info = if ini.is_file() {
             Some(read_seqinfo(&ini)?)
@@ -145,9 +156,12 @@ impl Sequence {
 
 /// The image files of `dir` (by extension, see [`IMAGE_EXTENSIONS`], case-insensitive) in
 /// natural order of their file names ([`natural_cmp`]: `frame2.png` before `frame10.png`).
+/// Hidden files (names starting with `.`) are skipped.
 ///
 /// # Errors
-/// [`IoError::Open`] when `dir` cannot be listed, [`IoError::NoImages`] when it holds no image.
+/// [`IoError::Open`] when `dir` cannot be listed or holds a `.rocktrack-tmp-*` entry (the
+/// leftover of an interrupted writer: the folder may be incomplete), [`IoError::NoImages`]
+/// when it holds no image.
 pub fn list_frames(dir: &Path) -> Result<Vec<PathBuf>, IoError> {
     let open_err = |source| IoError::Open {
         path: dir.to_path_buf(),
@@ -156,16 +170,26 @@ pub fn list_frames(dir: &Path) -> Result<Vec<PathBuf>, IoError> {
     let mut files: Vec<(String, PathBuf)> = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(open_err)? {
         let path = entry.map_err(open_err)?.path();
+        let file_name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if file_name.starts_with(crate::outdir::TMP_PREFIX) {
+            return Err(open_err(std::io::Error::other(format!(
+                "holds {file_name}, left by an interrupted rocktrack run: the folder may be \
+                 incomplete; regenerate it or remove that entry"
+            ))));
+        }
+        if file_name.starts_with('.') {
+            // Hidden files (editor backups, macOS `._*` resource forks) are never frames.
+            continue;
+        }
         let is_image = path
             .extension()
             .and_then(|e| e.to_str())
             .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()));
         if is_image && path.is_file() {
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            files.push((name, path));
+            files.push((file_name, path));
         }
     }
     if files.is_empty() {
