@@ -451,7 +451,7 @@ impl SceneParams {
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, SynthError> {
         let params: SceneParams = toml::from_str(text).map_err(|e| SynthError::Toml {
             source_name: source_name.to_owned(),
-            message: e.to_string().trim().replace('\n', " "),
+            message: toml_message(text, &e),
         })?;
         params.validate()?;
         Ok(params)
@@ -474,7 +474,7 @@ impl SceneParams {
     pub fn with_overrides(&self, overrides: &str) -> Result<Self, SynthError> {
         let over: toml::Table = toml::from_str(overrides).map_err(|e| SynthError::Toml {
             source_name: "overrides".to_owned(),
-            message: e.to_string().trim().replace('\n', " "),
+            message: toml_message(overrides, &e),
         })?;
         let mut base = toml::Table::try_from(self).map_err(|e| SynthError::Toml {
             source_name: "parameters".to_owned(),
@@ -485,7 +485,24 @@ impl SceneParams {
             source_name: "overrides".to_owned(),
             message: e.to_string(),
         })?;
-        Self::from_toml_str(&text, "overrides")
+        match toml::from_str::<SceneParams>(&text) {
+            Ok(params) => {
+                params.validate()?;
+                Ok(params)
+            }
+            Err(merged) => {
+                // The merged text is not what the user wrote: report the error found in the
+                // overrides alone (every table has defaults), whose position is theirs.
+                let message = match toml::from_str::<SceneParams>(overrides) {
+                    Err(own) => toml_message(overrides, &own),
+                    Ok(_) => merged.message().trim().to_owned(),
+                };
+                Err(SynthError::Toml {
+                    source_name: "overrides".to_owned(),
+                    message,
+                })
+            }
+        }
     }
 
     /// Parses the `params_toml` written beside a generated sequence (a `seed = N` line plus
@@ -568,8 +585,8 @@ impl SceneParams {
         f(
             "camera.height_m",
             c.height_m,
-            c.height_m > 0.0,
-            "must be positive",
+            c.height_m > 0.0 && c.height_m <= 100.0,
+            "must be in (0, 100]",
         )?;
         f(
             "camera.pitch_deg",
@@ -580,15 +597,15 @@ impl SceneParams {
         f(
             "camera.far_m",
             c.far_m,
-            c.far_m > c.height_m,
-            "must exceed camera.height_m",
+            c.far_m > c.height_m && c.far_m <= 1000.0,
+            "must exceed camera.height_m and be at most 1000",
         )?;
         let t = &i.trajectory;
         f(
             "trajectory.speed_mps",
             t.speed_mps,
-            t.speed_mps >= 0.0,
-            "must be non-negative",
+            (0.0..=10.0).contains(&t.speed_mps),
+            "must be in [0, 10]",
         )?;
         f(
             "trajectory.yaw_rate_dps",
@@ -841,8 +858,8 @@ impl SceneParams {
             f(
                 "rocks.placement.rocks_per_cluster",
                 rocks_per_cluster,
-                rocks_per_cluster >= 1.0,
-                "must be at least 1",
+                (1.0..=1000.0).contains(&rocks_per_cluster),
+                "must be in [1, 1000]",
             )?;
             f(
                 "rocks.placement.radius_m",
@@ -986,6 +1003,43 @@ fn merge_table(base: &mut toml::Table, over: toml::Table, prefix: &str) -> Resul
         }
     }
     Ok(())
+}
+
+/// A one-line TOML error: `line L, column C: message` (position in `text`), the value cut
+/// to a readable length.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let message: String = e
+        .message()
+        .lines()
+        .next()
+        .unwrap_or("invalid TOML")
+        .to_owned();
+    let message = if message.chars().count() > 300 {
+        let head: String = message.chars().take(300).collect();
+        format!("{head}…")
+    } else {
+        message
+    };
+    match e.span() {
+        Some(span) => {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            let column = before
+                .rfind('\n')
+                .map_or(before.len(), |i| before.len() - i - 1)
+                + 1;
+            // The user's own line (cut), so the message names the key.
+            let start = before.rfind('\n').map_or(0, |i| i + 1);
+            let own = text[start..].lines().next().unwrap_or("").trim();
+            let own = if own.chars().count() > 60 {
+                format!("{}…", own.chars().take(60).collect::<String>())
+            } else {
+                own.to_owned()
+            };
+            format!("line {line}, column {column} ({own}): {message}")
+        }
+        None => message,
+    }
 }
 
 #[cfg(test)]

@@ -96,7 +96,10 @@ impl Scene {
     /// Generates a scene from validated parameters and a seed.
     ///
     /// # Errors
-    /// [`SynthError::InvalidParam`] when `params` fail [`SceneParams::validate`].
+    /// [`SynthError::InvalidParam`] when `params` fail [`SceneParams::validate`];
+    /// [`SynthError::InvalidInput`] when the ground the trajectory sees is too large (over
+    /// [`MAX_TERRAIN_CELLS`] heightfield cells, [`MAX_ROCK_CANDIDATES`] rocks or
+    /// [`MAX_PEBBLES`] pebbles), checked before anything is allocated.
     pub fn generate(params: &SceneParams, seed: u64) -> Result<Scene, SynthError> {
         Self::build(params, seed, None)
     }
@@ -291,6 +294,7 @@ impl Scene {
         let margin =
             2.0 * p.rocks.diameter_max_m + (p.rocks.diameter_max_m / sun_el.tan()).min(4.0) + 0.2;
         let (x0, x1, y0, y1) = (x0 - margin, x1 + margin, y0 - margin, y1 + margin);
+        check_extent(p, [x0, y0, x1, y1])?;
 
         let terrain = Terrain::generate(p, seed, x0, y0, x1, y1);
         let sun_az = p.lighting.sun_azimuth_deg.to_radians();
@@ -396,6 +400,64 @@ impl Scene {
             focal_px,
         })
     }
+}
+
+/// The most heightfield cells a scene may have (each costs about 16 bytes over the
+/// heightfield, its gradients and the self-shadow map).
+pub const MAX_TERRAIN_CELLS: f64 = (1u64 << 25) as f64;
+
+/// The most rock candidates (expected rocks before thinning) a scene may place.
+pub const MAX_ROCK_CANDIDATES: f64 = 200_000.0;
+
+/// The most pebbles (expected) a scene may scatter.
+pub const MAX_PEBBLES: f64 = 20_000_000.0;
+
+/// Refuses a scene whose ground area (the area every camera of the trajectory sees, out to
+/// `far_m`) would need more memory or time than a sequence is worth, before anything is
+/// allocated: a large `speed_mps`, `height_m`, `far_m` or `n_frames`, or a small `cell_m`,
+/// grows it.
+fn check_extent(p: &SceneParams, [x0, y0, x1, y1]: [f64; 4]) -> Result<(), SynthError> {
+    let (wx, wy) = (x1 - x0, y1 - y0);
+    let cells = (wx / p.terrain.cell_m).ceil() * (wy / p.terrain.cell_m).ceil();
+    let area = wx * wy;
+    let too_big = |what: String| {
+        Err(SynthError::InvalidInput(format!(
+            "the scene's ground ({wx:.0} m x {wy:.0} m) needs {what}; lower \
+             trajectory.speed_mps, camera.far_m, camera.height_m, image.n_frames or the \
+             densities, or raise terrain.cell_m"
+        )))
+    };
+    if !(cells.is_finite() && cells <= MAX_TERRAIN_CELLS) {
+        return too_big(format!(
+            "{cells:.3e} heightfield cells at terrain.cell_m = {} m, over the limit of {MAX_TERRAIN_CELLS:.3e}",
+            p.terrain.cell_m
+        ));
+    }
+    let rocks = p.rocks.density_per_m2 * area;
+    if !(rocks.is_finite() && rocks <= MAX_ROCK_CANDIDATES) {
+        return too_big(format!(
+            "{rocks:.3e} rock candidates, over the limit of {MAX_ROCK_CANDIDATES:.0}"
+        ));
+    }
+    if let Placement::Clustered {
+        rocks_per_cluster, ..
+    } = p.rocks.placement
+    {
+        // The jittered grid has at least one cluster, and each holds about this many rocks.
+        let clustered = rocks.max(rocks_per_cluster);
+        if !(clustered.is_finite() && clustered <= MAX_ROCK_CANDIDATES) {
+            return too_big(format!(
+                "{clustered:.3e} clustered rock candidates, over the limit of {MAX_ROCK_CANDIDATES:.0}"
+            ));
+        }
+    }
+    let pebbles = p.terrain.pebble_density_per_m2 * area;
+    if !(pebbles.is_finite() && pebbles <= MAX_PEBBLES) {
+        return too_big(format!(
+            "{pebbles:.3e} pebbles, over the limit of {MAX_PEBBLES:.0}"
+        ));
+    }
+    Ok(())
 }
 
 /// Draws rock positions and sizes (Golombek & Rapp law; uniform or Thomas-clustered).
