@@ -205,28 +205,40 @@ impl Canvas {
     }
 
     /// Draws the outline of the pixel rectangle with top-left `(x, y)` and size `w × h`,
-    /// `thickness` pixels wide, inside the rectangle.
+    /// `thickness` pixels wide, inside the rectangle. Only the part on the canvas is drawn,
+    /// so the cost is bounded by the canvas size whatever the rectangle's (a box of 1e308
+    /// pixels costs as much as one the canvas's size).
     pub fn draw_rect(&mut self, x: i64, y: i64, w: i64, h: i64, c: Rgb, thickness: i64) {
-        for t in 0..thickness.max(1) {
-            let (x0, y0, x1, y1) = (x + t, y + t, x + w - 1 - t, y + h - 1 - t);
+        let (cw, ch) = (self.width as i64, self.height as i64);
+        for t in 0..thickness.clamp(1, 1 << 16) {
+            let x0 = x.saturating_add(t);
+            let y0 = y.saturating_add(t);
+            let x1 = x.saturating_add(w).saturating_sub(1).saturating_sub(t);
+            let y1 = y.saturating_add(h).saturating_sub(1).saturating_sub(t);
             if x1 < x0 || y1 < y0 {
                 break;
             }
-            for xx in x0..=x1 {
+            // The visible span of each edge.
+            let (vx0, vx1) = (x0.max(0), x1.min(cw - 1));
+            let (vy0, vy1) = (y0.max(0), y1.min(ch - 1));
+            for xx in vx0..=vx1 {
                 self.put(xx, y0, c);
                 self.put(xx, y1, c);
             }
-            for yy in y0..=y1 {
+            for yy in vy0..=vy1 {
                 self.put(x0, yy, c);
                 self.put(x1, yy, c);
             }
         }
     }
 
-    /// Fills the rectangle with top-left `(x, y)` and size `w × h`.
+    /// Fills the rectangle with top-left `(x, y)` and size `w × h` (clipped to the canvas).
     pub fn fill_rect(&mut self, x: i64, y: i64, w: i64, h: i64, c: Rgb) {
-        for yy in y..y + h {
-            for xx in x..x + w {
+        let (cw, ch) = (self.width as i64, self.height as i64);
+        let (x0, x1) = (x.max(0), x.saturating_add(w).min(cw));
+        let (y0, y1) = (y.max(0), y.saturating_add(h).min(ch));
+        for yy in y0..y1 {
+            for xx in x0..x1 {
                 self.put(xx, yy, c);
             }
         }
@@ -234,22 +246,27 @@ impl Canvas {
 
     /// Draws `bbox` (rounded outward to whole pixels) with a label in a filled tab above it.
     pub fn draw_labelled_box(&mut self, bbox: &BBox, label: &str, c: Rgb) {
-        let x = bbox.x.floor() as i64;
-        let y = bbox.y.floor() as i64;
-        let w = (bbox.right().ceil() as i64 - x).max(1);
-        let h = (bbox.bottom().ceil() as i64 - y).max(1);
+        // Edges far off the canvas are moved to a margin (2^20 px) beyond it before the integer
+        // conversion, so a box of 1e308 px keeps its visible edges and the arithmetic below
+        // cannot overflow (`as` maps NaN to 0).
+        let margin = f64::from(1u32 << 20);
+        let clamp = |v: f64, size: usize| v.clamp(-margin, size as f64 + margin) as i64;
+        let x = clamp(bbox.x.floor(), self.width);
+        let y = clamp(bbox.y.floor(), self.height);
+        let w = (clamp(bbox.right().ceil(), self.width) - x).max(1);
+        let h = (clamp(bbox.bottom().ceil(), self.height) - y).max(1);
         self.draw_rect(x, y, w, h, c, 2);
         if !label.is_empty() {
             let px = 13.0;
             let tw = text_width(label, px).ceil() as i64 + 4;
-            let ty = if y >= 16 { y - 16 } else { y + h };
+            let ty = if y >= 16 { y - 16 } else { y.saturating_add(h) };
             self.fill_rect(x, ty, tw, 16, c);
             let fg = if luminance(c) > 140.0 {
                 Rgb(0, 0, 0)
             } else {
                 Rgb(255, 255, 255)
             };
-            self.draw_text(x + 2, ty + 1, label, px, fg);
+            self.draw_text(x.saturating_add(2), ty.saturating_add(1), label, px, fg);
         }
     }
 
@@ -454,6 +471,31 @@ mod tests {
         c.draw_rect(-10, -10, 100, 100, Rgb(1, 1, 1), 3);
         c.draw_text(-50, 200, "clipped", 20.0, Rgb(255, 0, 0));
         assert_eq!(c.get(0, 0), Rgb(0, 0, 0));
+    }
+
+    #[test]
+    fn huge_boxes_are_clipped_and_drawn_in_canvas_time() {
+        // Before clipping, a 1e308 box walked its whole perimeter (never finished).
+        let mut c = Canvas::new(8, 6, Rgb(0, 0, 0));
+        let huge = BBox::new(-1e308, 2.0, f64::MAX, 1e308).unwrap();
+        c.draw_labelled_box(&huge, "7", Rgb(200, 0, 0));
+        // The left and right edges are off-canvas; the top edge (y = 2) crosses it.
+        assert_eq!(c.get(0, 2), Rgb(200, 0, 0));
+        assert_eq!(c.get(7, 2), Rgb(200, 0, 0));
+        assert_eq!(c.get(3, 5), Rgb(0, 0, 0));
+        let mut d = Canvas::new(8, 6, Rgb(0, 0, 0));
+        d.draw_rect(
+            i64::MIN,
+            i64::MIN,
+            i64::MAX,
+            i64::MAX,
+            Rgb(1, 1, 1),
+            i64::MAX,
+        );
+        d.fill_rect(i64::MAX, 3, i64::MAX, i64::MAX, Rgb(1, 1, 1));
+        d.fill_rect(1, 1, 2, 2, Rgb(5, 5, 5));
+        assert_eq!(d.get(2, 2), Rgb(5, 5, 5));
+        assert_eq!(d.get(3, 3), Rgb(0, 0, 0));
     }
 
     #[test]
