@@ -155,7 +155,7 @@ impl CentroidTracker {
         Ok(Self {
             params,
             gate_px,
-            engine: Engine::new(params.fallback_t2, params.max_missed),
+            engine: Engine::new(params.fallback_t2, params.max_missed).with_gate(gate_px),
         })
     }
 

@@ -49,6 +49,7 @@ struct Scratch {
     rows: Vec<usize>,
     cols: Vec<usize>,
     matrix: Vec<f64>,
+    near: Vec<usize>,
 }
 
 /// Tracker state: at most the candidates of frame t−1 (plus coasting tracks) and, with the
@@ -57,6 +58,14 @@ struct Scratch {
 #[derive(Debug)]
 pub(crate) struct Engine {
     next_id: u64,
+    /// Spatial gate radius in pixels (`+∞`: none). When finite, candidate pairs farther apart
+    /// are never admissible, and a grid of cells this wide pre-selects the candidates near each
+    /// detection (exactly those that can pass the gate, in index order, so results are the
+    /// same as comparing every pair).
+    gate_px: f64,
+    /// Candidate pairs from which the grid is used ([`Near::MIN_PAIRS`]; tests compare with
+    /// `usize::MAX`, every pair).
+    grid_min_pairs: usize,
     fallback_t2: bool,
     max_missed: usize,
     prev: Vec<Entry>,
@@ -74,6 +83,8 @@ impl Engine {
     pub(crate) fn new(fallback_t2: bool, max_missed: usize) -> Self {
         Self {
             next_id: 0,
+            gate_px: f64::INFINITY,
+            grid_min_pairs: Near::MIN_PAIRS,
             fallback_t2,
             max_missed,
             prev: Vec::new(),
@@ -86,6 +97,27 @@ impl Engine {
             ids: Vec::new(),
             scratch: Scratch::default(),
         }
+    }
+
+    /// Sets the spatial gate used for candidate pre-selection (see the field's docs). The cost
+    /// function must itself refuse pairs beyond it.
+    pub(crate) fn with_gate(mut self, gate_px: f64) -> Self {
+        self.gate_px = gate_px;
+        self
+    }
+
+    /// Sets the number of candidate pairs from which the grid pre-selection is used (tests:
+    /// `usize::MAX` compares every pair).
+    #[cfg(test)]
+    pub(crate) fn set_grid_min_pairs(&mut self, n: usize) {
+        self.grid_min_pairs = n;
+    }
+
+    /// Issues a fresh id (for a detection kept out of association).
+    pub(crate) fn issue(&mut self) -> TrackId {
+        let id = TrackId(self.next_id);
+        self.next_id += 1;
+        id
     }
 
     /// Forgets every track; the id counter keeps counting.
@@ -119,6 +151,14 @@ impl Engine {
         C: Fn(&Detection, &Entry) -> Option<f64>,
         E: Fn(&Detection, TrackId) -> Entry,
     {
+        let gate = self.gate_px;
+        // The point of a detection is what its entry would remember.
+        let point_of = |d: &Detection| entry_of(d, TrackId(0)).point;
+        let points: Vec<Point> = if gate.is_finite() && gate > 0.0 {
+            dets.iter().map(point_of).collect()
+        } else {
+            Vec::new()
+        };
         let n = dets.len();
         let cost = |d: &Detection, e: &Entry| {
             // Non-finite costs are never admissible; `+ 0.0` turns −0 into +0 so that
@@ -137,6 +177,7 @@ impl Engine {
             &self.prev,
             &self.cand_active,
             &cost,
+            &Near::new(gate, &points, &self.prev, self.grid_min_pairs),
             &mut self.scratch,
             &mut self.matched,
         );
@@ -167,6 +208,7 @@ impl Engine {
                 &self.prev2,
                 &self.cand_active,
                 &cost,
+                &Near::new(gate, &points, &self.prev2, self.grid_min_pairs),
                 &mut self.scratch,
                 &mut self.matched2,
             );
@@ -221,6 +263,75 @@ fn reset_to<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
     v.resize(n, value);
 }
 
+/// Candidate pre-selection: every candidate (no gate, or few pairs), or those in the grid
+/// cells (cells `gate` wide) that a disc of radius `gate` (widened by a relative 1e-6 against
+/// rounding) around a detection's point touches: a superset of the candidates within `gate`,
+/// listed in increasing index, so every rule sees the admissible pairs in the same order as
+/// when comparing all pairs (the cost function refuses the others). A disc spanning more than
+/// a few cells (huge or non-finite coordinates) falls back to every candidate.
+struct Near<'a> {
+    points: &'a [Point],
+    /// Cell width and the candidate indices of each cell, increasing.
+    grid: Option<(f64, CellMap)>,
+    n_cands: usize,
+}
+
+impl<'a> Near<'a> {
+    /// Pairs below which the grid does not pay for itself.
+    const MIN_PAIRS: usize = 4096;
+
+    fn new(gate: f64, points: &'a [Point], cands: &[Entry], min_pairs: usize) -> Self {
+        let use_grid =
+            gate.is_finite() && gate > 0.0 && points.len().saturating_mul(cands.len()) >= min_pairs;
+        let grid = use_grid.then(|| {
+            let mut map = CellMap::new();
+            for (j, e) in cands.iter().enumerate() {
+                map.entry(cell_of(e.point, gate)).or_default().push(j);
+            }
+            (gate, map)
+        });
+        Self {
+            points,
+            grid,
+            n_cands: cands.len(),
+        }
+    }
+
+    /// Calls `f` with the indices of the candidates of detection `i`, increasing.
+    fn each(&self, i: usize, buf: &mut Vec<usize>, mut f: impl FnMut(usize)) {
+        let Some((gate, map)) = &self.grid else {
+            return (0..self.n_cands).for_each(f);
+        };
+        let p = self.points[i];
+        let r = gate * (1.0 + 1e-6);
+        let lo = cell_of(Point::new(p.x - r, p.y - r), *gate);
+        let hi = cell_of(Point::new(p.x + r, p.y + r), *gate);
+        let span = |a: i64, b: i64| b.checked_sub(a).filter(|d| (0..=4).contains(d));
+        let (Some(_), Some(_)) = (span(lo.0, hi.0), span(lo.1, hi.1)) else {
+            return (0..self.n_cands).for_each(f);
+        };
+        buf.clear();
+        for cy in lo.1..=hi.1 {
+            for cx in lo.0..=hi.0 {
+                if let Some(js) = map.get(&(cx, cy)) {
+                    buf.extend_from_slice(js);
+                }
+            }
+        }
+        buf.sort_unstable();
+        buf.iter().for_each(|&j| f(j));
+    }
+}
+
+/// Candidate indices by grid cell.
+type CellMap = std::collections::HashMap<(i64, i64), Vec<usize>>;
+
+/// The grid cell of `p` for cells `size` wide (`as` saturates, NaN lands in cell 0; such
+/// points reach [`Near::each`]'s fallback or have no admissible pair anyway).
+fn cell_of(p: Point, size: f64) -> (i64, i64) {
+    ((p.x / size).floor() as i64, (p.y / size).floor() as i64)
+}
+
 /// Associates the active current detections with the active candidates under `rule`, writing
 /// the chosen candidate index of each current detection into `out` (which starts all `None`).
 #[allow(clippy::too_many_arguments)]
@@ -231,6 +342,7 @@ fn assign<C>(
     cands: &[Entry],
     cand_active: &[bool],
     cost: &C,
+    near: &Near<'_>,
     s: &mut Scratch,
     out: &mut [Option<usize>],
 ) where
@@ -241,13 +353,32 @@ fn assign<C>(
     }
     match rule {
         Rule::Nearest | Rule::NearestExclusive => {
-            nearest(cur, cur_active, cands, cand_active, cost, out, &mut s.best);
+            nearest(
+                cur,
+                cur_active,
+                cands,
+                cand_active,
+                cost,
+                near,
+                out,
+                &mut s.best,
+                &mut s.near,
+            );
             if rule == Rule::NearestExclusive {
                 resolve_conflicts(out, &s.best, cands.len(), &mut s.pairs, &mut s.taken);
             }
         }
         Rule::Greedy => {
-            collect_pairs(cur, cur_active, cands, cand_active, cost, &mut s.pairs);
+            collect_pairs(
+                cur,
+                cur_active,
+                cands,
+                cand_active,
+                cost,
+                near,
+                &mut s.pairs,
+                &mut s.near,
+            );
             s.pairs.sort_unstable_by(|a, b| {
                 a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
             });
@@ -260,7 +391,16 @@ fn assign<C>(
             }
         }
         Rule::Optimal => {
-            collect_pairs(cur, cur_active, cands, cand_active, cost, &mut s.pairs);
+            collect_pairs(
+                cur,
+                cur_active,
+                cands,
+                cand_active,
+                cost,
+                near,
+                &mut s.pairs,
+                &mut s.near,
+            );
             optimal(s, cur.len(), cands.len(), out);
         }
     }
@@ -268,14 +408,17 @@ fn assign<C>(
 
 /// For each active current detection, its nearest admissible active candidate (ties: lower
 /// candidate index), recorded in `out` and, with its cost, in `best`.
+#[allow(clippy::too_many_arguments)]
 fn nearest<C>(
     cur: &[Detection],
     cur_active: &[bool],
     cands: &[Entry],
     cand_active: &[bool],
     cost: &C,
+    near: &Near<'_>,
     out: &mut [Option<usize>],
     best: &mut Vec<Option<(f64, usize)>>,
+    buf: &mut Vec<usize>,
 ) where
     C: Fn(&Detection, &Entry) -> Option<f64>,
 {
@@ -285,16 +428,16 @@ fn nearest<C>(
             continue;
         }
         let mut b: Option<(f64, usize)> = None;
-        for (j, cand) in cands.iter().enumerate() {
+        near.each(i, buf, |j| {
             if !cand_active[j] {
-                continue;
+                return;
             }
-            if let Some(c) = cost(det, cand)
+            if let Some(c) = cost(det, &cands[j])
                 && b.is_none_or(|(bc, _)| c < bc)
             {
                 b = Some((c, j));
             }
-        }
+        });
         best[i] = b;
         out[i] = b.map(|(_, j)| j);
     }
@@ -332,13 +475,16 @@ fn resolve_conflicts(
 
 /// Every admissible `(cost, current index, candidate index)` among the active ones, in
 /// increasing `(current, candidate)` order.
+#[allow(clippy::too_many_arguments)]
 fn collect_pairs<C>(
     cur: &[Detection],
     cur_active: &[bool],
     cands: &[Entry],
     cand_active: &[bool],
     cost: &C,
+    near: &Near<'_>,
     pairs: &mut Vec<(f64, usize, usize)>,
+    buf: &mut Vec<usize>,
 ) where
     C: Fn(&Detection, &Entry) -> Option<f64>,
 {
@@ -347,13 +493,13 @@ fn collect_pairs<C>(
         if !cur_active[i] {
             continue;
         }
-        for (j, cand) in cands.iter().enumerate() {
+        near.each(i, buf, |j| {
             if cand_active[j]
-                && let Some(c) = cost(det, cand)
+                && let Some(c) = cost(det, &cands[j])
             {
                 pairs.push((c, i, j));
             }
-        }
+        });
     }
 }
 
@@ -418,4 +564,109 @@ fn optimal(s: &mut Scratch, n_cur: usize, n_cands: usize, out: &mut [Option<usiz
 pub(crate) fn euclidean(a: Point, b: Point) -> f64 {
     let (dx, dy) = (a.x - b.x, a.y - b.y);
     (dx * dx + dy * dy).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+    use rocktrack_core::BBox;
+
+    use super::*;
+
+    fn det(x: f64, y: f64) -> Detection {
+        let bbox = BBox {
+            x: x - 1.0,
+            y: y - 1.0,
+            width: 2.0,
+            height: 2.0,
+        };
+        Detection::new(bbox, Point::new(x, y), 4.0)
+    }
+
+    /// Ids of every frame under `rule` with a gate of `gate` px, the grid on (from 0 pairs)
+    /// or off (every pair compared).
+    fn ids(frames: &[Vec<Detection>], rule: Rule, gate: f64, grid: bool) -> Vec<Vec<u64>> {
+        let mut e = Engine::new(rule == Rule::Nearest, 1).with_gate(gate);
+        e.set_grid_min_pairs(if grid { 0 } else { usize::MAX });
+        let cost = |d: &Detection, en: &Entry| {
+            let dist = euclidean(d.centroid, en.point);
+            (dist <= gate).then_some(dist)
+        };
+        let entry_of = |d: &Detection, id: TrackId| Entry {
+            id,
+            point: d.centroid,
+            area: d.area,
+            shape: None,
+            missed: 0,
+        };
+        frames
+            .iter()
+            .map(|f| {
+                e.step(rule, f.clone(), cost, entry_of)
+                    .iter()
+                    .map(|d| d.track_id.map_or(u64::MAX, |t| t.0))
+                    .collect()
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// The spatial pre-gate only skips pairs the gate refuses: ids are the same as when
+        /// comparing every pair, for every rule, with points on cell borders (multiples of
+        /// the gate) and clustered ones alike.
+        #[test]
+        fn the_grid_gives_the_same_ids_as_every_pair(
+            frames in proptest::collection::vec(
+                proptest::collection::vec((0u32..40, 0u32..40, 0u32..4), 0..60),
+                1..5,
+            ),
+            gate_tenths in 5u32..80,
+        ) {
+            let gate = f64::from(gate_tenths) / 10.0;
+            let frames: Vec<Vec<Detection>> = frames
+                .iter()
+                .map(|f| {
+                    f.iter()
+                        .map(|&(x, y, k)| {
+                            // k = 0: exactly on a cell border; else quarter steps.
+                            let (x, y) = (f64::from(x), f64::from(y));
+                            if k == 0 {
+                                det((x / 4.0).floor() * gate, y * gate / 8.0)
+                            } else {
+                                det(x * 0.25 * f64::from(k), y * 0.5)
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            for rule in [Rule::Nearest, Rule::NearestExclusive, Rule::Greedy, Rule::Optimal] {
+                prop_assert_eq!(
+                    ids(&frames, rule, gate, true),
+                    ids(&frames, rule, gate, false),
+                    "{:?}", rule
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn huge_and_non_finite_points_fall_back_or_never_match() {
+        let frames = vec![
+            vec![det(1e300, 0.0), det(f64::MAX, 1.0), det(5.0, 5.0)],
+            vec![det(1e300, 0.0), det(f64::MAX, 1.0), det(5.5, 5.0)],
+        ];
+        for rule in [
+            Rule::Nearest,
+            Rule::NearestExclusive,
+            Rule::Greedy,
+            Rule::Optimal,
+        ] {
+            assert_eq!(
+                ids(&frames, rule, 2.0, true),
+                ids(&frames, rule, 2.0, false)
+            );
+        }
+    }
 }

@@ -82,4 +82,11 @@ pub trait Tracker {
     /// Forgets every track, e.g. at a cut between sequences. The id counter is **not** reset,
     /// so ids stay unique over the tracker's lifetime; build a new tracker to restart at 0.
     fn reset(&mut self);
+
+    /// Number of frames so far whose detections exceeded the tracker's cap, so that some were
+    /// kept out of association (only the shape tracker has one: see
+    /// [`ShapeParams::max_detections`]). Default 0.
+    fn n_capped_frames(&self) -> usize {
+        0
+    }
 }

@@ -57,6 +57,19 @@ pub struct ShapeParams {
     /// An unmatched track survives this many frames with its last shape and centroid. Default
     /// 0 (paper fidelity).
     pub max_missed: usize,
+    /// The most detections of one frame that take part in association, `≥ 1`. Default
+    /// [`ShapeParams::DEFAULT_MAX_DETECTIONS`]. Without a gate every pair of consecutive
+    /// frames is compared, so the cost grows with the square of this number. When a frame
+    /// has more, its `max_detections` largest (by area; ties: lower index) are associated and
+    /// the others each get a fresh id and are not remembered (see
+    /// [`ShapeTracker::n_capped_frames`]).
+    pub max_detections: usize,
+}
+
+impl ShapeParams {
+    /// The default of [`ShapeParams::max_detections`]: about 4 million shape comparisons per
+    /// frame at most (well above the tens of rocks the paper tracks).
+    pub const DEFAULT_MAX_DETECTIONS: usize = 2048;
 }
 
 impl Default for ShapeParams {
@@ -69,6 +82,7 @@ impl Default for ShapeParams {
             assignment: ShapeAssignment::Greedy,
             gate: Gate::None,
             max_missed: 0,
+            max_detections: Self::DEFAULT_MAX_DETECTIONS,
         }
     }
 }
@@ -82,6 +96,7 @@ pub struct ShapeTracker {
     params: ShapeParams,
     gate_px: f64,
     engine: Engine,
+    n_capped_frames: usize,
 }
 
 impl ShapeTracker {
@@ -93,12 +108,26 @@ impl ShapeTracker {
     /// [`TrackError::ZeroFrameWidth`] for a fractional gate with `frame_width == 0`.
     pub fn new(params: ShapeParams, frame_width: usize) -> Result<Self, TrackError> {
         check_non_negative("max_cost", params.max_cost)?;
+        if params.max_detections == 0 {
+            return Err(TrackError::InvalidParameter {
+                name: "max_detections",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
         let gate_px = params.gate.radius_px(frame_width)?;
         Ok(Self {
             params,
             gate_px,
-            engine: Engine::new(false, params.max_missed),
+            engine: Engine::new(false, params.max_missed).with_gate(gate_px),
+            n_capped_frames: 0,
         })
+    }
+
+    /// Number of frames so far that had more than [`ShapeParams::max_detections`] detections
+    /// (their smallest were kept out of association).
+    pub fn n_capped_frames(&self) -> usize {
+        self.n_capped_frames
     }
 
     /// The parameters.
@@ -149,10 +178,54 @@ impl Tracker for ShapeTracker {
             shape: det.shape,
             missed: 0,
         };
-        self.engine.step(rule, detections, cost, entry_of)
+        let cap = p.max_detections;
+        if detections.len() <= cap {
+            return self.engine.step(rule, detections, cost, entry_of);
+        }
+        // Over the cap: associate the `cap` largest, give the rest fresh ids.
+        self.n_capped_frames += 1;
+        let mut order: Vec<usize> = (0..detections.len()).collect();
+        order.sort_by(|&a, &b| {
+            detections[b]
+                .area
+                .total_cmp(&detections[a].area)
+                .then(a.cmp(&b))
+        });
+        let mut kept_flag = vec![false; detections.len()];
+        for &i in &order[..cap] {
+            kept_flag[i] = true;
+        }
+        let mut kept = Vec::with_capacity(cap);
+        let mut rest = Vec::with_capacity(detections.len() - cap);
+        for (d, k) in detections.into_iter().zip(&kept_flag) {
+            if *k {
+                kept.push(d);
+            } else {
+                rest.push(d);
+            }
+        }
+        let mut kept = self.engine.step(rule, kept, cost, entry_of).into_iter();
+        let mut rest = rest.into_iter();
+        kept_flag
+            .iter()
+            .filter_map(|&k| {
+                if k {
+                    kept.next()
+                } else {
+                    rest.next().map(|mut d| {
+                        d.track_id = Some(self.engine.issue());
+                        d
+                    })
+                }
+            })
+            .collect()
     }
 
     fn reset(&mut self) {
         self.engine.reset();
+    }
+
+    fn n_capped_frames(&self) -> usize {
+        self.n_capped_frames
     }
 }

@@ -243,6 +243,7 @@ fn invalid_parameters_and_toml() {
             assignment: ShapeAssignment::Hungarian,
             gate: Gate::Pixels(50.0),
             max_missed: 1,
+            max_detections: ShapeParams::DEFAULT_MAX_DETECTIONS,
         }
     );
     assert_eq!(
