@@ -115,8 +115,15 @@ impl DatasetSpec {
                     ))
                 );
                 let dir = cache_dir.join(key);
-                if !dir.join("gt/gt.txt").exists() {
-                    render_synth(&params, *seed, n, &dir, preset)?;
+                let complete =
+                    |d: &Path| d.join("gt/gt.txt").exists() && d.join("seqinfo.ini").exists();
+                if !complete(&dir) {
+                    // Streamed to disk and renamed into place at the end: a killed run leaves
+                    // no partial entry (an incomplete one from older versions is replaced), and
+                    // a concurrent writer of the same entry is waited for, not duplicated.
+                    crate::synthetic::stream_synthetic_cached(
+                        &dir, complete, preset, &params, *seed, n,
+                    )?;
                 }
                 load_mot_dir(&dir, max_frames, format!("synthetic {preset}, seed {seed}"))
             }
@@ -165,30 +172,17 @@ impl DatasetSpec {
     }
 }
 
-fn render_synth(
-    params: &SceneParams,
-    seed: u64,
-    n: usize,
-    dir: &Path,
-    preset: &str,
-) -> Result<(), PipelineError> {
-    let seq = crate::synthetic::render_synthetic(params, seed, n, &|_| {})?;
-    crate::synthetic::write_synthetic(dir, preset, params, &seq)
-}
-
 fn load_mot_dir(
     dir: &Path,
     max_frames: Option<usize>,
     description: String,
 ) -> Result<Dataset, PipelineError> {
-    let mut paths = rocktrack_io::list_frames(&dir.join("img1"))?;
+    // `Sequence::open` honours `imDir`, checks `seqLength` against the frames present and
+    // refuses a folder an interrupted writer left behind.
+    let seq = rocktrack_io::Sequence::open(dir)?;
+    let mut paths = seq.frame_paths;
     paths.truncate(max_frames.unwrap_or(usize::MAX));
-    let gt_path = dir.join("gt/gt.txt");
-    let gt_all = if gt_path.exists() {
-        rocktrack_io::read_mot(&gt_path)?
-    } else {
-        Vec::new()
-    };
+    let gt_all = seq.gt.unwrap_or_default();
     let gt = dense_labels(gt_all, paths.len());
     Ok(Dataset {
         source: Box::new(FileFrames {

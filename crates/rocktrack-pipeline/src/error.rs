@@ -41,10 +41,16 @@ pub enum PipelineError {
 impl PipelineError {
     /// Builds a [`PipelineError::Config`] from a TOML error on `text` read from `path`.
     pub(crate) fn from_toml(path: &std::path::Path, text: &str, err: &toml::de::Error) -> Self {
-        let (line, column) = err
-            .span()
-            .map(|span| line_column(text, span.start))
-            .unwrap_or((0, 0));
+        let mut offset = err.span().map(|span| span.start);
+        // Internally tagged tables (`[dataset] kind = ...`) lose their spans inside serde and
+        // report the whole document (1:1): find the unknown key's own line instead.
+        if offset.is_none_or(|o| o == 0)
+            && let Some(name) = unknown_field(err.message())
+            && let Some(at) = key_line(text, name)
+        {
+            offset = Some(at);
+        }
+        let (line, column) = offset.map_or((0, 0), |o| line_column(text, o));
         // toml's message is multi-line with a source excerpt; keep its first sentence only.
         let mut message = err
             .message()
@@ -77,8 +83,8 @@ impl PipelineError {
 /// The dotted key assigned on the line containing `offset` (`table.key` when the line sits
 /// under a `[table]` header), if the line is an assignment.
 fn key_at(text: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(text.len());
-    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let before = text.get(..offset.min(text.len()))?;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
     let line = text[start..].lines().next()?;
     let (key, _) = line.split_once('=')?;
     let key = key.trim().trim_matches('"');
@@ -94,8 +100,29 @@ fn key_at(text: &str, offset: usize) -> Option<String> {
     })
 }
 
+/// The name in serde's "unknown field `name`" message.
+fn unknown_field(message: &str) -> Option<&str> {
+    let rest = message.split_once("unknown field `")?.1;
+    Some(rest.split_once('`')?.0)
+}
+
+/// The offset of the first line assigning `name` (`name = ...`, possibly quoted).
+fn key_line(text: &str, name: &str) -> Option<usize> {
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let trimmed = line.trim_start();
+        if let Some((key, _)) = trimmed.split_once('=')
+            && key.trim().trim_matches('"') == name
+        {
+            return Some(offset + (line.len() - trimmed.len()));
+        }
+        offset += line.len();
+    }
+    None
+}
+
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
     let line = before.matches('\n').count() + 1;
     let column = before
         .rfind('\n')
@@ -112,6 +139,19 @@ mod tests {
     fn offsets_become_lines_and_columns() {
         assert_eq!(line_column("ab\ncd", 0), (1, 1));
         assert_eq!(line_column("ab\ncd", 4), (2, 2));
+        // Not a character boundary: no panic.
+        assert_eq!(line_column("é", 1).0, 1);
+    }
+
+    #[test]
+    fn unknown_keys_of_tagged_tables_are_found_on_their_line() {
+        assert_eq!(
+            unknown_field("unknown field `bogus`, expected `a`"),
+            Some("bogus")
+        );
+        let text = "[dataset]\nkind = \"synth\"\npreset = \"lab\"\nbogus = 3\n";
+        let off = key_line(text, "bogus").unwrap();
+        assert_eq!(line_column(text, off), (4, 1));
     }
 
     #[test]

@@ -49,6 +49,10 @@ pub use report::write_report;
 pub use scoring::{average_precision, score};
 pub use stages::{
     Decision, FileFrames, FrameResult, FrameSource, MemoryFrames, Pipeline, SequenceRun, Timings,
+    par_try_map,
 };
-pub use synthetic::{RenderedSequence, render_synthetic, write_synthetic};
+pub use synthetic::{
+    MAX_SYNTH_FRAMES, RenderedSequence, SynthSummary, render_synthetic, stream_synthetic,
+    write_synthetic,
+};
 pub use tables::render_tables;

@@ -168,6 +168,9 @@ pub struct SequenceRun {
     pub dim: (usize, usize),
     /// Per-stage timings (`load`, `detect`, `track`).
     pub timings: Timings,
+    /// Frames whose detections exceeded the shape tracker's `max_detections` (the smallest
+    /// were given fresh ids without association); 0 normally.
+    pub n_capped_frames: usize,
 }
 
 enum Detector {
@@ -390,7 +393,8 @@ impl Pipeline {
     /// The result does not depend on the number of threads.
     ///
     /// # Errors
-    /// Decoding errors, size mismatches and tracker parameter errors.
+    /// Decoding errors (the first failing frame in frame order, whatever the thread count),
+    /// size mismatches and tracker parameter errors.
     pub fn run(
         &self,
         source: &dyn FrameSource,
@@ -404,16 +408,13 @@ impl Pipeline {
         let mut tracker: Option<Box<dyn Tracker + Send>> = None;
         for start in (0..n).step_by(batch) {
             let end = (start + batch).min(n);
-            let detected: Vec<_> = (start..end)
-                .into_par_iter()
-                .map(|i| {
-                    let t0 = Instant::now();
-                    let frame = source.frame(i)?;
-                    let t1 = Instant::now();
-                    let result = self.detect(&frame)?;
-                    Ok((frame.dim(), result, t1 - t0, t1.elapsed()))
-                })
-                .collect::<Result<Vec<_>, PipelineError>>()?;
+            let detected = par_try_map(end - start, |k| {
+                let t0 = Instant::now();
+                let frame = source.frame(start + k)?;
+                let t1 = Instant::now();
+                let result = self.detect(&frame)?;
+                Ok::<_, PipelineError>((frame.dim(), result, t1 - t0, t1.elapsed()))
+            })?;
             for (k, (frame_dim, mut result, load, detect)) in detected.into_iter().enumerate() {
                 let expected = *dim.get_or_insert(frame_dim);
                 if frame_dim != expected {
@@ -443,30 +444,28 @@ impl Pipeline {
             frames,
             dim: dim.unwrap_or((0, 0)),
             timings,
+            n_capped_frames: tracker.as_ref().map_or(0, |t| t.n_capped_frames()),
         })
     }
 
     /// Detects every frame of `source` independently (frames may differ in size), in parallel.
     ///
     /// # Errors
-    /// Decoding errors.
+    /// Decoding errors: the first failing frame in frame order, whatever the thread count.
     pub fn detect_all(
         &self,
         source: &dyn FrameSource,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<(Vec<FrameResult>, Timings), PipelineError> {
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let out = (0..source.len())
-            .into_par_iter()
-            .map(|i| {
-                let t0 = Instant::now();
-                let frame = source.frame(i)?;
-                let t1 = Instant::now();
-                let r = self.detect(&frame)?;
-                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                Ok((r, t1 - t0, t1.elapsed()))
-            })
-            .collect::<Result<Vec<_>, PipelineError>>()?;
+        let out = par_try_map(source.len(), |i| {
+            let t0 = Instant::now();
+            let frame = source.frame(i)?;
+            let t1 = Instant::now();
+            let r = self.detect(&frame)?;
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+            Ok::<_, PipelineError>((r, t1 - t0, t1.elapsed()))
+        })?;
         let mut timings = Timings::default();
         let results = out
             .into_iter()
@@ -477,5 +476,76 @@ impl Pipeline {
             })
             .collect();
         Ok((results, timings))
+    }
+}
+
+/// Maps `f` over `0..n` in parallel (rayon) and returns the results in index order, or the
+/// error of the **lowest** failing index, whatever the thread count and scheduling (a plain
+/// `collect::<Result<..>>` returns whichever error a worker hit first). Indices above a known
+/// failure are skipped, so a bad frame early in a long sequence stops the work soon.
+///
+/// # Errors
+/// The error of the lowest index for which `f` fails.
+pub fn par_try_map<T, E, F>(n: usize, f: F) -> Result<Vec<T>, E>
+where
+    T: Send,
+    E: Send,
+    F: Fn(usize) -> Result<T, E> + Sync + Send,
+{
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let first_err = AtomicUsize::new(usize::MAX);
+    let out: Vec<Option<Result<T, E>>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            // Skipping is safe: a lower index has already failed, and every index below the
+            // lowest failure runs (none of them sees a smaller failure to skip for).
+            if i > first_err.load(Ordering::Relaxed) {
+                return None;
+            }
+            let r = f(i);
+            if r.is_err() {
+                first_err.fetch_min(i, Ordering::Relaxed);
+            }
+            Some(r)
+        })
+        .collect();
+    let mut values = Vec::with_capacity(n);
+    for r in out {
+        match r {
+            Some(Ok(v)) => values.push(v),
+            Some(Err(e)) => return Err(e),
+            // Only indices above a failure are skipped, and that failure comes first.
+            None => {}
+        }
+    }
+    Ok(values)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn par_try_map_returns_the_lowest_failure_on_any_thread_count() {
+        for threads in [1, 2, 4, 8] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for _ in 0..20 {
+                let r = pool.install(|| {
+                    par_try_map(200, |i| {
+                        if i == 37 || i == 150 || i == 199 {
+                            Err(i)
+                        } else {
+                            Ok(i * 2)
+                        }
+                    })
+                });
+                assert_eq!(r, Err(37), "{threads} threads");
+            }
+            let ok = pool.install(|| par_try_map(50, Ok::<_, ()>));
+            assert_eq!(ok, Ok((0..50).collect::<Vec<_>>()));
+        }
     }
 }
