@@ -4,7 +4,6 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 
 use rocktrack_core::FrameNumber;
 use rocktrack_pipeline::{
@@ -51,18 +50,26 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     let (config, source) =
         pipeline_config(args.config.as_deref(), args.pipeline, &args.set, named)?;
     let pipeline = Pipeline::new(config, &source)?;
-    let mut options = rocktrack_io::ReadOptions::default();
-    if let Some(n) = args.max_pixels {
-        options.max_pixels = n;
-    }
+    let options = read_options(args.max_pixels)?;
+    let input = input_frames(&args.input)?;
+    crate::guard::refuse_input_as_output(&args.output, &input.protected())?;
     let frames = FileFrames {
-        paths: input_frames(&args.input)?,
+        paths: input.frames,
         options,
     };
     let bar = progress_bar(frames.len() as u64, g.quiet);
     let progress = |n: usize| bar.set_position(n as u64);
     let (results, timings) = if track {
         let run = pipeline.run(&frames, &progress)?;
+        if run.n_capped_frames > 0 && !g.quiet {
+            bar.suspend(|| {
+                eprintln!(
+                    "rocktrack: note: {} frames had more detections than shape_tracker.max_detections = {}; \
+                     the smallest were given fresh ids without association",
+                    run.n_capped_frames, pipeline.config().shape_tracker.max_detections
+                )
+            });
+        }
         (run.frames, run.timings)
     } else {
         pipeline.detect_all(&frames, &progress)?
@@ -81,24 +88,71 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     Ok(())
 }
 
-/// The frames of an input: an image, a directory of frames, or a MOT sequence folder.
-fn input_frames(input: &Path) -> Result<Vec<PathBuf>, Failure> {
-    if !input.exists() {
-        return Err(Failure::input(format!(
-            "{}: no such file or directory",
-            input.display()
-        )));
+/// The frames of an input, with the files and folders an output must not replace.
+pub(crate) struct InputFrames {
+    /// Frame files in order.
+    pub frames: Vec<PathBuf>,
+    /// The input itself, its image folder and (for a MOT folder) `gt/gt.txt` and
+    /// `seqinfo.ini`.
+    pub others: Vec<PathBuf>,
+}
+
+impl InputFrames {
+    /// Every path an output must not be or hold.
+    pub fn protected(&self) -> Vec<PathBuf> {
+        self.others.iter().chain(&self.frames).cloned().collect()
     }
-    if input.is_file() {
-        return Ok(vec![input.to_path_buf()]);
+}
+
+/// The frames of an input: an image, a directory of frames, or a MOT sequence folder (whose
+/// `seqinfo.ini`, when present, names the image folder and must count the frames present).
+fn input_frames(input: &Path) -> Result<InputFrames, Failure> {
+    match std::fs::metadata(input) {
+        Err(e) if std::fs::symlink_metadata(input).is_ok() => {
+            return Err(Failure::input(format!(
+                "{}: cannot follow the symlink: {e}",
+                input.display()
+            )));
+        }
+        Err(_) => {
+            return Err(Failure::input(format!(
+                "{}: no such file or directory",
+                input.display()
+            )));
+        }
+        Ok(m) if m.is_file() => {
+            return Ok(InputFrames {
+                frames: vec![input.to_path_buf()],
+                others: Vec::new(),
+            });
+        }
+        Ok(_) => {}
     }
-    let img1 = input.join("img1");
-    let dir = if img1.is_dir() {
-        img1
-    } else {
-        input.to_path_buf()
-    };
-    Ok(rocktrack_io::list_frames(&dir)?)
+    let seq = rocktrack_io::Sequence::open(input)?;
+    let mut others = vec![input.to_path_buf()];
+    if let Some(parent) = seq.frame_paths.first().and_then(|p| p.parent()) {
+        others.push(parent.to_path_buf());
+    }
+    others.push(input.join("gt").join("gt.txt"));
+    others.push(input.join("seqinfo.ini"));
+    Ok(InputFrames {
+        frames: seq.frame_paths,
+        others,
+    })
+}
+
+/// Read options with an optional `--max-pixels` (at least 1).
+fn read_options(max_pixels: Option<u64>) -> Result<rocktrack_io::ReadOptions, Failure> {
+    let mut options = rocktrack_io::ReadOptions::default();
+    if let Some(n) = max_pixels {
+        if n == 0 {
+            return Err(Failure::input(
+                "--max-pixels 0: must be at least 1 (pixels per decoded image)",
+            ));
+        }
+        options.max_pixels = n;
+    }
+    Ok(options)
 }
 
 /// Builds the pipeline config: the file (if any), then `--pipeline`, named flags and `--set`.
@@ -140,12 +194,40 @@ fn pipeline_config(
     }
     let had_overrides = !overrides.is_empty();
     for (key, value) in overrides {
+        let shown = format!("{key}={value}");
         set_dotted(&mut table, &key, value, &cli)?;
+        // Check after each override, so an error names the flag that caused it rather than a
+        // position in text the user never wrote.
+        let text = toml::to_string(&table).map_err(Failure::internal)?;
+        if let Err(e) = PipelineConfig::from_toml_str(&text, &cli) {
+            let message = match e {
+                PipelineError::Config { message, .. } | PipelineError::Invalid { message, .. } => {
+                    message
+                }
+                other => other.to_string(),
+            };
+            return Err(Failure::input(format!(
+                "<command line>: {}: {}",
+                cut(&shown, 80),
+                cut(&message, 300)
+            )));
+        }
     }
     let text = toml::to_string(&table).map_err(Failure::internal)?;
     let origin = if had_overrides { cli } else { source.clone() };
     let config = PipelineConfig::from_toml_str(&text, &origin)?;
     Ok((config, source))
+}
+
+/// `text` cut to at most `max` characters (with `…` when cut): long fields never flood a
+/// one-line message.
+pub(crate) fn cut(text: &str, max: usize) -> String {
+    if text.chars().count() <= max {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(max).collect();
+        format!("{head}… ({} bytes)", text.len())
+    }
 }
 
 /// A `--set` value: TOML if it parses as a value, else a bare string.
@@ -172,11 +254,20 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 
 /// `eval`.
 pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
+    if let Some(path) = &args.output {
+        let mut inputs = vec![args.gt.clone(), args.pred.clone()];
+        for (_, gt, pred) in crate::evaluate::sequence_pairs(&args.gt, &args.pred)? {
+            inputs.push(gt);
+            inputs.push(pred);
+        }
+        crate::guard::refuse_input_as_output(path, &inputs)?;
+    }
     let report = crate::evaluate::run(args)?;
-    print!("{report}");
+    // Write first, so a failed write does not print a report and then fail.
     if let Some(path) = &args.output {
         rocktrack_io::write_atomic(path, report.as_bytes())?;
     }
+    print!("{report}");
     Ok(())
 }
 
@@ -194,7 +285,10 @@ pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
             path: source,
             message: format!("saliency: {e}"),
         })?;
-    let frame = rocktrack_io::read_frame(&args.image, &rocktrack_io::ReadOptions::default())?;
+    let options = read_options(args.max_pixels)?;
+    crate::guard::refuse_input_as_output(&args.output, std::slice::from_ref(&args.image))?;
+    let out = rocktrack_io::OutputDir::create(&args.output, args.force)?;
+    let frame = rocktrack_io::read_frame(&args.image, &options)?;
     let det = detector.detect(&frame);
     let base = Canvas::from_rgb_frame(&frame.to_rgb());
     let mut files: Vec<(&str, Canvas)> = Vec::new();
@@ -222,15 +316,10 @@ pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
         rois.draw_labelled_box(&d.bbox, &format!("{}", i + 1), Rgb(255, 60, 60));
     }
     files.push(("rois.png", rois));
-    std::fs::create_dir_all(&args.output).map_err(|e| {
-        Failure::input(format!(
-            "{}: cannot create directory: {e}",
-            args.output.display()
-        ))
-    })?;
     for (name, canvas) in files {
-        rocktrack_io::write_png_rgb(&args.output.join(name), &canvas.to_rgb_frame())?;
+        rocktrack_io::write_png_rgb(&out.path().join(name), &canvas.to_rgb_frame())?;
     }
+    out.commit()?;
     println!(
         "otsu level {}, {} ROIs, map {}x{}",
         det.rois.level,
@@ -248,39 +337,40 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
         Some(p) => rocktrack_io::read_mot(p)?,
         None => Vec::new(),
     };
-    let paths = input_frames(&args.input)?;
-    std::fs::create_dir_all(&args.output).map_err(|e| {
-        Failure::input(format!(
-            "{}: cannot create directory: {e}",
-            args.output.display()
-        ))
-    })?;
+    let options = read_options(args.max_pixels)?;
+    let input = input_frames(&args.input)?;
+    let mut protected = input.protected();
+    protected.push(args.pred.clone());
+    protected.extend(args.gt.clone());
+    crate::guard::refuse_input_as_output(&args.output, &protected)?;
+    let out = rocktrack_io::OutputDir::create(&args.output, args.force)?;
+    let paths = input.frames;
     let bar = progress_bar(paths.len() as u64, g.quiet);
-    let boxes_of = |labels: &[rocktrack_core::FrameLabels], n: FrameNumber| {
+    // Boxes by frame number, looked up once per frame.
+    let by_frame = |labels: Vec<rocktrack_core::FrameLabels>| {
         labels
-            .iter()
-            .find(|f| f.frame == n)
-            .map(|f| f.boxes.clone())
-            .unwrap_or_default()
+            .into_iter()
+            .map(|f| (f.frame, f.boxes))
+            .collect::<std::collections::BTreeMap<_, _>>()
     };
-    paths
-        .par_iter()
-        .enumerate()
-        .try_for_each(|(i, path)| -> Result<(), Failure> {
-            let n = FrameNumber::from_index(i);
-            let frame = rocktrack_io::read_frame(path, &rocktrack_io::ReadOptions::default())?;
-            let mut canvas = Canvas::from_rgb_frame(&frame.to_rgb());
-            for b in boxes_of(&gt, n) {
-                canvas.draw_labelled_box(&b.bbox, "", Rgb(255, 255, 255));
-            }
-            for b in boxes_of(&pred, n) {
-                canvas.draw_labelled_box(&b.bbox, &b.id.0.to_string(), id_colour(b.id));
-            }
-            let out = args.output.join(format!("{:06}.png", n.get()));
-            rocktrack_io::write_png_rgb(&out, &canvas.to_rgb_frame())?;
-            bar.inc(1);
-            Ok(())
-        })?;
+    let (gt, pred) = (by_frame(gt), by_frame(pred));
+    let none = Vec::new();
+    rocktrack_pipeline::par_try_map(paths.len(), |i| -> Result<(), Failure> {
+        let n = FrameNumber::from_index(i);
+        let frame = rocktrack_io::read_frame(&paths[i], &options)?;
+        let mut canvas = Canvas::from_rgb_frame(&frame.to_rgb());
+        for b in gt.get(&n).unwrap_or(&none) {
+            canvas.draw_labelled_box(&b.bbox, "", Rgb(255, 255, 255));
+        }
+        for b in pred.get(&n).unwrap_or(&none) {
+            canvas.draw_labelled_box(&b.bbox, &b.id.0.to_string(), id_colour(b.id));
+        }
+        let file = out.path().join(format!("{:06}.png", n.get()));
+        rocktrack_io::write_png_rgb(&file, &canvas.to_rgb_frame())?;
+        bar.inc(1);
+        Ok(())
+    })?;
+    out.commit()?;
     bar.finish_and_clear();
     Ok(())
 }
@@ -301,17 +391,31 @@ pub(crate) fn synth(args: &SynthArgs, g: &Globals) -> Result<(), Failure> {
             .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     }
     let n = args.frames.unwrap_or(params.image.n_frames);
+    let max = rocktrack_pipeline::MAX_SYNTH_FRAMES;
+    if !(1..=max).contains(&n) {
+        return Err(Failure::input(format!(
+            "--frames {n}: must be in 1..={max}"
+        )));
+    }
+    // Every parameter is checked (and the output folder claimed) before rendering starts.
+    let mut checked = params.clone();
+    checked.image.n_frames = checked.image.n_frames.max(n);
+    checked.validate().map_err(Failure::input)?;
     let bar = progress_bar(n as u64, g.quiet);
-    let seq = rocktrack_pipeline::render_synthetic(&params, args.seed, n, &|k| {
-        bar.set_position(k as u64)
-    })
-    .map_err(Failure::input)?;
+    let summary = rocktrack_pipeline::stream_synthetic(
+        &args.output,
+        args.force,
+        preset.name(),
+        &params,
+        args.seed,
+        n,
+        &|k| bar.set_position(k as u64),
+    )?;
     bar.finish_and_clear();
-    rocktrack_pipeline::write_synthetic(&args.output, preset.name(), &params, &seq)?;
     println!(
         "{} frames, {} annotated boxes -> {}",
-        seq.frames.len(),
-        seq.gt.iter().map(|f| f.boxes.len()).sum::<usize>(),
+        summary.n_frames,
+        summary.n_boxes,
         args.output.display()
     );
     Ok(())
@@ -329,6 +433,12 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
                 .filter(|f| f.extension().is_some_and(|e| e == "toml"))
                 .collect();
             found.sort();
+            if found.is_empty() {
+                return Err(Failure::input(format!(
+                    "{}: no experiment files (*.toml) in this folder",
+                    p.display()
+                )));
+            }
             files.extend(found);
         } else if p.exists() {
             files.push(p.clone());
@@ -339,18 +449,45 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
             )));
         }
     }
-    let cache = args.cache.clone().unwrap_or_else(|| match &args.report {
-        Some(r) => r.join("cache"),
-        None => PathBuf::from("target/rocktrack-cache"),
-    });
+    if args.max_frames == Some(0) {
+        return Err(Failure::input(
+            "--max-frames 0: must be at least 1 (frames per dataset)",
+        ));
+    }
+    let cache = args
+        .cache
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("target/rocktrack-cache"));
+    // Parse every file before running any, so a typo in the last one fails at once.
+    let mut experiments = Vec::with_capacity(files.len());
+    for file in &files {
+        experiments.push(rocktrack_pipeline::Experiment::from_file(file)?);
+    }
+    let report = match &args.report {
+        Some(dir) => {
+            let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+            if abs(&cache).starts_with(abs(dir)) {
+                return Err(Failure::input(format!(
+                    "--cache {} is inside --report {}: the report folder is replaced whole; \
+                     put the cache elsewhere",
+                    cache.display(),
+                    dir.display()
+                )));
+            }
+            let mut inputs = args.paths.clone();
+            inputs.push(cache.clone());
+            crate::guard::refuse_input_as_output(dir, &inputs)?;
+            Some(rocktrack_io::OutputDir::create(dir, args.force)?)
+        }
+        None => None,
+    };
     let ctx = rocktrack_pipeline::RunContext {
         cache_dir: cache,
         max_frames: args.max_frames,
         sweeps: true,
     };
     let mut results = Vec::new();
-    for file in &files {
-        let exp = rocktrack_pipeline::Experiment::from_file(file)?;
+    for exp in experiments {
         if !g.quiet {
             eprintln!("rocktrack: running {}", exp.name);
         }
@@ -370,8 +507,10 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
         results.push((exp, result));
     }
     print!("{}", rocktrack_pipeline::render_tables(&results));
-    if let Some(dir) = &args.report {
-        let path = rocktrack_pipeline::write_report(&results, dir, &ctx)?;
+    if let Some(out) = report {
+        rocktrack_pipeline::write_report(&results, out.path(), &ctx)?;
+        let path = out.dest().join("REPORT.md");
+        out.commit()?;
         println!("report: {}", path.display());
     }
     Ok(())

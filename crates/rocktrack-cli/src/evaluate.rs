@@ -252,7 +252,10 @@ fn render(
 }
 
 /// `(name, gt file, pred file)` per sequence.
-fn sequence_pairs(gt: &Path, pred: &Path) -> Result<Vec<(String, PathBuf, PathBuf)>, Failure> {
+pub(crate) fn sequence_pairs(
+    gt: &Path,
+    pred: &Path,
+) -> Result<Vec<(String, PathBuf, PathBuf)>, Failure> {
     let missing = |p: &Path| Failure::input(format!("{}: no such file or directory", p.display()));
     if !gt.exists() {
         return Err(missing(gt));

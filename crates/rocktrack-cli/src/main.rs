@@ -2,10 +2,14 @@
 //! synthesise sequences and run experiments. See `rocktrack --help`.
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error. Every output file is written
-//! atomically (temporary file, then rename), so a failed run leaves no partial output.
+//! atomically (temporary file, then rename), and every output folder too (sibling temporary
+//! folder, then rename; an existing folder is refused unless `--force`; a lock file refuses a
+//! concurrent writer), so a failed or killed run leaves no partial output. An output that is
+//! (or holds) an input is refused before any work starts.
 
 mod commands;
 mod evaluate;
+mod guard;
 mod output;
 
 use std::process::ExitCode;
@@ -29,7 +33,8 @@ Examples:
 #[derive(Debug, Parser)]
 #[command(name = "rocktrack", version, about = "Detect and track rocks in planetary-rover camera sequences", after_help = EXAMPLES)]
 struct Cli {
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: all cores; at most 4 per core, larger values are capped with
+    /// a note). Results do not depend on it.
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
     /// No progress bar.
@@ -158,8 +163,8 @@ struct EvalArgs {
     /// Predictions: a MOT file, or a folder of `<sequence>.txt` files.
     #[arg(long)]
     pred: PathBuf,
-    /// IoU threshold for a true positive.
-    #[arg(long, default_value_t = 0.2)]
+    /// IoU threshold for a true positive, in (0, 1].
+    #[arg(long, default_value_t = 0.2, allow_hyphen_values = true)]
     iou: f64,
     /// Metric families, comma separated: paper, clear, identity, hota, ap (COCO average
     /// precision at --iou and 0.5 from the predictions' conf column, with recall@10).
@@ -210,9 +215,15 @@ struct SaliencyArgs {
     /// Override a config value (repeatable), e.g. `--set saliency.map_level=3`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Maximum pixels of the decoded image (decompression-bomb guard).
+    #[arg(long, value_name = "N")]
+    max_pixels: Option<u64>,
+    /// Replace the output folder if it exists (it is replaced whole).
+    #[arg(long)]
+    force: bool,
     /// The image.
     image: PathBuf,
-    /// Output directory.
+    /// Output directory (written atomically: all figures or none).
     #[arg(short, long)]
     output: PathBuf,
 }
@@ -225,9 +236,15 @@ struct RenderArgs {
     /// Also draw ground truth boxes (MOT text) in white.
     #[arg(long)]
     gt: Option<PathBuf>,
+    /// Maximum pixels per decoded frame (decompression-bomb guard).
+    #[arg(long, value_name = "N")]
+    max_pixels: Option<u64>,
+    /// Replace the output folder if it exists (it is replaced whole).
+    #[arg(long)]
+    force: bool,
     /// Frames: a directory or a MOT sequence folder.
     input: PathBuf,
-    /// Output directory.
+    /// Output directory (written atomically: every frame or none).
     #[arg(short, long)]
     output: PathBuf,
 }
@@ -240,13 +257,17 @@ struct SynthArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Number of frames (default: the preset's).
+    /// Number of frames, 1..=100000 (default: the preset's).
     #[arg(long)]
     frames: Option<usize>,
     /// Scene parameter overrides TOML (merged over the preset).
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
-    /// Output sequence folder.
+    /// Replace the output folder if it exists (it is replaced whole).
+    #[arg(long)]
+    force: bool,
+    /// Output sequence folder (frames are streamed into a temporary folder renamed into place
+    /// at the end).
     #[arg(short, long)]
     output: PathBuf,
 }
@@ -263,13 +284,17 @@ struct ExperimentArgs {
     /// Experiment files, or directories whose `*.toml` files are run in name order.
     #[arg(required = true)]
     paths: Vec<PathBuf>,
-    /// Write REPORT.md and the figures into this directory.
+    /// Write REPORT.md and the figures into this directory (atomically; an existing one is
+    /// refused unless --force).
     #[arg(long)]
     report: Option<PathBuf>,
-    /// Synthetic dataset cache (default: `<report>/cache` or `target/rocktrack-cache`).
+    /// Replace the report folder if it exists (it is replaced whole).
+    #[arg(long)]
+    force: bool,
+    /// Synthetic dataset cache (default: `target/rocktrack-cache`; not inside --report).
     #[arg(long)]
     cache: Option<PathBuf>,
-    /// Truncate every dataset to this many frames (quick runs).
+    /// Truncate every dataset to this many frames, at least 1 (quick runs).
     #[arg(long)]
     max_frames: Option<usize>,
 }
@@ -331,12 +356,24 @@ pub(crate) struct Globals {
     pub timings: bool,
 }
 
+/// Threads per core above which `--threads` is capped: more only adds scheduling overhead
+/// (2000 threads made a 0.1 s job take 12 s on 2 cores), and results do not depend on it.
+const MAX_THREADS_PER_CORE: usize = 4;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(n) = cli.threads {
-        if n == 0 {
-            eprintln!("rocktrack: --threads must be at least 1");
+    if let Some(asked) = cli.threads {
+        if asked == 0 {
+            eprintln!("rocktrack: --threads 0: must be at least 1");
             return ExitCode::from(2);
+        }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let cap = MAX_THREADS_PER_CORE * cores;
+        let n = asked.min(cap);
+        if n < asked && !cli.quiet {
+            eprintln!(
+                "rocktrack: note: --threads {asked} capped to {cap} ({MAX_THREADS_PER_CORE} per core, {cores} cores)"
+            );
         }
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
