@@ -613,6 +613,7 @@ fn kill_trial_count() -> usize {
 /// complete result).
 fn kill_trials(args: &[&str], max_ms: u64, seed: u64, check: impl Fn()) {
     let mut rng = Lcg(seed);
+    let (mut killed, mut finished) = (0, 0);
     for _ in 0..kill_trial_count() {
         let mut child = bin()
             .args(args)
@@ -621,10 +622,19 @@ fn kill_trials(args: &[&str], max_ms: u64, seed: u64, check: impl Fn()) {
             .spawn()
             .unwrap();
         std::thread::sleep(Duration::from_millis(rng.next_ms(max_ms)));
+        match child.try_wait() {
+            Ok(Some(_)) => finished += 1,
+            _ => killed += 1,
+        }
         let _ = child.kill();
         let _ = child.wait();
         check();
     }
+    // Shown with --nocapture: how many trials were killed mid-run.
+    eprintln!(
+        "kill trials {}: {killed} killed, {finished} finished first",
+        args[0]
+    );
 }
 
 /// `dir` holds nothing, or a complete sequence of `n` frames (seqinfo, gt, scene.toml).
