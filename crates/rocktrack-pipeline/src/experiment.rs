@@ -208,6 +208,20 @@ impl Experiment {
             .parse()
             .map_err(|e| PipelineError::from_toml(path, text, &e))?;
         resolve_preset(&mut spec, &raw, path)?;
+        // Settings under which the experiment would run and report nothing meaningful.
+        if spec.sweep.as_ref().is_some_and(|s| s.values.is_empty()) {
+            return Err(PipelineError::invalid(
+                path,
+                "sweep.values is empty: the sweep would run nothing (list at least one value)",
+            ));
+        }
+        if spec.eval.iou_threshold == 0.0 {
+            return Err(PipelineError::invalid(
+                path,
+                "eval.iou_threshold = 0 would count every mapped pair, overlapping or not, as \
+                 a true positive: it must be in (0, 1], as for `rocktrack eval --iou`",
+            ));
+        }
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map_or("experiment".into(), |s| s.to_string_lossy().into_owned())
@@ -401,6 +415,24 @@ mod tests {
     use rocktrack_saliency::SaliencyParams;
 
     use super::*;
+
+    #[test]
+    fn experiments_that_would_do_nothing_are_errors() {
+        let base = "[dataset]\nkind = \"mot\"\npath = \"x\"\n";
+        let p = Path::new("e.toml");
+        let err = Experiment::from_toml_str(
+            &format!("{base}[sweep]\nkey = \"pipeline.shape.tail\"\nvalues = []\n"),
+            p,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("sweep.values is empty"), "{err}");
+        let err = Experiment::from_toml_str(&format!("{base}[eval]\niou_threshold = 0\n"), p)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("(0, 1]"), "{err}");
+        assert!(Experiment::from_toml_str(base, p).is_ok());
+    }
 
     #[test]
     fn pipeline_preset_applies_in_experiment_files_and_sweep_variants() {
