@@ -14,7 +14,13 @@
 //!   `crates/rocktrack-fused/model/default.json` and the cross-validation report
 //!   `target/train/REPORT.md` (synthetic sequences cached in `target/rocktrack-cache`).
 //!
+//! * `fuzz --smoke [SECONDS]` — runs every cargo-fuzz target of `fuzz/` (nightly toolchain
+//!   and `cargo install cargo-fuzz` needed) for SECONDS each (default 5) on its committed
+//!   corpus, failing on the first crash; `fuzz TARGET [SECONDS]` runs one target longer.
+//!
 //! The tidy checks (`xtask/tests/tidy.rs`) run inside `cargo test`.
+
+mod fuzz;
 
 use std::env;
 use std::path::{Path, PathBuf};
@@ -31,6 +37,7 @@ fn main() -> ExitCode {
         Some("experiment") if args.len() > 1 => reproduce(&args[1..]),
         Some("experiment") => Err("usage: cargo xtask experiment FILE...".to_string()),
         Some("train") => train(),
+        Some("fuzz") => fuzz::run(&args[1..], &workspace_root()),
         _ => Err(usage()),
     };
     match result {
@@ -43,7 +50,7 @@ fn main() -> ExitCode {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <ci | reproduce | experiment FILE... | train>".to_string()
+    "usage: cargo xtask <ci | reproduce | experiment FILE... | train | fuzz --smoke>".to_string()
 }
 
 fn workspace_root() -> PathBuf {
@@ -92,7 +99,7 @@ fn ci() -> Result<(), String> {
 
 fn reproduce(files: &[String]) -> Result<(), String> {
     let root = workspace_root();
-    let mut args = rocktrack_release(&["experiment", "--report"]);
+    let mut args = rocktrack_release(&["experiment", "--force", "--report"]);
     args.push(root.join("target/reproduce").display().to_string());
     if files.is_empty() {
         for dir in ["configs/paper", "configs/fused", "configs/real"] {
