@@ -90,7 +90,7 @@ fn split_pixels<T: Sample, const C: usize>(
     }
     let n = pixels.len();
     let (mut r, mut g, mut b) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
-    rocktrack_core::simd::dispatch(Split {
+    rocktrack_kernels::simd::dispatch(Split {
         pixels,
         r: &mut r,
         g: &mut g,
@@ -109,7 +109,7 @@ struct Split<'a, T, const C: usize> {
     b: &'a mut [f32],
 }
 
-impl<T: Sample, const C: usize> rocktrack_core::simd::Kernel for Split<'_, T, C> {
+impl<T: Sample, const C: usize> rocktrack_kernels::simd::Kernel for Split<'_, T, C> {
     type Output = ();
 
     #[inline(always)]
