@@ -10,6 +10,11 @@
 //!    sharing the target directory), then pytest over `crates/rocktrack-py/tests`, which also
 //!    runs the `rocktrack` binary step 1 built (`ROCKTRACK_BIN`).
 //!
+//! 3. `cargo package --workspace --no-verify --allow-dirty`: every publishable crate packs
+//!    (manifest, metadata, included files). The packed sources are not rebuilt here (the
+//!    verify build of every crate would double CI's compile time); `cargo xtask package`
+//!    runs the verifying form.
+//!
 //! A host without Python ≥ 3.9 or its `venv`/`ensurepip` modules fails before anything is
 //! installed, with a message saying what to install.
 
@@ -33,8 +38,12 @@ pub(crate) fn ci() -> Result<(), String> {
         TEST_COMMAND,
         &[("PROPTEST_RNG_SEED", seed.as_str()), ("INSTA_UPDATE", "no")],
     )?;
-    python_tests()
+    python_tests()?;
+    cargo(PACKAGE_COMMAND, &[])
 }
+
+/// Step 3: pack every publishable crate without rebuilding it.
+const PACKAGE_COMMAND: &[&str] = &["package", "--workspace", "--no-verify", "--allow-dirty"];
 
 /// The target directory cargo uses (`CARGO_TARGET_DIR` or `target/`).
 fn target_dir() -> PathBuf {

@@ -11,6 +11,9 @@
 //!   experiment in `configs/paper`, `configs/fused` and `configs/real`, printing Tables 1 and
 //!   2 beside the paper's numbers and writing `target/reproduce/REPORT.md` with the figures,
 //!   then the fused detector's cross-validation on real stills (`target/reproduce/fused-cv.md`).
+//! * `package [ARGS...]` — `cargo package --workspace --allow-dirty ARGS...`: every
+//!   publishable crate packs into a `.crate` that builds on its own (`cargo xtask ci` runs
+//!   it with `--no-verify`).
 //! * `experiment FILE...` — runs chosen experiment files the same way.
 //! * `train` — retrains the fused detector's shipped verifier: builds the `rocktrack` binary in
 //!   release and runs `rocktrack train crates/rocktrack-fused/model/train.toml`, writing
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Some("experiment") if args.len() > 1 => reproduce(&args[1..]),
         Some("experiment") => Err("usage: cargo xtask experiment FILE...".to_string()),
         Some("train") => train(),
+        Some("package") => package(&args[1..]),
         Some("fuzz") => fuzz::run(&args[1..], &workspace_root()),
         _ => Err(usage()),
     };
@@ -55,7 +59,7 @@ fn main() -> ExitCode {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <ci | lint | reproduce | experiment FILE... | train | fuzz --smoke>"
+    "usage: cargo xtask <ci | lint | reproduce | experiment FILE... | train | package [ARGS...] | fuzz --smoke>"
         .to_string()
 }
 
@@ -100,6 +104,15 @@ fn lint() -> Result<(), String> {
         &["doc", "--workspace", "--no-deps"],
         &[("RUSTDOCFLAGS", "-D warnings")],
     )
+}
+
+/// `cargo package --workspace --allow-dirty` plus `extra` (`publish = false` crates are
+/// skipped by cargo). `--allow-dirty` because it checks that the crates pack and build, not
+/// what is committed.
+fn package(extra: &[String]) -> Result<(), String> {
+    let mut args = vec!["package", "--workspace", "--allow-dirty"];
+    args.extend(extra.iter().map(String::as_str));
+    cargo(&args, &[])
 }
 
 fn reproduce(files: &[String]) -> Result<(), String> {

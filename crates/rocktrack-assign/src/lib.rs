@@ -38,3 +38,8 @@ mod lsap;
 pub use error::AssignError;
 pub use greedy::greedy_assignment;
 pub use lsap::{linear_sum_assignment, try_linear_sum_assignment};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

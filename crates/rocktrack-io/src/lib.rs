@@ -92,3 +92,8 @@ pub use yolo::{
     YoloBox, YoloImage, YoloShape, parse_yolo, read_yolo, read_yolo_dataset, write_yolo,
     yolo_to_string,
 };
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

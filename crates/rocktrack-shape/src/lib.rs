@@ -39,3 +39,8 @@ mod error;
 
 pub use detector::{BlobShapes, MomentsSource, ShapeDetector, ShapeFrame, ShapeParams};
 pub use error::ShapeError;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

@@ -58,3 +58,8 @@ pub use params::{
 pub use render::{RenderedFrame, RockVisibility, SyntheticSequence};
 pub use scene::{CameraPose, RockSpec, Scene};
 pub use sheet::contact_sheet;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;

@@ -346,6 +346,11 @@ pub fn rocky_plane(h: usize, w: usize) -> Plane {
     })
 }
 
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;
+
 #[cfg(test)]
 mod tests {
     use super::*;

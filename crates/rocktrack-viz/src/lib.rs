@@ -450,6 +450,11 @@ fn hsv_to_rgb(h: f64, s: f64, v: f64) -> Rgb {
     Rgb(c(r), c(g), c(b))
 }
 
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctest;
+
 #[cfg(test)]
 mod tests {
     use super::*;
