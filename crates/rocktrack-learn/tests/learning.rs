@@ -237,28 +237,17 @@ fn weights_pull_the_model_towards_the_heavy_samples() {
         data.push_weighted(&[x], label, u64::from(i / 50), weight)
             .unwrap();
     }
-    let model = Model::train(
-        &data,
-        &GbdtParams {
-            n_trees: 30,
-            min_samples_leaf: 5,
-            ..GbdtParams::default()
-        },
-    )
-    .unwrap();
+    let params = GbdtParams {
+        n_trees: 30,
+        min_samples_leaf: 5,
+        ..GbdtParams::default()
+    };
+    let model = Model::train(&data, &params).unwrap();
     assert!(model.predict(&[0.9]) > 0.6, "{}", model.predict(&[0.9]));
     assert!(model.predict(&[0.1]) < 0.4, "{}", model.predict(&[0.1]));
     // Unweighted, the two sources cancel out.
     data.weights.fill(1.0);
-    let flat = Model::train(
-        &data,
-        &GbdtParams {
-            n_trees: 30,
-            min_samples_leaf: 5,
-            ..GbdtParams::default()
-        },
-    )
-    .unwrap();
+    let flat = Model::train(&data, &params).unwrap();
     assert!(
         (flat.predict(&[0.9]) - 0.5).abs() < 0.1,
         "{}",
