@@ -73,28 +73,19 @@ impl Integral {
 /// Masked fractions of boxes on a frame's scene mask, the same values as
 /// [`SceneMask::masked_fraction`](rocktrack_scene::SceneMask::masked_fraction) at O(1) per
 /// box: a frame with no masked pixel gives 0 for every box, and a box on whole pixels (every
-/// candidate box) is counted in an exact integer summed-area table. Other boxes fall back to
-/// the scene mask's own weighted count.
+/// candidate box) is counted in a summed-area table of the mask (integer counts, exact in
+/// `f64`). Other boxes fall back to the scene mask's own weighted count.
 pub(crate) struct MaskedArea<'a> {
     scene: &'a rocktrack_scene::SceneMask,
-    /// `(width + 1) · (height + 1)` counts, or `None` when nothing is masked.
-    counts: Option<Vec<u32>>,
+    /// Masked-pixel counts, or `None` when nothing is masked.
+    counts: Option<Integral>,
 }
 
 impl<'a> MaskedArea<'a> {
     pub(crate) fn new(scene: &'a rocktrack_scene::SceneMask) -> Self {
         let (h, w) = scene.masked.dim();
         let counts = scene.masked.iter().any(|&m| m).then(|| {
-            let stride = w + 1;
-            let mut data = vec![0u32; (h + 1) * stride];
-            for (y, row) in scene.masked.rows().into_iter().enumerate() {
-                let mut run = 0u32;
-                for (x, &m) in row.iter().enumerate() {
-                    run += u32::from(m);
-                    data[(y + 1) * stride + x + 1] = data[y * stride + x + 1] + run;
-                }
-            }
-            data
+            Integral::from_raster(h, w, scene.masked.iter().map(|&m| f64::from(u8::from(m))))
         });
         Self { scene, counts }
     }
@@ -112,10 +103,8 @@ impl<'a> MaskedArea<'a> {
         if [x0, x1, y0, y1].iter().any(|v| v.fract() != 0.0) {
             return self.scene.masked_fraction(bbox);
         }
-        let (a, b, p, q) = (x0 as usize, x1 as usize, y0 as usize, y1 as usize);
-        let s = w + 1;
-        let n = counts[q * s + b] + counts[p * s + a] - counts[p * s + b] - counts[q * s + a];
-        (f64::from(n) / ((x1 - x0) * (y1 - y0))).clamp(0.0, 1.0)
+        let n = counts.sum(x0 as usize, y0 as usize, x1 as usize, y1 as usize);
+        (n / ((x1 - x0) * (y1 - y0))).clamp(0.0, 1.0)
     }
 }
 
