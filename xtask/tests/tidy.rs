@@ -1,8 +1,8 @@
 //! Tidy checks over the whole repository, run by `cargo test`.
 //!
 //! They keep the conventions of `ARCHITECTURE.md`, `README.md` and `../shared/style.md` true
-//! mechanically: crate docs, no ignored tests, `image` only in `rocktrack-io`, dependency
-//! directions, fixture provenance, and the README's test command equal to `.ci/run`'s.
+//! mechanically: crate docs, no ignored tests, file and crate sizes, `image` only in
+//! `rocktrack-io`, dependency directions, fixture provenance, and the README's test command equal to `.ci/run`'s.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -118,6 +118,43 @@ fn no_ignored_tests() {
             }
         }
     }
+}
+
+/// Lines of a Rust file (inline tests included).
+fn line_count(path: &Path) -> usize {
+    read(path).lines().count()
+}
+
+/// No `.rs` file under a crate's `src/` is over 1,000 lines (issue 18), so each can be read
+/// in one sitting.
+#[test]
+fn no_source_file_over_1000_lines() {
+    for dir in crate_dirs().into_iter().chain([root().join("xtask")]) {
+        for file in walk(&dir.join("src")) {
+            if file.extension().is_some_and(|e| e == "rs") {
+                let n = line_count(&file);
+                assert!(n <= 1000, "{} has {n} lines (limit 1,000)", file.display());
+            }
+        }
+    }
+}
+
+/// The saliency crate reads as its spec (issue 18): model, params, detector, ROIs and the
+/// reference in at most 3,000 lines of `src/`, inline tests included; the kernels live in
+/// the crates underneath.
+#[test]
+fn saliency_src_stays_under_3000_lines() {
+    let dir = root().join("crates/rocktrack-saliency/src");
+    let total: usize = walk(&dir)
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "rs"))
+        .map(|f| line_count(f))
+        .sum();
+    assert!(
+        total <= 3000,
+        "{} holds {total} lines (limit 3,000)",
+        dir.display()
+    );
 }
 
 #[test]

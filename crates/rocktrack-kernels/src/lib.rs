@@ -36,6 +36,7 @@
 //! assert_eq!(fast, plain); // same bits on every level
 //! ```
 
+pub mod arith;
 pub mod maxima;
 pub mod simd;
 

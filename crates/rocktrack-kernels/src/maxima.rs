@@ -472,5 +472,60 @@ impl crate::simd::Kernel for FlagMaxima<'_> {
     }
 }
 
+/// The raw threshold of a scan ([`LocalMaxima::v0`]): the smallest `v` in `[lo, hi]` with `pass(v)` (`∞` if none), for a `pass` that is
+/// monotone on `[lo, hi]`, `hi ≥ lo ≥ 0` finite: binary search over the bit patterns, which
+/// order non-negative floats. Then `v ≥ result ⇔ pass(v)` for every `v` in `[lo, hi]`.
+///
+/// `guess` (any float) only narrows the search: the bracket is first shrunk around it with
+/// steps of 1, 2, 4, … patterns, so a guess a few ulps off takes a handful of `pass` calls
+/// instead of some thirty. The smallest passing pattern is unique, so the result does not
+/// depend on the guess.
+pub fn smallest_passing(lo: f32, hi: f32, guess: f32, pass: impl Fn(f32) -> bool) -> f32 {
+    if pass(lo) {
+        return lo;
+    }
+    if !pass(hi) {
+        return f32::INFINITY;
+    }
+    // Invariant: `pass` fails at `fail` and holds at `ok`. A zero `lo` may be -0.0; +0.0 has
+    // the smallest pattern.
+    let (mut fail, mut ok) = (if lo == 0.0 { 0 } else { lo.to_bits() }, hi.to_bits());
+    let pass_bits = |b: u32| pass(f32::from_bits(b));
+    let g = guess.to_bits();
+    if guess >= 0.0 && fail < g && g < ok {
+        let mut step = 1;
+        if pass_bits(g) {
+            ok = g;
+            while ok - fail > step {
+                if !pass_bits(ok - step) {
+                    fail = ok - step;
+                    break;
+                }
+                ok -= step;
+                step *= 2;
+            }
+        } else {
+            fail = g;
+            while ok - fail > step {
+                if pass_bits(fail + step) {
+                    ok = fail + step;
+                    break;
+                }
+                fail += step;
+                step *= 2;
+            }
+        }
+    }
+    while ok - fail > 1 {
+        let mid = fail + (ok - fail) / 2;
+        if pass_bits(mid) {
+            ok = mid;
+        } else {
+            fail = mid;
+        }
+    }
+    f32::from_bits(ok)
+}
+
 #[cfg(test)]
 mod tests;

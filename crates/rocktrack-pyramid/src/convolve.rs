@@ -37,6 +37,46 @@ pub fn convolve_separable(
     plane_from_vec(h, w, out)
 }
 
+/// Separable correlation with the same `taps` in x and y (centred, odd length), where near
+/// the border the taps that fall outside are dropped and the rest rescaled to the full kernel
+/// sum (the Saliency Toolbox's `sepConv2PreserveEnergy`, used by Itti & Koch 2001's iterative
+/// normalisation). Each sample is accumulated in tap order, x pass then y pass; a sample with
+/// no tap inside is 0. Output shape = input shape.
+pub fn convolve_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
+    let (h, w) = src.dim();
+    let half = taps.len() / 2;
+    let total: f32 = taps.iter().sum();
+    let pass = |get: &dyn Fn(usize) -> f32, n: usize, i: usize| -> f32 {
+        let mut acc = 0.0f32;
+        let mut used = 0.0f32;
+        for (k, &t) in taps.iter().enumerate() {
+            let j = i as isize + k as isize - half as isize;
+            if j >= 0 && (j as usize) < n {
+                acc += t * get(j as usize);
+                used += t;
+            }
+        }
+        if used > 0.0 {
+            acc * (total / used)
+        } else {
+            0.0
+        }
+    };
+    let mut tmp = Plane::zeros((h, w));
+    for y in 0..h {
+        for x in 0..w {
+            tmp[[y, x]] = pass(&|j| src[[y, j]], w, x);
+        }
+    }
+    let mut out = Plane::zeros((h, w));
+    for y in 0..h {
+        for x in 0..w {
+            out[[y, x]] = pass(&|j| tmp[[j, x]], h, y);
+        }
+    }
+    out
+}
+
 /// Correlates `src` with the 2-D kernel `k` (OpenCV `filter2D(src, CV_32F, k, anchor
 /// centred, delta 0, border)`): `dst[y, x] = Σ_{i,j} k[i, j] · src[y + i - ry, x + j - rx]`
 /// with out-of-image samples given by `border`. Output shape = input shape.
@@ -311,5 +351,31 @@ mod tests {
             Border::Reflect101,
         );
         assert_eq!(out, array![[3.0f32]]);
+    }
+
+    #[test]
+    fn preserve_energy_keeps_a_constant_map_and_weights_the_inside_taps() {
+        let taps = [1.0f32, 2.0, 1.0];
+        // A constant map is scaled by the kernel sum squared (4²) everywhere, borders
+        // included (zero padding would darken them).
+        let flat = Plane::from_elem((4, 5), 3.0);
+        let out = convolve_preserve_energy(flat.view(), &taps);
+        assert!(out.iter().all(|&v| v == 3.0 * 16.0), "{out:?}");
+        // One row: at x = 0 only taps 2 and 1 fall inside, rescaled by 4/3.
+        let row = array![[0.0f32, 3.0, 6.0]];
+        let out = convolve_preserve_energy(row.view(), &taps);
+        // y pass on one row: only the centre tap (2) is inside, rescaled by 4/2.
+        let want_x = [
+            (2.0 * 0.0 + 3.0) * 4.0 / 3.0,
+            0.0 + 6.0 + 6.0,
+            (3.0 + 12.0) * 4.0 / 3.0,
+        ];
+        for (x, w) in want_x.iter().enumerate() {
+            assert!(
+                (out[[0, x]] - w * 2.0 * 2.0).abs() < 1e-4,
+                "x={x}: {}",
+                out[[0, x]]
+            );
+        }
     }
 }

@@ -50,7 +50,7 @@ mod resample;
 mod resize;
 
 pub use border::{Border, reflect101};
-pub use convolve::{convolve_separable, filter_2d};
+pub use convolve::{convolve_preserve_energy, convolve_separable, filter_2d};
 pub use error::PyramidError;
 pub use fused::{RowFill, pyr_down_rows};
 pub use gabor::{GaborPair, GaborParams, gabor_energies, gabor_energy};

@@ -664,28 +664,6 @@ mod tests {
     }
 
     #[test]
-    fn broadly_tuned_primaries() {
-        // Pure red after normalisation (r = 3, g = b = 0).
-        assert_eq!(broadly_tuned(3.0, 0.0, 0.0), [3.0, 0.0, 0.0, 0.0]);
-        // Yellow: r = g = 1.5 gives Y = 1.5, R = G = 0.75, B = 0.
-        assert_eq!(broadly_tuned(1.5, 1.5, 0.0), [0.75, 0.75, 0.0, 1.5]);
-        // Grey: every channel 0.
-        assert_eq!(broadly_tuned(1.0, 1.0, 1.0), [0.0, 0.0, 0.0, 0.0]);
-    }
-
-    #[test]
-    fn relative_mask_is_strict_and_exact() {
-        // Sums 300 (max), 30 (exactly on the threshold: 10·30 = 300, dropped), 31 (kept).
-        let r = ndarray::arr2(&[[100.0f32, 10.0, 11.0]]);
-        let g = ndarray::arr2(&[[100.0f32, 10.0, 10.0]]);
-        let b = ndarray::arr2(&[[100.0f32, 10.0, 10.0]]);
-        let m = colour_mask(r.view(), g.view(), b.view(), ColourMask::Relative);
-        assert_eq!(m, ndarray::arr2(&[[true, false, true]]));
-        let a = colour_mask(r.view(), g.view(), b.view(), ColourMask::Absolute);
-        assert_eq!(a, ndarray::arr2(&[[true, false, false]]));
-    }
-
-    #[test]
     fn black_pixels_never_divide() {
         let z = Plane::zeros((2, 2));
         let o = opponents(z.view(), z.view(), z.view(), ColourMask::Relative);

@@ -54,7 +54,9 @@ pub use params::{
 /// The orientation filters, size rules and across-scale interpolations are
 /// `rocktrack-pyramid`'s own (one definition each).
 pub use rocktrack_pyramid::{AcrossScaleInterpolation, OrientationFilter, SizeRule};
-pub use roi::{Rois, ellipse_half_widths, extract_rois, grey_closing, grey_dilate, grey_erode};
+/// Grey morphology (the closing of the authors' port) is `rocktrack-segment`'s own.
+pub use rocktrack_segment::{ellipse_half_widths, grey_closing, grey_dilate, grey_erode};
+pub use roi::{Rois, extract_rois};
 
 /// The README's example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -552,22 +552,8 @@ impl<'a> Group<'a> {
 fn add_assign(acc: &mut Plane, x: &Plane) {
     assert_eq!(acc.dim(), x.dim(), "accumulated maps share one shape");
     match (acc.as_slice_mut(), x.as_slice()) {
-        (Some(a), Some(b)) => rocktrack_kernels::simd::dispatch(AddAssign(a, b)),
+        (Some(a), Some(b)) => rocktrack_kernels::arith::add_assign(a, b),
         _ => *acc += x,
-    }
-}
-
-/// The loop of [`add_assign`].
-struct AddAssign<'a>(&'a mut [f32], &'a [f32]);
-
-impl rocktrack_kernels::simd::Kernel for AddAssign<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn run(self) {
-        for (a, &b) in self.0.iter_mut().zip(self.1) {
-            *a += b;
-        }
     }
 }
 

@@ -2,9 +2,9 @@
 //! iterative difference-of-Gaussians form of Itti & Koch 2001, and the authors' port's
 //! division by the maximum (spec §4).
 
-use ndarray::{Array2, ArrayView2};
+use ndarray::ArrayView2;
 use rocktrack_core::Plane;
-use rocktrack_kernels::maxima::{LocalMaxima, local_maxima};
+use rocktrack_kernels::maxima::{LocalMaxima, local_maxima, smallest_passing};
 use rocktrack_segment::min_max;
 use serde::{Deserialize, Serialize};
 
@@ -111,7 +111,7 @@ enum Apply<'a> {
 /// Local maxima are found on the rectified values (the stretch is monotone, so the
 /// neighbour comparisons are the same). The `M/10` test on the stretched value is monotone
 /// in the raw value too, so it becomes one comparison with the smallest raw value that
-/// passes ([`raw_threshold`]); the scan is then five comparisons per pixel, and only the
+/// passes ([`smallest_passing`]); the scan is then five comparisons per pixel, and only the
 /// (few) detected maxima are stretched to form `m̄`, in the same lanes and order as the
 /// plain definition ([`itti1998_reference`]), so the result is bit-identical. The stretch
 /// and the weight are then applied in one pass.
@@ -150,7 +150,7 @@ fn itti1998(
     let (h, w) = map.dim();
     let scale = NORM_RANGE / range;
     // The boundary is near `lo + threshold/scale`.
-    let v0 = raw_threshold(lo, hi, lo + threshold / scale, |v| {
+    let v0 = smallest_passing(lo, hi, lo + threshold / scale, |v| {
         (v - lo) * scale >= threshold
     });
     let mut n_maxima = 0usize;
@@ -197,13 +197,8 @@ fn itti1998(
     // Invariant: standard layout (above).
     let data = map.as_slice_mut().expect("standard layout");
     match apply {
-        Apply::InPlace => rocktrack_kernels::simd::dispatch(Stretch { data, lo, scale }),
-        Apply::AddTo(acc) => rocktrack_kernels::simd::dispatch(AddStretched {
-            acc,
-            data,
-            lo,
-            scale,
-        }),
+        Apply::InPlace => rocktrack_kernels::arith::stretch(data, lo, scale),
+        Apply::AddTo(acc) => rocktrack_kernels::arith::add_stretched(acc, data, lo, scale),
     }
     NormStats {
         n_maxima,
@@ -212,100 +207,6 @@ fn itti1998(
         min_in,
         max_in,
     }
-}
-
-/// `v ← (v − lo)·scale` over `data`.
-struct Stretch<'a> {
-    data: &'a mut [f32],
-    lo: f32,
-    scale: f32,
-}
-
-impl rocktrack_kernels::simd::Kernel for Stretch<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn run(self) {
-        let (lo, scale) = (self.lo, self.scale);
-        for v in self.data.iter_mut() {
-            *v = (*v - lo) * scale;
-        }
-    }
-}
-
-/// `a ← a + (v − lo)·scale` over `acc` and `data` (same length).
-struct AddStretched<'a> {
-    acc: &'a mut [f32],
-    data: &'a [f32],
-    lo: f32,
-    scale: f32,
-}
-
-impl rocktrack_kernels::simd::Kernel for AddStretched<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn run(self) {
-        let (lo, scale) = (self.lo, self.scale);
-        for (a, &v) in self.acc.iter_mut().zip(self.data) {
-            *a += (v - lo) * scale;
-        }
-    }
-}
-
-/// The smallest `v` in `[lo, hi]` with `pass(v)` (`∞` if none), for a `pass` that is
-/// monotone on `[lo, hi]`, `hi ≥ lo ≥ 0` finite: binary search over the bit patterns, which
-/// order non-negative floats. Then `v ≥ result ⇔ pass(v)` for every `v` in `[lo, hi]`.
-///
-/// `guess` (any float) only narrows the search: the bracket is first shrunk around it with
-/// steps of 1, 2, 4, … patterns, so a guess a few ulps off takes a handful of `pass` calls
-/// instead of some thirty. The smallest passing pattern is unique, so the result does not
-/// depend on the guess.
-fn raw_threshold(lo: f32, hi: f32, guess: f32, pass: impl Fn(f32) -> bool) -> f32 {
-    if pass(lo) {
-        return lo;
-    }
-    if !pass(hi) {
-        return f32::INFINITY;
-    }
-    // Invariant: `pass` fails at `fail` and holds at `ok`. A zero `lo` may be -0.0; +0.0 has
-    // the smallest pattern.
-    let (mut fail, mut ok) = (if lo == 0.0 { 0 } else { lo.to_bits() }, hi.to_bits());
-    let pass_bits = |b: u32| pass(f32::from_bits(b));
-    let g = guess.to_bits();
-    if guess >= 0.0 && fail < g && g < ok {
-        let mut step = 1;
-        if pass_bits(g) {
-            ok = g;
-            while ok - fail > step {
-                if !pass_bits(ok - step) {
-                    fail = ok - step;
-                    break;
-                }
-                ok -= step;
-                step *= 2;
-            }
-        } else {
-            fail = g;
-            while ok - fail > step {
-                if pass_bits(fail + step) {
-                    ok = fail + step;
-                    break;
-                }
-                fail += step;
-                step *= 2;
-            }
-        }
-    }
-    while ok - fail > 1 {
-        let mid = fail + (ok - fail) / 2;
-        if pass_bits(mid) {
-            ok = mid;
-        } else {
-            fail = mid;
-        }
-    }
-    f32::from_bits(ok)
 }
 
 /// Whether a border pixel before raster index `g` (an interior pixel) of the standard-layout
@@ -420,8 +321,8 @@ fn iterative(map: &mut Plane, n_iterations: u32, min_in: f32, max_in: f32) {
     let ex = gaussian_taps(0.02 * size, 0.5, cap);
     let inh = gaussian_taps(0.25 * size, 1.5, cap);
     for _ in 0..n_iterations {
-        let e = separable_preserve_energy(map.view(), &ex);
-        let i = separable_preserve_energy(map.view(), &inh);
+        let e = rocktrack_pyramid::convolve_preserve_energy(map.view(), &ex);
+        let i = rocktrack_pyramid::convolve_preserve_energy(map.view(), &inh);
         let global = 0.02 * max_of(map.view());
         ndarray::Zip::from(&mut *map)
             .and(&e)
@@ -449,43 +350,6 @@ fn gaussian_taps(sigma: f64, c: f64, cap: usize) -> Vec<f32> {
             (peak * (-(d * d) / (2.0 * sigma * sigma)).exp()) as f32
         })
         .collect()
-}
-
-/// Separable correlation with `taps` in x and y; near the border the taps that fall outside
-/// are dropped and the rest rescaled to the full kernel sum (STB `sepConv2PreserveEnergy`).
-fn separable_preserve_energy(src: ArrayView2<'_, f32>, taps: &[f32]) -> Plane {
-    let (h, w) = src.dim();
-    let half = taps.len() / 2;
-    let total: f32 = taps.iter().sum();
-    let pass = |get: &dyn Fn(usize) -> f32, n: usize, i: usize| -> f32 {
-        let mut acc = 0.0f32;
-        let mut used = 0.0f32;
-        for (k, &t) in taps.iter().enumerate() {
-            let j = i as isize + k as isize - half as isize;
-            if j >= 0 && (j as usize) < n {
-                acc += t * get(j as usize);
-                used += t;
-            }
-        }
-        if used > 0.0 {
-            acc * (total / used)
-        } else {
-            0.0
-        }
-    };
-    let mut tmp = Array2::<f32>::zeros((h, w));
-    for y in 0..h {
-        for x in 0..w {
-            tmp[[y, x]] = pass(&|j| src[[y, j]], w, x);
-        }
-    }
-    let mut out = Array2::<f32>::zeros((h, w));
-    for y in 0..h {
-        for x in 0..w {
-            out[[y, x]] = pass(&|j| tmp[[j, x]], h, y);
-        }
-    }
-    out
 }
 
 fn max_of(map: ArrayView2<'_, f32>) -> f32 {

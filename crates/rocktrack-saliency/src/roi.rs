@@ -3,10 +3,10 @@
 //! connected blobs → [`Detection`]s. Also the grey closing of the authors' port (spec §4).
 
 use ndarray::{Array2, ArrayView2};
-use rocktrack_core::{Detection, Mask, Plane, Point};
+use rocktrack_core::{Detection, Mask, Point};
 use rocktrack_pyramid::{Resampler, RowResizer};
 use rocktrack_segment::{
-    Connectivity, Histogram, LerpRows, QuantizeScratch, RunComponents, otsu_level,
+    Connectivity, Histogram, LerpRows, QuantizeScratch, RunComponents, grey_closing, otsu_level,
     quantize_lerp_rows, u8_from_plane_minmax_f32,
 };
 
@@ -117,47 +117,6 @@ pub(crate) fn extract_rois_with(
     }
 }
 
-/// The elliptical structuring element of OpenCV `getStructuringElement(MORPH_ELLIPSE,
-/// size × size)`: for each row offset `dy`, the half-width `dx = round(r·√(1 − dy²/r²))`
-/// (`r = size/2`), as a list of `(dy, dx)`.
-pub fn ellipse_half_widths(size: usize) -> Vec<(isize, usize)> {
-    let r = (size / 2) as isize;
-    let c = (size / 2) as f64;
-    let inv_r2 = if r > 0 { 1.0 / (r * r) as f64 } else { 0.0 };
-    (-r..=r)
-        .map(|dy| {
-            let dx = (c * (((r * r - dy * dy) as f64) * inv_r2).sqrt()).round_ties_even();
-            (dy, dx as usize)
-        })
-        .collect()
-}
-
-/// Grey dilation (`max`) of `src` over the elliptical element of side `size`; pixels outside
-/// the image are ignored (OpenCV's default border for dilation).
-///
-/// # Panics
-/// If `size` is even.
-pub fn grey_dilate(src: ArrayView2<'_, f32>, size: usize) -> Plane {
-    morph(src, size, f32::max, f32::NEG_INFINITY)
-}
-
-/// Grey erosion (`min`) of `src` over the elliptical element of side `size`; pixels outside
-/// the image are ignored (OpenCV's default border for erosion).
-///
-/// # Panics
-/// If `size` is even.
-pub fn grey_erode(src: ArrayView2<'_, f32>, size: usize) -> Plane {
-    morph(src, size, f32::min, f32::INFINITY)
-}
-
-/// Grey closing: dilation then erosion with the same elliptical element (spec §1.7 step 4).
-///
-/// # Panics
-/// If `size` is even.
-pub fn grey_closing(src: ArrayView2<'_, f32>, size: usize) -> Plane {
-    grey_erode(grey_dilate(src, size).view(), size)
-}
-
 /// The upsampled map quantised as [`u8_from_plane_minmax_f32`] and its histogram, without
 /// storing the frame-size float map: its extrema come from the few pixels that can attain
 /// them ([`RowResizer::extrema`]), then each row is interpolated, quantised and counted in
@@ -215,100 +174,6 @@ fn round_half_even_u8(v: f64) -> u8 {
     } else {
         let c = v.clamp(0.0, 255.0);
         ((c + MAGIC) - MAGIC) as u8
-    }
-}
-
-/// Flat morphology over an element given by row half-widths: one horizontal running
-/// extremum per distinct half-width, then the extremum over the element's rows.
-fn morph(src: ArrayView2<'_, f32>, size: usize, op: fn(f32, f32) -> f32, id: f32) -> Plane {
-    assert!(
-        size % 2 == 1,
-        "structuring element side must be odd, got {size}"
-    );
-    let (h, w) = src.dim();
-    let rows = ellipse_half_widths(size);
-    let mut widths: Vec<usize> = rows.iter().map(|&(_, dx)| dx).collect();
-    widths.sort_unstable();
-    widths.dedup();
-    // horiz[k][y, x] = op over src[y, x − d ..= x + d] (clipped), d = widths[k].
-    let horiz: Vec<Plane> = widths
-        .iter()
-        .map(|&d| {
-            let mut out = Array2::from_elem((h, w), id);
-            let mut row = vec![id; w];
-            let mut scratch = (Vec::new(), Vec::new());
-            for y in 0..h {
-                for (r, &v) in row.iter_mut().zip(src.row(y).iter()) {
-                    *r = v;
-                }
-                let mut orow = out.row_mut(y);
-                // Invariant: rows of a freshly allocated plane are contiguous.
-                running_extremum(
-                    &row,
-                    d,
-                    op,
-                    id,
-                    orow.as_slice_mut().expect("contiguous row"),
-                    &mut scratch,
-                );
-            }
-            out
-        })
-        .collect();
-    let mut out = Array2::from_elem((h, w), id);
-    for &(dy, dx) in &rows {
-        // Invariant: every half-width of `rows` is in `widths`.
-        let k = widths.binary_search(&dx).expect("half-width present");
-        let hp = &horiz[k];
-        for y in 0..h {
-            let sy = y as isize + dy;
-            if sy < 0 || sy >= h as isize {
-                continue;
-            }
-            let srow = hp.row(sy as usize);
-            let mut orow = out.row_mut(y);
-            for x in 0..w {
-                orow[x] = op(orow[x], srow[x]);
-            }
-        }
-    }
-    out
-}
-
-/// `out[x] = op` over `row[x − d ..= x + d]` (clipped to the row) in O(1) per pixel (van Herk
-/// 1992 / Gil & Werman 1993): prefix and suffix extrema over blocks of `2d + 1`.
-fn running_extremum(
-    row: &[f32],
-    d: usize,
-    op: fn(f32, f32) -> f32,
-    id: f32,
-    out: &mut [f32],
-    (prefix, suffix): &mut (Vec<f32>, Vec<f32>),
-) {
-    let w = row.len();
-    let k = 2 * d + 1;
-    // Pad by d identity elements each side so every window is a full block span.
-    let n = w + 2 * d;
-    let padded = |i: usize| if i < d || i >= d + w { id } else { row[i - d] };
-    prefix.clear();
-    suffix.clear();
-    prefix.resize(n, id);
-    suffix.resize(n, id);
-    for i in 0..n {
-        let v = padded(i);
-        prefix[i] = if i % k == 0 { v } else { op(prefix[i - 1], v) };
-    }
-    for i in (0..n).rev() {
-        let v = padded(i);
-        suffix[i] = if i % k == k - 1 || i == n - 1 {
-            v
-        } else {
-            op(suffix[i + 1], v)
-        };
-    }
-    // The window of output x covers padded[x ..= x + 2d].
-    for (x, o) in out.iter_mut().enumerate() {
-        *o = op(suffix[x], prefix[x + 2 * d]);
     }
 }
 

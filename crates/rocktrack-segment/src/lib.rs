@@ -3,7 +3,8 @@
 //! (spec §2.2), binarisation modes, OpenCV-exact grey conversion (spec §2.1) and 8-bit
 //! quantisation (spec §1.7; also streamed, with its histogram, from a map given by
 //! interpolated rows), connected components with area, box and centroid, and the blob
-//! area filter (spec §2.3).
+//! area filter (spec §2.3), and grey morphology with OpenCV's elliptical element (the
+//! closing of the authors' saliency port, spec §4).
 //!
 //! Every decision value is computed first and applied second (`otsu_level` then
 //! `binarize_above`, `percentile_levels` then `binarize`), so it can be logged and compared.
@@ -38,6 +39,7 @@ mod error;
 mod filter;
 mod grey;
 mod histogram;
+mod morphology;
 mod otsu;
 mod percentile;
 mod quantize;
@@ -53,6 +55,7 @@ pub use grey::{
     grey_u8_from_frame, grey_u8_from_rgb, grey_u8_from_rgb8, u8_from_plane, u8_from_plane_minmax,
 };
 pub use histogram::Histogram;
+pub use morphology::{ellipse_half_widths, grey_closing, grey_dilate, grey_erode};
 pub use otsu::{OtsuSplit, otsu_level, otsu_mask};
 pub use percentile::{PercentileLevels, TailFraction, percentile_levels};
 pub use quantize::{

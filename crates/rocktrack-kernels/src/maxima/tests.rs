@@ -120,3 +120,56 @@ fn local_maxima_paths_agree() {
         }
     }
 }
+
+#[test]
+fn smallest_passing_is_the_first_passing_value() {
+    let (lo, hi) = (0.3f32, 7.9f32);
+    let scale = 10.0 / (hi - lo);
+    let pass = |v: f32| (v - lo) * scale >= 1.0;
+    let t = smallest_passing(lo, hi, f32::NAN, pass);
+    assert!(pass(t));
+    assert!(!pass(f32::from_bits(t.to_bits() - 1)));
+    assert_eq!(smallest_passing(0.0, 1.0, 0.5, |_| true), 0.0);
+    assert_eq!(smallest_passing(0.0, 1.0, 0.5, |_| false), f32::INFINITY);
+    assert_eq!(smallest_passing(-0.0, 1.0, 0.3, |v| v >= 0.5), 0.5);
+    // Any guess (exact, a few ulps either side, far off, outside the range, not a number)
+    // gives the result of the plain bisection.
+    let mut state = 0x853c_49e6_748f_ea9bu64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % 1_000_000) as f32 / 1000.0
+    };
+    for _ in 0..300 {
+        let (a, b) = (next(), next());
+        let (lo, hi) = if a < b { (a, b) } else { (b, a + 1.0) };
+        let scale = 10.0 / (hi - lo);
+        let pass = |v: f32| (v - lo) * scale >= 1.0;
+        let want = smallest_passing(lo, hi, f32::NAN, pass);
+        let near = lo + 1.0 / scale;
+        let ulps = |k: i32| f32::from_bits(near.to_bits().wrapping_add_signed(k));
+        for guess in [
+            near,
+            ulps(1),
+            ulps(-1),
+            ulps(3),
+            ulps(-5),
+            ulps(40),
+            ulps(-1000),
+            want,
+            lo,
+            hi,
+            (lo + hi) / 2.0,
+            -1.0,
+            hi + 5.0,
+            f32::INFINITY,
+        ] {
+            assert_eq!(
+                smallest_passing(lo, hi, guess, pass).to_bits(),
+                want.to_bits(),
+                "{lo} {hi} {guess}"
+            );
+        }
+    }
+}

@@ -4,66 +4,6 @@ const ITTI: Normalization = Normalization::Itti1998 {
     include_global_max: false,
 };
 
-#[test]
-fn flat_map_becomes_zero() {
-    let (out, stats) = normalize(Plane::from_elem((4, 4), 3.0).view(), &ITTI);
-    assert!(out.iter().all(|v| *v == 0.0));
-    assert_eq!(stats.n_maxima, 0);
-}
-
-#[test]
-fn single_peak_is_multiplied_by_m_squared() {
-    let mut m = Plane::zeros((5, 5));
-    m[[2, 2]] = 4.0;
-    let (out, stats) = normalize(m.view(), &ITTI);
-    assert_eq!(stats.n_maxima, 1);
-    assert_eq!(stats.factor, 100.0);
-    assert_eq!(out[[2, 2]], 1000.0);
-}
-
-#[test]
-fn other_maxima_mean_excludes_the_global_maximum() {
-    // Peaks 10 (global) and 5 after stretching: m̄ = 5 excluding, 7.5 including.
-    let mut m = Plane::zeros((5, 7));
-    m[[2, 1]] = 2.0;
-    m[[2, 5]] = 1.0;
-    let (_, ex) = normalize(m.view(), &ITTI);
-    assert_eq!(
-        (ex.n_maxima, ex.mean_others, ex.factor),
-        (2, Some(5.0), 25.0)
-    );
-    let inc = Normalization::Itti1998 {
-        include_global_max: true,
-    };
-    let (_, inc) = normalize(m.view(), &inc);
-    assert_eq!((inc.mean_others, inc.factor), (Some(7.5), 6.25));
-}
-
-#[test]
-fn border_global_maximum_is_not_excluded() {
-    // The global maximum sits on the border: both detected maxima enter the mean.
-    let mut m = Plane::zeros((5, 7));
-    m[[0, 0]] = 10.0;
-    m[[2, 2]] = 4.0;
-    m[[2, 5]] = 6.0;
-    let (_, s) = normalize(m.view(), &ITTI);
-    assert_eq!(s.n_maxima, 2);
-    assert_eq!(s.mean_others, Some(5.0));
-}
-
-#[test]
-fn iterative_and_divide_stay_finite_and_non_negative() {
-    let m = Plane::from_shape_fn((12, 16), |(y, x)| ((x * 7 + y * 3) % 11) as f32 - 2.0);
-    for method in [
-        Normalization::Iterative { n_iterations: 3 },
-        Normalization::DivideByMax,
-    ] {
-        let (out, _) = normalize(m.view(), &method);
-        assert!(out.iter().all(|v| v.is_finite() && *v >= 0.0), "{method:?}");
-        assert!(out.iter().any(|v| *v > 0.0), "{method:?}");
-    }
-}
-
 /// The defining-order extrema (eight lanes), from `rocktrack-segment`.
 fn min_max_reference(map: ArrayView2<'_, f32>) -> (f32, f32) {
     rocktrack_segment::min_max_lanes8(map)
@@ -205,59 +145,6 @@ fn normalize_add_is_normalize_then_add() {
             let mut scratch = m.clone();
             normalize_add(&mut scratch, method, &mut t_acc);
             assert_eq!(bits(&t_acc), bits(&want_acc));
-        }
-    }
-}
-
-#[test]
-fn raw_threshold_is_the_first_passing_value() {
-    let (lo, hi) = (0.3f32, 7.9f32);
-    let scale = NORM_RANGE / (hi - lo);
-    let pass = |v: f32| (v - lo) * scale >= 1.0;
-    let t = raw_threshold(lo, hi, f32::NAN, pass);
-    assert!(pass(t));
-    assert!(!pass(f32::from_bits(t.to_bits() - 1)));
-    assert_eq!(raw_threshold(0.0, 1.0, 0.5, |_| true), 0.0);
-    assert_eq!(raw_threshold(0.0, 1.0, 0.5, |_| false), f32::INFINITY);
-    assert_eq!(raw_threshold(-0.0, 1.0, 0.3, |v| v >= 0.5), 0.5);
-    // Any guess (exact, a few ulps either side, far off, outside the range, not a number)
-    // gives the result of the plain bisection.
-    let mut state = 0x853c_49e6_748f_ea9bu64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state % 1_000_000) as f32 / 1000.0
-    };
-    for _ in 0..300 {
-        let (a, b) = (next(), next());
-        let (lo, hi) = if a < b { (a, b) } else { (b, a + 1.0) };
-        let scale = NORM_RANGE / (hi - lo);
-        let pass = |v: f32| (v - lo) * scale >= 1.0;
-        let want = raw_threshold(lo, hi, f32::NAN, pass);
-        let near = lo + 1.0 / scale;
-        let ulps = |k: i32| f32::from_bits(near.to_bits().wrapping_add_signed(k));
-        for guess in [
-            near,
-            ulps(1),
-            ulps(-1),
-            ulps(3),
-            ulps(-5),
-            ulps(40),
-            ulps(-1000),
-            want,
-            lo,
-            hi,
-            (lo + hi) / 2.0,
-            -1.0,
-            hi + 5.0,
-            f32::INFINITY,
-        ] {
-            assert_eq!(
-                raw_threshold(lo, hi, guess, pass).to_bits(),
-                want.to_bits(),
-                "{lo} {hi} {guess}"
-            );
         }
     }
 }

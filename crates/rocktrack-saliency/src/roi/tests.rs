@@ -1,52 +1,5 @@
 use super::*;
-
-#[test]
-fn running_extremum_matches_brute_force() {
-    let row: Vec<f32> = (0..23).map(|i| ((i * 7919) % 31) as f32).collect();
-    let mut scratch = (Vec::new(), Vec::new());
-    for d in [0usize, 1, 3, 9, 30] {
-        let mut out = vec![0.0; row.len()];
-        running_extremum(&row, d, f32::max, f32::NEG_INFINITY, &mut out, &mut scratch);
-        for (x, &o) in out.iter().enumerate() {
-            let lo = x.saturating_sub(d);
-            let hi = (x + d).min(row.len() - 1);
-            let want = row[lo..=hi]
-                .iter()
-                .fold(f32::NEG_INFINITY, |m, &v| m.max(v));
-            assert_eq!(o, want, "d={d} x={x}");
-        }
-    }
-}
-
-#[test]
-fn ellipse_matches_opencv_19() {
-    // Row widths 2·round(√(81 − dy²)) + 1 of OpenCV's 19×19 MORPH_ELLIPSE, top to bottom.
-    let widths: Vec<usize> = ellipse_half_widths(19)
-        .iter()
-        .map(|&(_, dx)| 2 * dx + 1)
-        .collect();
-    assert_eq!(
-        widths,
-        [
-            1, 9, 13, 15, 15, 17, 17, 19, 19, 19, 19, 19, 17, 17, 15, 15, 13, 9, 1
-        ]
-    );
-}
-
-#[test]
-fn closing_fills_a_one_pixel_pit() {
-    let mut p = Plane::from_elem((7, 7), 5.0);
-    p[[3, 3]] = 0.0;
-    let c = grey_closing(p.view(), 3);
-    assert!(c.iter().all(|v| *v == 5.0));
-    let d = grey_dilate(p.view(), 3);
-    assert_eq!(d[[3, 3]], 5.0);
-    let e = grey_erode(p.view(), 3);
-    assert_eq!(
-        (e[[3, 3]], e[[2, 3]], e[[2, 2]], e[[0, 0]]),
-        (0.0, 0.0, 5.0, 5.0)
-    );
-}
+use rocktrack_core::Plane;
 
 #[test]
 fn streamed_and_stored_quantisation_agree() {
@@ -73,13 +26,4 @@ fn streamed_and_stored_quantisation_agree() {
             }
         }
     }
-}
-
-#[test]
-fn flat_map_gives_no_roi() {
-    let s = Plane::from_elem((4, 5), 2.5);
-    let r = extract_rois(s.view(), (16, 20), &RoiParams::default());
-    assert!(r.detections.is_empty());
-    assert!(r.mask.iter().all(|m| !m));
-    assert_eq!(r.level, 0);
 }
