@@ -18,7 +18,7 @@
 //! exactly (θ = 0° and 90°) are skipped. The result equals [`filter_2d`](crate::filter_2d)
 //! with the pair's kernels up to `f32` rounding (tested against both).
 
-use std::cell::Cell;
+use std::sync::Mutex;
 
 use ndarray::{Array2, ArrayView2};
 use rayon::prelude::*;
@@ -179,6 +179,8 @@ pub(crate) struct GaborPlan {
     /// on the same x plane swept together (the values of two separate passes, up to the sign
     /// of a zero: see [`crate::lanes::dot_rows_sym_anti`]).
     passes: Vec<Pass>,
+    /// Buffers of finished calls, reused by the next ones (see [`ScratchPool`]).
+    scratch: ScratchPool,
 }
 
 /// One y pass of [`GaborPlan`].
@@ -341,6 +343,7 @@ impl GaborPlan {
             products,
             combine_steps: plan_combines(&combos),
             combos,
+            scratch: ScratchPool::default(),
         }
     }
 
@@ -356,13 +359,7 @@ impl GaborPlan {
         let x_parallel =
             h * w.next_multiple_of(LANES) >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
         let parallel = h * w * n_pairs >= PAR_MIN_SAMPLES && rayon::current_num_threads() > 1;
-        thread_local! {
-            /// The buffers of the last call on this thread (see [`Scratch`]). Taken for the
-            /// call and put back after it, so a nested call (a rayon job stolen inside a
-            /// parallel call) just starts with fresh buffers.
-            static SCRATCH: Cell<Option<Scratch>> = const { Cell::new(None) };
-        }
-        let mut scratch = SCRATCH.take().unwrap_or_default();
+        let mut scratch = self.scratch.take();
         let planes = if x_parallel || parallel {
             self.energies_body(
                 s,
@@ -387,9 +384,7 @@ impl GaborPlan {
                 scratch: &mut scratch,
             })
         };
-        if scratch.x_planes.iter().all(|p| p.len() <= MAX_KEPT_PLANE) {
-            SCRATCH.set(Some(scratch));
-        }
+        self.scratch.give_back(scratch);
         planes
             .into_iter()
             .map(|p| plane_from_vec(h, w, p))
@@ -846,10 +841,11 @@ fn pad_row_fast(row: &[f32], r: usize, border: Border, dst: &mut [f32]) {
     }
 }
 
-/// Internal buffers of [`GaborPlan::energies`], kept per thread from one call to the next
-/// (the levels of a frame and the next frames): allocating and zero-filling them on every
-/// call cost about a tenth of the Gabor time on the small pyramid levels. All contents on
-/// entry are unspecified; each call writes every sample it reads.
+/// Internal buffers of [`GaborPlan::energies`], kept by the plan from one call to the next
+/// (the levels of a frame and the next frames; see [`ScratchPool`]): allocating and
+/// zero-filling them on every call cost about a tenth of the Gabor time on the small pyramid
+/// levels (+8 % instructions for a whole 640×480 saliency frame). All contents on entry are
+/// unspecified; each call writes every sample it reads, so no result depends on them.
 #[derive(Default)]
 struct Scratch {
     /// Per x factor: the x-filtered plane with its border rows (see [`XPasses`]), possibly
@@ -862,8 +858,57 @@ struct Scratch {
 }
 
 /// Largest x plane (in samples) kept in [`Scratch`] after a call: 4 MiB; the buffers of
-/// larger images are freed rather than held by the thread.
+/// larger images are freed rather than held by the plan.
 const MAX_KEPT_PLANE: usize = 1 << 20;
+
+/// Most [`Scratch`] sets a plan keeps (one per thread that calls it at the same time).
+const MAX_KEPT_SCRATCH: usize = 8;
+
+/// The [`Scratch`] sets of a [`GaborPlan`]: owned by the plan, so by the
+/// [`OrientationBank`](crate::OrientationBank) and the detector that hold it (dropped with
+/// them; no thread-local). A call takes a set (or starts with empty buffers when none is
+/// free, e.g. on a thread calling the same plan concurrently) and gives it back when done.
+/// Clones and comparisons ignore it: it holds no result. Boxed, so a plan stays small.
+#[derive(Default)]
+struct ScratchPool(Box<Mutex<Vec<Scratch>>>);
+
+impl ScratchPool {
+    fn take(&self) -> Scratch {
+        // A poisoned lock (a panic inside a call) only means a lost buffer set.
+        self.0
+            .lock()
+            .ok()
+            .and_then(|mut v| v.pop())
+            .unwrap_or_default()
+    }
+
+    fn give_back(&self, scratch: Scratch) {
+        if scratch.x_planes.iter().all(|p| p.len() <= MAX_KEPT_PLANE)
+            && let Ok(mut v) = self.0.lock()
+            && v.len() < MAX_KEPT_SCRATCH
+        {
+            v.push(scratch);
+        }
+    }
+}
+
+impl Clone for ScratchPool {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl PartialEq for ScratchPool {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for ScratchPool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ScratchPool")
+    }
+}
 
 /// Samples per product buffer of a strip of rows in [`GaborPlan::energies`] (the rows of a
 /// strip: this over the row pitch): 8 KiB per product keeps a strip's products in L2.

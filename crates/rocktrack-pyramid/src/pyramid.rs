@@ -117,7 +117,7 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
         }
         (copy.then_some(level0), out)
     } else {
-        let mut scratch = SCRATCH.take();
+        let mut scratch = Vec::new();
         let (level0, out) = dispatch(PyrDownSerial {
             s,
             h,
@@ -125,7 +125,6 @@ fn pyr_down_new(src: ArrayView2<'_, f32>, copy: bool) -> (Option<Plane>, Plane) 
             copy,
             scratch: &mut scratch,
         });
-        SCRATCH.set(scratch);
         (copy.then_some(level0), out)
     };
     (
@@ -141,15 +140,9 @@ struct PyrDownSerial<'a> {
     h: usize,
     w: usize,
     copy: bool,
-    /// Reused scratch (see [`SCRATCH`]), grown to [`scratch_len`]`(w)` samples as needed.
+    /// Scratch rows, grown to [`scratch_len`]`(w)` samples (a fresh buffer per call: a few
+    /// KiB, about 1 % of a saliency frame's instructions; no state between calls).
     scratch: &'a mut Vec<f32>,
-}
-
-thread_local! {
-    /// The scratch rows of the one-thread [`pyr_down`], kept per thread between calls: the
-    /// saliency pipeline makes dozens of calls per frame, many on planes of a few samples,
-    /// where an allocation and zero-fill per call is a visible part of the cost.
-    static SCRATCH: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// Samples of scratch [`pyr_down_row`] and the one-thread kernel need for rows of `w`: two
