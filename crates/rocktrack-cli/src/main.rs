@@ -7,6 +7,7 @@
 //! concurrent writer), so a failed or killed run leaves no partial output. An output that is
 //! (or holds) an input is refused before any work starts.
 
+mod archive;
 mod commands;
 mod evaluate;
 mod guard;
@@ -83,6 +84,10 @@ enum Command {
         after_help = "Example:\n  rocktrack train configs/train/fused.toml -o model.json --report cv.md"
     )]
     Train(TrainArgs),
+    /// List the sequences under an archive folder as a manifest (JSON Lines: id, kind,
+    /// frames, size, file-list hash), for sharded batch runs.
+    #[command(after_help = "Example:\n  rocktrack manifest archive/ -o manifest.jsonl")]
+    Manifest(archive::ManifestArgs),
 }
 
 /// The detectors.
@@ -396,6 +401,7 @@ fn main() -> ExitCode {
         Command::Synth(a) => commands::synth(&a, &globals),
         Command::Experiment(a) => commands::experiment(&a, &globals),
         Command::Train(a) => commands::train(&a, &globals),
+        Command::Manifest(a) => archive::manifest(&a, &globals),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -465,3 +465,79 @@ fn unwritable_output_path() {
     ]);
     assert_bad_input(&o, &["/proc/rocktrack/not/here.txt"]);
 }
+
+#[test]
+fn manifest_lists_the_sequences_of_an_archive() {
+    let root = tmp("archive-root");
+    let seq = sequence();
+    // Two copies of the SEEKER sequence (MOTChallenge folders) and a folder of its frames.
+    for name in ["sol2/seq", "sol10/seq"] {
+        let d = root.join(name);
+        std::fs::create_dir_all(d.join("img1")).unwrap();
+        std::fs::copy(seq.join("seqinfo.ini"), d.join("seqinfo.ini")).unwrap();
+        for e in std::fs::read_dir(seq.join("img1")).unwrap() {
+            let p = e.unwrap().path();
+            std::fs::copy(&p, d.join("img1").join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    let stills = root.join("stills");
+    std::fs::create_dir_all(&stills).unwrap();
+    std::fs::copy(seq.join("img1/000001.png"), stills.join("a.png")).unwrap();
+    let out = tmp("archive-manifest.jsonl");
+    let o = run(&[
+        "manifest",
+        root.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("3 sequences, 9 frames"),
+        "{}",
+        stderr(&o)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let ids: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert_eq!(
+                (v["width"].as_u64(), v["height"].as_u64()),
+                (Some(512), Some(384))
+            );
+            format!(
+                "{}:{}:{}",
+                v["id"].as_str().unwrap(),
+                v["kind"].as_str().unwrap(),
+                v["frames"]
+            )
+        })
+        .collect();
+    assert_eq!(
+        ids,
+        ["sol2/seq:mot:4", "sol10/seq:mot:4", "stills:frames:1"]
+    );
+    // The same bytes on standard output.
+    let o = run(&["manifest", root.to_str().unwrap()]);
+    assert_eq!(stdout(&o), text);
+
+    // Bad roots: exit 2, one line, nothing written.
+    let none = tmp("archive-none.jsonl");
+    let empty = tmp("archive-empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = run(&[
+        "manifest",
+        empty.to_str().unwrap(),
+        "-o",
+        none.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["no image files"]);
+    let o = run(&[
+        "manifest",
+        out.to_str().unwrap(),
+        "-o",
+        none.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["not a folder"]);
+    assert!(!none.exists());
+}

@@ -19,6 +19,7 @@
 //! | masks | [`read_binary_mask`], [`read_label_mask`] |
 //! | sequences | [`list_frames`], [`read_sequence`], [`Sequence::open`], [`read_seqinfo`], [`write_seqinfo`], [`MotSequenceWriter`], [`write_mot_sequence`], [`natural_cmp`] |
 //! | labels | [`read_mot`], [`write_mot`], [`read_coco`], [`write_coco`], [`read_yolo`], [`write_yolo`], [`read_yolo_dataset`] |
+//! | archives | [`discover`], [`manifest_to_string`], [`parse_manifest`], [`verify`], [`assign_shards`] |
 //! | files | [`write_atomic`], [`OutputDir`] (atomic folders with a lock), [`holds_tmp_entry`] |
 //!
 //! # Value scaling
@@ -65,6 +66,7 @@ mod atomic;
 mod coco;
 mod codec;
 mod error;
+mod manifest;
 mod mot;
 mod outdir;
 mod sequence;
@@ -81,6 +83,10 @@ pub use codec::{
     write_jpeg_rgb, write_png_mask, write_png_plane, write_png_rgb,
 };
 pub use error::IoError;
+pub use manifest::{
+    ManifestEntry, SequenceKind, assign_shards, discover, manifest_to_string, parse_manifest,
+    verify,
+};
 pub use mot::{mot_to_string, parse_mot, read_mot, write_mot};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};
 pub use sequence::{
