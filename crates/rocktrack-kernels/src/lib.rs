@@ -36,6 +36,7 @@
 //! assert_eq!(fast, plain); // same bits on every level
 //! ```
 
+pub mod interleaved;
 pub mod maxima;
 pub mod simd;
 
