@@ -1,7 +1,10 @@
 //! numpy arrays ↔ rocktrack values: images to [`Frame`]s, masks to [`Mask`]s, detections to and
 //! from columns, planes to `float32` arrays (moved, not copied).
 
-use numpy::ndarray::{Array1, Array2, ArrayView2, ArrayView3, ArrayViewD, Axis, Ix2, Ix3};
+use numpy::ndarray::{
+    Array1, Array2, ArrayView, ArrayView2, ArrayView3, ArrayViewD, Axis, Dimension, Ix2, Ix3,
+    RemoveAxis,
+};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -12,11 +15,24 @@ use crate::errors::Failure;
 
 /// Sample types an image array may have, each with its map to rocktrack's `[0, 255]` floats:
 /// 8-bit as is, 16-bit divided by 257 (exactly as `rocktrack-io` decodes a 16-bit file),
-/// floats as they are.
+/// floats as they are, and with the loops that convert contiguous runs of samples.
 trait Sample: Copy + numpy::Element {
     fn to_f32(self) -> f32;
     const FLOAT: bool;
+
+    /// Appends channels 0, 1, 2 of the `c`-sample pixels `px` (C-contiguous) to `out`.
+    fn split(px: &[Self], c: usize, out: [&mut Vec<f32>; 3]) {
+        rocktrack_kernels::simd::dispatch(Split { px, c, out });
+    }
+
+    /// Appends the contiguous grey samples `px` to `out`.
+    fn widen(px: &[Self], out: &mut Vec<f32>) {
+        out.extend(px.iter().map(|&v| v.to_f32()));
+    }
 }
+
+/// 16-bit samples are divided by this (65535 ↦ 255).
+const U16_DIV: f32 = 257.0;
 
 impl Sample for u8 {
     #[inline(always)]
@@ -24,14 +40,30 @@ impl Sample for u8 {
         f32::from(self)
     }
     const FLOAT: bool = false;
+
+    fn split(px: &[Self], c: usize, out: [&mut Vec<f32>; 3]) {
+        rocktrack_kernels::interleaved::split_u8(px, c, out);
+    }
+
+    fn widen(px: &[Self], out: &mut Vec<f32>) {
+        rocktrack_kernels::interleaved::widen_u8(px, out);
+    }
 }
 
 impl Sample for u16 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
-        f32::from(self) / 257.0
+        f32::from(self) / U16_DIV
     }
     const FLOAT: bool = false;
+
+    fn split(px: &[Self], c: usize, out: [&mut Vec<f32>; 3]) {
+        rocktrack_kernels::interleaved::split_u16(px, c, U16_DIV, out);
+    }
+
+    fn widen(px: &[Self], out: &mut Vec<f32>) {
+        rocktrack_kernels::interleaved::widen_u16(px, U16_DIV, out);
+    }
 }
 
 impl Sample for f32 {
@@ -58,73 +90,80 @@ impl Sample for bool {
     const FLOAT: bool = false;
 }
 
-/// A plane of `view` (2-D) in standard (row-major) layout, mapped by `f`.
-fn plane_from<T: Copy>(view: ArrayView2<'_, T>, f: impl Fn(T) -> f32) -> Plane {
-    if view.is_standard_layout() {
-        view.mapv(f)
-    } else {
-        Array2::from_shape_fn(view.dim(), |ix| f(view[ix]))
-    }
+/// The loop of [`Sample::split`] for the types without a kernel of their own (floats and
+/// bools), compiled for the widest instruction set the CPU has (the conversions are exact or
+/// one rounding, so every path gives the same planes).
+struct Split<'a, T> {
+    px: &'a [T],
+    c: usize,
+    out: [&'a mut Vec<f32>; 3],
 }
 
-/// The R, G, B planes of a C-contiguous H×W×C array (C = 3 or 4) in one pass over its
-/// memory; `None` for any other layout (the caller then reads channel by channel).
-fn deinterleave<T: Sample>(v: &ArrayView3<'_, T>) -> Option<(Plane, Plane, Plane)> {
-    let (h, w, c) = v.dim();
-    let data = v.as_slice()?;
-    match c {
-        3 => split_pixels::<T, 3>(data, (h, w)),
-        4 => split_pixels::<T, 4>(data, (h, w)),
-        _ => None,
-    }
-}
-
-/// `deinterleave` for `C` channels per pixel (fixed, so the loop has no bounds checks).
-fn split_pixels<T: Sample, const C: usize>(
-    data: &[T],
-    dim: (usize, usize),
-) -> Option<(Plane, Plane, Plane)> {
-    let (pixels, rest) = data.as_chunks::<C>();
-    if !rest.is_empty() {
-        return None;
-    }
-    let n = pixels.len();
-    let (mut r, mut g, mut b) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
-    rocktrack_kernels::simd::dispatch(Split {
-        pixels,
-        r: &mut r,
-        g: &mut g,
-        b: &mut b,
-    });
-    let plane = |p: Vec<f32>| Array2::from_shape_vec(dim, p).ok();
-    Some((plane(r)?, plane(g)?, plane(b)?))
-}
-
-/// The loop of [`split_pixels`], compiled for the widest instruction set the CPU has (the
-/// conversions are exact, so every path gives the same planes).
-struct Split<'a, T, const C: usize> {
-    pixels: &'a [[T; C]],
-    r: &'a mut [f32],
-    g: &'a mut [f32],
-    b: &'a mut [f32],
-}
-
-impl<T: Sample, const C: usize> rocktrack_kernels::simd::Kernel for Split<'_, T, C> {
+impl<T: Sample> rocktrack_kernels::simd::Kernel for Split<'_, T> {
     type Output = ();
 
     #[inline(always)]
     fn run(self) {
-        let out = self
-            .r
-            .iter_mut()
-            .zip(self.g.iter_mut())
-            .zip(self.b.iter_mut());
-        for (px, ((r, g), b)) in self.pixels.iter().zip(out) {
-            *r = px[0].to_f32();
-            *g = px[1].to_f32();
-            *b = px[2].to_f32();
+        let [r, g, b] = self.out;
+        for px in self.px.chunks_exact(self.c) {
+            r.push(px[0].to_f32());
+            g.push(px[1].to_f32());
+            b.push(px[2].to_f32());
         }
     }
+}
+
+/// The rows of `v` (2-D or 3-D) as slices when each row is contiguous in memory (the whole
+/// array C-contiguous, or a crop, a row step or flipped rows of one): the layouts the
+/// conversion loops read in one pass. `None` for any other layout.
+fn contiguous_rows<'a, T, D>(v: ArrayView<'a, T, D>) -> Option<Vec<&'a [T]>>
+where
+    D: Dimension + RemoveAxis,
+{
+    if let Some(all) = v.to_slice() {
+        return Some(vec![all]);
+    }
+    v.into_outer_iter().map(|row| row.to_slice()).collect()
+}
+
+/// A plane of `view` (2-D) in standard (row-major) layout, mapped by `f`: one pass per
+/// contiguous row when rows are contiguous, else element by element.
+fn plane_from<T: Sample>(view: ArrayView2<'_, T>) -> Plane {
+    let dim = view.dim();
+    if let Some(rows) = contiguous_rows(view) {
+        let mut out = Vec::with_capacity(dim.0 * dim.1);
+        for row in rows {
+            T::widen(row, &mut out);
+        }
+        if let Ok(p) = Array2::from_shape_vec(dim, out) {
+            return p;
+        }
+    }
+    Array2::from_shape_fn(dim, |ix| view[ix].to_f32())
+}
+
+/// The R, G, B planes of an H×W×C array (C = 3 or 4; alpha dropped): one pass over each
+/// contiguous row when rows are contiguous, else channel by channel.
+fn rgb_planes<T: Sample>(v: ArrayView3<'_, T>) -> (Plane, Plane, Plane) {
+    let (h, w, c) = v.dim();
+    if let Some(rows) = contiguous_rows(v) {
+        let mut planes = [(); 3].map(|_| Vec::with_capacity(h * w));
+        {
+            let [r, g, b] = &mut planes;
+            for row in rows {
+                T::split(row, c, [&mut *r, &mut *g, &mut *b]);
+            }
+        }
+        let [r, g, b] = planes.map(|p| Array2::from_shape_vec((h, w), p));
+        if let (Ok(r), Ok(g), Ok(b)) = (r, g, b) {
+            return (r, g, b);
+        }
+    }
+    let channel = |k: usize| {
+        let plane = v.index_axis(Axis(2), k);
+        Array2::from_shape_fn(plane.dim(), |ix| plane[ix].to_f32())
+    };
+    (channel(0), channel(1), channel(2))
 }
 
 fn frame_from_view<T: Sample>(view: ArrayViewD<'_, T>, name: &str) -> Result<Frame, Failure> {
@@ -138,19 +177,13 @@ fn frame_from_view<T: Sample>(view: ArrayViewD<'_, T>, name: &str) -> Result<Fra
             };
             // Invariant: the match arm established the dimensionality.
             let v = v.into_dimensionality::<Ix2>().expect("2-D view");
-            Frame::Grey(plane_from(v, T::to_f32))
+            Frame::Grey(plane_from(v))
         }
         [h, w, 3 | 4] if *h > 0 && *w > 0 => {
             // Invariant: the match arm established the dimensionality.
             let v = view.into_dimensionality::<Ix3>().expect("3-D view");
             // Alpha (a fourth channel) is dropped, as rocktrack-io does when decoding.
-            let (r, g, b) = match deinterleave(&v) {
-                Some(planes) => planes,
-                None => {
-                    let channel = |c: usize| plane_from(v.index_axis(Axis(2), c), T::to_f32);
-                    (channel(0), channel(1), channel(2))
-                }
-            };
+            let (r, g, b) = rgb_planes(v);
             Frame::Rgb(RgbFrame::new(r, g, b).map_err(|e| Failure::value(format!("{name}: {e}")))?)
         }
         _ => {

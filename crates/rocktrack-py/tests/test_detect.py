@@ -206,3 +206,32 @@ def test_saliency_maps(cli, lab_dir, lab_frames):
         rocktrack.saliency_maps(lab_frames[0], bogus=1)
     with pytest.raises(rocktrack.ConfigError):
         rocktrack.saliency_maps(lab_frames[0], map_level=99)
+
+
+def test_row_contiguous_views_convert_like_float_copies(lab_frames):
+    """Crops, row steps and flipped rows have contiguous rows but are not contiguous arrays:
+    they are converted row by row (with a tail when the width is not a multiple of 8). The
+    reference is a contiguous float32 copy, which goes through the plain per-sample loop."""
+    rgb = lab_frames[2]
+    rgba = np.concatenate([rgb, np.full(rgb.shape[:2] + (1,), 7, np.uint8)], axis=2)
+    rgb16 = rgb.astype(np.uint16) * 257 + np.uint16(3)
+    views = [
+        rgb[13:301, 5:338],
+        rgb[::-1],
+        rgb[::2, 3:],
+        rgba[40:400, 1:350],
+        rgb16[7:300, 3:333],
+        (rgba.astype(np.uint16) * 257)[::-1, 2:301],
+        rgb[10:290, 9:300, 1],
+        rgb16[::-2, 1:, 2],
+    ]
+    for v in views:
+        assert not v.flags["C_CONTIGUOUS"]
+        want = v.astype(np.float32)
+        if v.dtype == np.uint16:
+            want = want / np.float32(257)
+        got = rocktrack.saliency_maps(v, threads=1)
+        ref = rocktrack.saliency_maps(np.ascontiguousarray(want), threads=1)
+        for k in ("S", "intensity", "orientation"):
+            np.testing.assert_array_equal(got[k], ref[k], err_msg=f"{k} {v.shape} {v.dtype}")
+        same(got["rois"], ref["rois"])

@@ -136,19 +136,21 @@ class Detections:
 
     @classmethod
     def _from_native(cls, d, frame=None):
+        # The native layer hands over columns of the right dtype and shape (contiguous,
+        # owned arrays), so they are taken as they are, without the checks of __init__.
+        self = cls.__new__(cls)
+        self.bbox = d["bbox"]
+        self.centroid = d["centroid"]
+        self.area = d["area"]
+        self.confidence = d["confidence"]
+        self.track_id = d["track_id"]
+        self.hu = d["hu"]
+        self.image_shape = d.get("image_shape")
+        self.frame = frame
         ranked = d.get("ranked")
-        return cls(
-            d["bbox"],
-            d["centroid"],
-            d["area"],
-            d["confidence"],
-            d["track_id"],
-            d["hu"],
-            image_shape=d.get("image_shape"),
-            frame=frame,
-            ranked=None if ranked is None else cls._from_native(ranked, frame),
-            decision=d.get("decision"),
-        )
+        self.ranked = None if ranked is None else cls._from_native(ranked, frame)
+        self.decision = d.get("decision")
+        return self
 
     def _native(self):
         return {k: getattr(self, k) for k in _COLUMNS}
@@ -210,15 +212,21 @@ _PIPELINES: OrderedDict = OrderedDict()
 _PIPELINE_CACHE_SIZE = 8
 
 
+def _pipeline_key(pipeline, config, overrides):
+    if config is None and not overrides:
+        return (pipeline, None, None)  # the common call: no JSON to build
+    if isinstance(config, (str, os.PathLike)):
+        path = os.fspath(config)
+        stamp = os.stat(path).st_mtime_ns if os.path.exists(path) else None
+        cfg_key = ("path", os.path.abspath(path), stamp)
+    else:
+        cfg_key = ("dict", json.dumps(config, sort_keys=True))
+    return (pipeline, cfg_key, json.dumps(list(overrides.items())))
+
+
 def _pipeline(pipeline, config, overrides):
     try:
-        if isinstance(config, (str, os.PathLike)):
-            path = os.fspath(config)
-            stamp = os.stat(path).st_mtime_ns if os.path.exists(path) else None
-            cfg_key = ("path", os.path.abspath(path), stamp)
-        else:
-            cfg_key = ("dict", json.dumps(config, sort_keys=True))
-        key = (pipeline, cfg_key, json.dumps(list(overrides.items())))
+        key = _pipeline_key(pipeline, config, overrides)
     except (TypeError, ValueError):
         return Pipeline(pipeline, config, **overrides)
     p = _PIPELINES.get(key)
