@@ -112,26 +112,11 @@ struct NamedAp {
     report: ApReport,
 }
 
-/// AP parameters of `rocktrack eval`: IoU `iou` and 0.5 (once if equal), 100 detections per
-/// frame, recall@10.
-fn ap_params(iou: f64) -> ApParams {
-    let iou_thresholds = if (iou - 0.5).abs() <= 1e-12 {
-        vec![0.5]
-    } else {
-        vec![iou, 0.5]
-    };
-    ApParams {
-        iou_thresholds,
-        max_dets: 100,
-        recall_at: vec![10],
-    }
-}
-
 fn average_precision(
     inputs: &[SequenceInput<'_>],
     iou: f64,
 ) -> Result<ApSummary, rocktrack_eval::EvalError> {
-    let params = ap_params(iou);
+    let params = ApParams::at_iou(iou);
     let mut sequences = Vec::with_capacity(inputs.len());
     for s in inputs {
         sequences.push(NamedAp {

@@ -37,6 +37,7 @@
 //! println!("{}", report.table());
 //! ```
 
+mod ap_settings;
 mod assign;
 mod clear;
 mod config;
