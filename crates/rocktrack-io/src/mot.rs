@@ -3,7 +3,7 @@
 //! `load_motchallenge`) and TrackEval read. Boxes use the half-open convention of
 //! [`rocktrack_core::BBox`]: `x,y` is the top-left corner and `w,h` the size in pixels.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -42,29 +42,24 @@ pub fn read_mot(path: &Path) -> Result<Vec<FrameLabels>, IoError> {
 /// id that appears twice in one frame.
 pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError> {
     let mut frames: BTreeMap<u32, Vec<LabelledBox>> = BTreeMap::new();
-    let mut seen: BTreeSet<(u32, u64)> = BTreeSet::new();
+    // Membership only (never iterated), so the hash order cannot reach the output.
+    let mut seen: HashSet<(u32, u64)> = HashSet::new();
     for (line_idx, raw) in text.lines().enumerate() {
         let line_no = line_idx + 1;
         let line = raw.trim();
         if line.is_empty() {
             continue;
         }
-        let fields: Vec<&str> = if line.contains(',') {
-            line.split(',').map(str::trim).collect()
-        } else {
-            line.split_whitespace().collect()
-        };
-        if !(6..=10).contains(&fields.len()) {
+        let (fields, n_fields) = split_fields(line);
+        if !(6..=10).contains(&n_fields) {
             return Err(IoError::parse(
                 source,
                 line_no,
                 "line",
-                format!(
-                    "expected 6 to 10 columns (frame,id,x,y,w,h,conf,...), found {}",
-                    fields.len()
-                ),
+                format!("expected 6 to 10 columns (frame,id,x,y,w,h,conf,...), found {n_fields}"),
             ));
         }
+        let fields = &fields[..n_fields];
         let err = |col: usize, message: String| {
             IoError::parse(
                 source,
@@ -172,6 +167,51 @@ pub fn mot_to_string(frames: &[FrameLabels]) -> String {
     out
 }
 
+/// The fields of one (trimmed, non-empty) line: comma-separated, each trimmed, when the line
+/// has a comma, else whitespace-separated; the first ten, and how many there are in all.
+/// (Written out rather than as `split(',').map(str::trim).collect()`, which allocated a
+/// vector per line and searched for each comma separately: most of the time of reading a
+/// large file.)
+fn split_fields(line: &str) -> ([&str; 10], usize) {
+    let mut fields = [""; 10];
+    let mut n = 0;
+    if line.as_bytes().contains(&b',') {
+        let mut start = 0;
+        for (i, &b) in line.as_bytes().iter().enumerate() {
+            if b == b',' {
+                // ASCII commas are char boundaries.
+                put_field(&mut fields, &mut n, trim_field(&line[start..i]));
+                start = i + 1;
+            }
+        }
+        put_field(&mut fields, &mut n, trim_field(&line[start..]));
+    } else {
+        for f in line.split_whitespace() {
+            put_field(&mut fields, &mut n, f);
+        }
+    }
+    (fields, n)
+}
+
+/// Stores field `n` (when it is one of the first ten) and counts it.
+fn put_field<'a>(fields: &mut [&'a str; 10], n: &mut usize, f: &'a str) {
+    if let Some(slot) = fields.get_mut(*n) {
+        *slot = f;
+    }
+    *n += 1;
+}
+
+/// `str::trim`, skipped when the field starts and ends with a byte that cannot be part of
+/// whitespace (an ASCII byte other than `\t`..`\r` and space): the usual numeric field.
+fn trim_field(f: &str) -> &str {
+    let plain = |c: u8| c.is_ascii() && !matches!(c, b'\t'..=b'\r' | b' ');
+    match f.as_bytes() {
+        [first, .., last] if plain(*first) && plain(*last) => f,
+        [only] if plain(*only) => f,
+        _ => f.trim(),
+    }
+}
+
 /// An integer, also accepting integral float text such as `3.0` (some trackers write ids so).
 fn parse_integer(s: &str) -> Option<u64> {
     if let Ok(v) = s.parse::<u64>() {
@@ -191,6 +231,37 @@ mod tests {
 
     fn parse(text: &str) -> Result<Vec<FrameLabels>, IoError> {
         parse_mot(text, Path::new("gt.txt"))
+    }
+
+    #[test]
+    fn fields_split_as_the_plain_definition() {
+        let plain = |line: &str| -> Vec<String> {
+            if line.contains(',') {
+                line.split(',').map(|f| f.trim().to_string()).collect()
+            } else {
+                line.split_whitespace().map(str::to_string).collect()
+            }
+        };
+        for line in [
+            "1,2,3,4,5,6",
+            "1, 2 ,3,\t4,5 ,6,0.5",
+            "1 2 3 4 5 6",
+            "1\t2  3 4 5 6 7 8 9 10 11 12",
+            ",,,",
+            "1,2,3,4,5,6,7,8,9,10,11,12",
+            "1,\u{a0}2\u{a0},3,4,5,6",
+            "1,\u{2003},x,\u{3000}7",
+            "\u{e9},1,\u{85}",
+            "1,2,3,4,5,6,",
+            "7",
+            "a\u{2009}b c",
+        ] {
+            let (fields, n) = split_fields(line);
+            let want = plain(line);
+            assert_eq!(n, want.len(), "{line:?}");
+            let k = n.min(10);
+            assert_eq!(fields[..k].to_vec(), want[..k].to_vec(), "{line:?}");
+        }
     }
 
     #[test]

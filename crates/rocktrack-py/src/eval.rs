@@ -21,6 +21,32 @@ use crate::errors::{Failure, compute};
 /// finite coordinates, non-negative sizes, finite confidence (1 when absent); frames
 /// ascending, boxes in row order.
 fn labels_from(obj: &Bound<'_, PyAny>, name: &str) -> Result<(Vec<FrameLabels>, String), Failure> {
+    label_source(obj, name)?.read()
+}
+
+/// Labels still to read from a MOT file (with the GIL released), or read from rows.
+enum Source {
+    File(PathBuf),
+    Rows(Vec<FrameLabels>),
+}
+
+impl Source {
+    /// The labels and the sequence name (a file's stem, else `sequence`).
+    fn read(self) -> Result<(Vec<FrameLabels>, String), Failure> {
+        match self {
+            Source::File(path) => {
+                let stem = path
+                    .file_stem()
+                    .map_or("sequence".to_string(), |s| s.to_string_lossy().into_owned());
+                Ok((rocktrack_io::read_mot(&path)?, stem))
+            }
+            Source::Rows(labels) => Ok((labels, "sequence".to_string())),
+        }
+    }
+}
+
+/// A path stays a path (read later, off the GIL); rows are read now (they are numpy data).
+fn label_source(obj: &Bound<'_, PyAny>, name: &str) -> Result<Source, Failure> {
     if let Ok(path) = obj.extract::<PathBuf>() {
         if !path.exists() {
             return Err(Failure::NotFound(format!(
@@ -28,10 +54,7 @@ fn labels_from(obj: &Bound<'_, PyAny>, name: &str) -> Result<(Vec<FrameLabels>, 
                 path.display()
             )));
         }
-        let stem = path
-            .file_stem()
-            .map_or("sequence".to_string(), |s| s.to_string_lossy().into_owned());
-        return Ok((rocktrack_io::read_mot(&path)?, stem));
+        return Ok(Source::File(path));
     }
     let a = obj.extract::<PyReadonlyArrayDyn<'_, f64>>().map_err(|_| {
         Failure::value(format!(
@@ -101,7 +124,7 @@ fn labels_from(obj: &Bound<'_, PyAny>, name: &str) -> Result<(Vec<FrameLabels>, 
             }
         })
         .collect();
-    Ok((labels, "sequence".to_string()))
+    Ok(Source::Rows(labels))
 }
 
 /// Labels as an `(N, 7)` float64 array.
@@ -147,21 +170,6 @@ pub(crate) fn write_mot(path: PathBuf, rows: &Bound<'_, PyAny>) -> PyResult<()> 
     let (labels, _) = labels_from(rows, "rows")?;
     rocktrack_io::write_mot(&path, &labels).map_err(Failure::from)?;
     Ok(())
-}
-
-/// The AP options of `rocktrack eval`: IoU `iou` and 0.5 (once if equal), 100 detections per
-/// frame, recall@10.
-fn ap_params(iou: f64) -> ApParams {
-    let iou_thresholds = if (iou - 0.5).abs() <= 1e-12 {
-        vec![0.5]
-    } else {
-        vec![iou, 0.5]
-    };
-    ApParams {
-        iou_thresholds,
-        max_dets: 100,
-        recall_at: vec![10],
-    }
 }
 
 /// evaluate(gt, pred, iou=0.2, convention="trackeval", clear_iou=None, ap=True, details=False, threads=None, **options)
@@ -212,9 +220,12 @@ pub(crate) fn evaluate<'py>(
     }
     let config: EvalConfig = serde_json::from_value(serde_json::Value::Object(table))
         .map_err(|e| Failure::config(format!("<python>: evaluation options: {e}")))?;
-    let (gt, name) = labels_from(gt, "gt")?;
-    let (pred, _) = labels_from(pred, "pred")?;
+    let gt = label_source(gt, "gt")?;
+    let pred = label_source(pred, "pred")?;
     let (report, ap_report) = compute(py, threads, move || {
+        // Files are parsed here, without the GIL, both at once.
+        let (gt, pred) = rayon::join(|| gt.read(), || pred.read());
+        let ((gt, name), (pred, _)) = (gt?, pred?);
         let input = SequenceInput {
             name: &name,
             gt: &gt,
@@ -224,7 +235,7 @@ pub(crate) fn evaluate<'py>(
             .map_err(|e| Failure::value(format!("pred: {e}")))?;
         let ap_report = if ap {
             Some(
-                rocktrack_eval::evaluate_detections(&gt, &pred, &ap_params(iou))
+                rocktrack_eval::evaluate_detections(&gt, &pred, &ApParams::at_iou(iou))
                     .map_err(|e| Failure::value(format!("pred: {e}")))?,
             )
         } else {
@@ -250,7 +261,7 @@ pub(crate) fn evaluate<'py>(
     match ap_report {
         Some(a) => {
             let ap_dict = pythonize::pythonize(py, &a)?.cast_into::<PyDict>()?;
-            ap_dict.set_item("params", pythonize::pythonize(py, &ap_params(iou))?)?;
+            ap_dict.set_item("params", pythonize::pythonize(py, &ApParams::at_iou(iou))?)?;
             out.set_item("ap", ap_dict)?;
         }
         None => out.set_item("ap", py.None())?,
