@@ -14,24 +14,49 @@ Build both in release first (from the repository root)::
     target/py-venv/bin/maturin develop --release -m crates/rocktrack-py/Cargo.toml
     target/py-venv/bin/python crates/rocktrack-py/bench/overhead.py [--quick]
 
-Measured on the 2-core AVX2 development host, release builds, while other builds kept the
-load average at 5-6 (so wall-clock numbers are noisy; the instruction counts are not):
+Instruction counts (the comparable figure on a shared host): run ``--calls PIPELINE N KIND``
+under callgrind for N = 1 and N = 6 and divide the differences by 5, so that start-up, imports
+and the pipeline's construction cancel::
 
-* detect, callgrind (one LAB frame, ``threads=1``): ``Pipeline::detect`` runs 10.8 M
-  (saliency), 13.2 M (shape) and 70.5 M (fused) instructions in both the CLI and Python; the
-  Python call adds 2.5 M around it (the H×W×3 uint8 → three f32 planes conversion, which the
-  CLI does while decoding, and the call itself): +23 %, +19 %, +3.5 %. Wall clock (this
-  script, medians, loaded host): saliency 1.25 → 3.77 ms, shape 3.67 → 4.86 ms, fused
-  10.5 → 13.5 ms.
-* evaluate, 10⁴ frames × 20 objects: py-motmetrics 16.3 s; rocktrack 0.30 s from arrays with
-  every family and AP (54×), 0.51 s from files (32×), 0.40 s from files without AP (41×);
-  MOTA and IDF1 agree to the printed digits.
+    for n in 1 6; do RAYON_NUM_THREADS=1 valgrind --tool=callgrind --callgrind-out-file=cg.$n \
+        target/py-venv/bin/python crates/rocktrack-py/bench/overhead.py --calls saliency $n rgb8; done
+    callgrind_annotate --inclusive=yes cg.6 | grep -E "PROGRAM TOTALS|Pipeline::detect "   # and cg.1
 
-To count instructions rather than time them::
+``PROGRAM TOTALS`` per call is the whole ``rocktrack.detect`` call (Python layer, array
+conversion, detection, output columns); ``Pipeline::detect`` per call is the Rust detector on
+the same frame as planes (what the CLI's ``detect`` timing measures).
 
-    valgrind --tool=callgrind target/release/rocktrack --threads 1 detect --pipeline shape one/ -o o.txt
-    valgrind --tool=callgrind python -c "import rocktrack as r; r.detect(r.read_image('one/000001.png'), 'shape', threads=1)"
-    callgrind_annotate --inclusive=yes callgrind.out.<pid> | grep -E "Pipeline::detect |cfunction_with_keywords|read_image"
+Measured on the 2-core AVX2 development host (no AVX-512), release builds, host loaded
+(load 6-11 from other builds; wall clock is unreliable there, instruction counts are not),
+one synthetic LAB frame 640×480, ``threads=1``, per call:
+
+==========  ===================  =====================  ==========
+pipeline    ``Pipeline::detect``  ``rocktrack.detect``   overhead
+==========  ===================  =====================  ==========
+saliency    9.79 M               10.56 M                +7.8 %
+shape       12.53 M              13.47 M                +7.5 %
+fused       70.34 M              72.62 M                +3.2 %
+saliency,   5.88 M               6.15 M                 +4.6 %
+grey uint8
+saliency,   9.80 M               11.51 M                +17.4 %
+RGB uint16
+==========  ===================  =====================  ==========
+
+(The inputs are uint8 RGB unless named; repeated runs differ by about 0.1 M.) Nearly all of
+the overhead is the H×W×3 → three f32 planes conversion (``rocktrack_kernels::interleaved``:
+0.83 M for a 640×480 uint8 frame when run alone; the CLI does this work while decoding,
+outside its detect timing); the Python layer and the output columns add about 0.1 M. Before
+the kernel it was 4.3-5.1 M (+43-52 %: three zero-filled planes and a scalar loop). uint16
+RGB stays above 10 %: its kernel needs two registers, two shuffles and a division per plane
+and step.
+
+evaluate, 10⁴ frames × 20 objects, 3 alternating rounds (medians), the same loaded host:
+py-motmetrics 114.9 s (16.3 s on a quiet host); rocktrack from files 3.70 s (31×) and from
+arrays 3.13 s (37×) with every family and AP, 2.47 s and 2.71 s without AP (46×, 42×): the
+file path is now within the noise of the array path (it was 0.51 s against 0.30 s, quiet:
+MOT parsing was 5.6 k instructions a line, now 3.2 k, and the two files are parsed in
+parallel without the GIL). The ≥ 50× of the issue was not reached under this load; MOTA and
+IDF1 agree to the printed digits.
 """
 
 import argparse
@@ -118,7 +143,7 @@ def sequence(n_frames, n_objects, seed=0):
     return np.round(gt, 2), np.round(pred, 2)
 
 
-def bench_eval(n_frames, n_objects):
+def bench_eval(n_frames, n_objects, rounds):
     if not hasattr(np, "asfarray"):  # py-motmetrics 1.4.0 still calls it; NumPy 2.0 removed it
         np.asfarray = lambda a, dtype=np.float64: np.asarray(a, dtype=dtype)
     import motmetrics as mm
@@ -137,26 +162,58 @@ def bench_eval(n_frames, n_objects):
             acc = mm.utils.compare_to_groundtruth(g, p, "iou", distth=0.5)
             summary = mm.metrics.create().compute(acc, metrics=mm.metrics.motchallenge_metrics, name="s")
         t_mm = time.perf_counter() - t
-        runs = {}
-        for label, kwargs in (("files, all families + AP", {}), ("files, no AP", {"ap": False})):
-            t = time.perf_counter()
-            r = rocktrack.evaluate(gt_file, pred_file, 0.5, "motmetrics", **kwargs)
-            runs[label] = time.perf_counter() - t
-        t = time.perf_counter()
-        rocktrack.evaluate(gt, pred, 0.5, "motmetrics")
-        runs["arrays, all families + AP"] = time.perf_counter() - t
+        # The two input paths alternate, round by round, so that load changes hit both alike.
+        cases = {
+            "files, all families + AP": lambda: rocktrack.evaluate(gt_file, pred_file, 0.5, "motmetrics"),
+            "arrays, all families + AP": lambda: rocktrack.evaluate(gt, pred, 0.5, "motmetrics"),
+            "files, no AP": lambda: rocktrack.evaluate(gt_file, pred_file, 0.5, "motmetrics", ap=False),
+            "arrays, no AP": lambda: rocktrack.evaluate(gt, pred, 0.5, "motmetrics", ap=False),
+        }
+        runs = {label: [] for label in cases}
+        for _ in range(rounds):
+            for label, run in cases.items():
+                t = time.perf_counter()
+                r = run()
+                runs[label].append(time.perf_counter() - t)
     print(f"  py-motmetrics {t_mm:8.2f} s (MOTA {summary['mota'].iloc[0]:.6f}, IDF1 {summary['idf1'].iloc[0]:.6f})")
-    for label, s in runs.items():
-        print(f"  rocktrack ({label}) {s:8.3f} s  -> {t_mm / s:6.1f}x faster")
+    for label, times in runs.items():
+        s = statistics.median(times)
+        print(f"  rocktrack ({label}) {s:8.3f} s (median of {rounds})  -> {t_mm / s:6.1f}x faster")
     print(f"  rocktrack MOTA {r['clear']['mota']:.6f}, IDF1 {r['identity']['idf1']:.6f}")
+
+
+def calls(pipeline, n, kind):
+    """``n`` calls of ``rocktrack.detect`` on one synthetic LAB frame (after one warm-up call
+    that builds the pipeline): the program to run under callgrind (see the module docs)."""
+    image, _ = rocktrack.synth("lab", frames=1, seed=1).frame(0)
+    if kind == "grey8":
+        image = np.ascontiguousarray(image[:, :, 1])
+    elif kind == "rgb16":
+        image = image.astype(np.uint16) * 257
+    rocktrack.detect(image, pipeline, threads=1)
+    for _ in range(n):
+        rocktrack.detect(image, pipeline, threads=1)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer frames (a smoke run)")
+    ap.add_argument(
+        "--calls",
+        nargs=3,
+        metavar=("PIPELINE", "N", "KIND"),
+        help="only run N detect calls (KIND rgb8, grey8 or rgb16), for callgrind",
+    )
+    ap.add_argument("--only", choices=("detect", "evaluate"), help="run one of the two benchmarks")
     args = ap.parse_args()
-    bench_detect(8 if args.quick else 20, 1 if args.quick else 3)
-    bench_eval(1000 if args.quick else 10_000, 20)
+    if args.calls:
+        pipeline, n, kind = args.calls
+        calls(pipeline, int(n), kind)
+        return
+    if args.only != "evaluate":
+        bench_detect(8 if args.quick else 20, 1 if args.quick else 3)
+    if args.only != "detect":
+        bench_eval(1000 if args.quick else 10_000, 20, 1 if args.quick else 3)
 
 
 if __name__ == "__main__":
