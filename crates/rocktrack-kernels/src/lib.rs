@@ -37,6 +37,7 @@
 //! ```
 
 pub mod arith;
+pub mod interleaved;
 pub mod maxima;
 pub mod simd;
 
