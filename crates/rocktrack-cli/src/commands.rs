@@ -19,6 +19,9 @@ use crate::{
 
 /// `detect` and `track`.
 pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Failure> {
+    if args.manifest.is_some() || args.shard.is_some() {
+        return crate::archive::run_shard(args, g, track);
+    }
     let mut named = Vec::new();
     if let Some(h) = args.tail_fraction {
         named.push(("shape.tail".to_string(), toml::Value::Float(h)));
@@ -104,8 +107,9 @@ impl InputFrames {
     }
 }
 
-/// The frames of an input: an image, a directory of frames, or a MOT sequence folder (whose
-/// `seqinfo.ini`, when present, names the image folder and must count the frames present).
+/// The frames of an input: an image, a `*.lst` image list, a directory of frames, or a MOT
+/// sequence folder (whose `seqinfo.ini`, when present, names the image folder and must count
+/// the frames present).
 fn input_frames(input: &Path) -> Result<InputFrames, Failure> {
     match std::fs::metadata(input) {
         Err(e) if std::fs::symlink_metadata(input).is_ok() => {
@@ -119,6 +123,12 @@ fn input_frames(input: &Path) -> Result<InputFrames, Failure> {
                 "{}: no such file or directory",
                 input.display()
             )));
+        }
+        Ok(m) if m.is_file() && input.extension().is_some_and(|e| e == "lst") => {
+            return Ok(InputFrames {
+                frames: rocktrack_io::read_image_list(input)?,
+                others: vec![input.to_path_buf()],
+            });
         }
         Ok(m) if m.is_file() => {
             return Ok(InputFrames {

@@ -118,7 +118,7 @@ enum OutFormat {
     Csv,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 struct RunArgs {
     /// Detector (overrides `detector` of the config).
     #[arg(long, value_enum)]
@@ -153,9 +153,19 @@ struct RunArgs {
     /// Maximum pixels per decoded image (decompression-bomb guard).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
-    /// An image, a directory of frames, or a MOTChallenge sequence folder.
+    /// Archive manifest (`rocktrack manifest`): run its sequences under INPUT (the archive
+    /// root), one output file `OUT/<id>.txt` per sequence plus a `.done` record; finished
+    /// sequences are skipped on a re-run.
+    #[arg(long, value_name = "JSONL")]
+    manifest: Option<PathBuf>,
+    /// With --manifest: only shard I of N (`I/N`, 0-based; `env/N` reads I from
+    /// SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX). Default: `0/1`, every sequence.
+    #[arg(long, value_name = "I/N", requires = "manifest")]
+    shard: Option<String>,
+    /// An image, a `*.lst` image list, a directory of frames, or a MOTChallenge sequence
+    /// folder (with --manifest: the archive root).
     input: PathBuf,
-    /// Output file.
+    /// Output file (with --manifest: the output folder).
     #[arg(short, long, value_name = "OUT")]
     output: PathBuf,
 }

@@ -466,11 +466,10 @@ fn unwritable_output_path() {
     assert_bad_input(&o, &["/proc/rocktrack/not/here.txt"]);
 }
 
-#[test]
-fn manifest_lists_the_sequences_of_an_archive() {
-    let root = tmp("archive-root");
+/// An archive under `root`: two copies of the SEEKER sequence (MOTChallenge folders), a
+/// folder with one of its frames and an image list of two of them.
+fn make_archive(root: &Path) {
     let seq = sequence();
-    // Two copies of the SEEKER sequence (MOTChallenge folders) and a folder of its frames.
     for name in ["sol2/seq", "sol10/seq"] {
         let d = root.join(name);
         std::fs::create_dir_all(d.join("img1")).unwrap();
@@ -483,6 +482,17 @@ fn manifest_lists_the_sequences_of_an_archive() {
     let stills = root.join("stills");
     std::fs::create_dir_all(&stills).unwrap();
     std::fs::copy(seq.join("img1/000001.png"), stills.join("a.png")).unwrap();
+    std::fs::write(
+        root.join("picks.lst"),
+        "sol2/seq/img1/000003.png\nsol2/seq/img1/000002.png\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn manifest_lists_the_sequences_of_an_archive() {
+    let root = tmp("archive-root");
+    make_archive(&root);
     let out = tmp("archive-manifest.jsonl");
     let o = run(&[
         "manifest",
@@ -492,7 +502,7 @@ fn manifest_lists_the_sequences_of_an_archive() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("3 sequences, 9 frames"),
+        stderr(&o).contains("4 sequences, 11 frames"),
         "{}",
         stderr(&o)
     );
@@ -515,7 +525,12 @@ fn manifest_lists_the_sequences_of_an_archive() {
         .collect();
     assert_eq!(
         ids,
-        ["sol2/seq:mot:4", "sol10/seq:mot:4", "stills:frames:1"]
+        [
+            "picks.lst:list:2",
+            "sol2/seq:mot:4",
+            "sol10/seq:mot:4",
+            "stills:frames:1"
+        ]
     );
     // The same bytes on standard output.
     let o = run(&["manifest", root.to_str().unwrap()]);
@@ -539,5 +554,160 @@ fn manifest_lists_the_sequences_of_an_archive() {
         none.to_str().unwrap(),
     ]);
     assert_bad_input(&o, &["not a folder"]);
+    assert!(!none.exists());
+}
+
+/// Every file below `dir` with its bytes, by relative path.
+fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().display().to_string();
+                out.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn sharded_track_runs_equal_one_run_and_skip_finished_sequences() {
+    let root = tmp("shard-root");
+    make_archive(&root);
+    let manifest = tmp("shard-manifest.jsonl");
+    let o = run(&[
+        "manifest",
+        root.to_str().unwrap(),
+        "-o",
+        manifest.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (r, m) = (root.to_str().unwrap(), manifest.to_str().unwrap());
+    let track = |shard: &str, out: &Path| {
+        bin()
+            .args(["--quiet", "track", "--pipeline", "shape", "--manifest", m])
+            .args(["--shard", shard, r, "-o", out.to_str().unwrap()])
+            .spawn()
+            .unwrap()
+    };
+    let whole = tmp("shard-whole");
+    assert!(track("0/1", &whole).wait().unwrap().success());
+    // Four shards as four concurrent processes into one folder.
+    let parts = tmp("shard-parts");
+    let kids: Vec<_> = (0..4).map(|i| track(&format!("{i}/4"), &parts)).collect();
+    for mut k in kids {
+        assert!(k.wait().unwrap().success());
+    }
+    let t = tree(&whole);
+    let names: Vec<&str> = t.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "picks.lst.done",
+            "picks.lst.txt",
+            "sol10/seq.done",
+            "sol10/seq.txt",
+            "sol2/seq.done",
+            "sol2/seq.txt",
+            "stills.done",
+            "stills.txt"
+        ]
+    );
+    assert_eq!(tree(&parts), t, "the union of the shards equals one run");
+    // Equal to tracking the sequence directly.
+    let direct = tmp("shard-direct.txt");
+    let o = run(&[
+        "--quiet",
+        "track",
+        "--pipeline",
+        "shape",
+        &format!("{r}/sol2/seq"),
+        "-o",
+    ]
+    .into_iter()
+    .chain([direct.to_str().unwrap()])
+    .collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&direct).unwrap(),
+        std::fs::read(whole.join("sol2/seq.txt")).unwrap()
+    );
+
+    // A re-run skips every finished sequence; a removed output is run again.
+    std::fs::remove_file(whole.join("stills.txt")).unwrap();
+    let o = bin()
+        .args([
+            "track",
+            "--pipeline",
+            "shape",
+            "--manifest",
+            m,
+            "--shard",
+            "env/1",
+            r,
+            "-o",
+        ])
+        .arg(&whole)
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1 sequences run, 3 already done"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(tree(&whole), t);
+    // Other options are another run: nothing is skipped.
+    let o = run(&[
+        "track",
+        "--pipeline",
+        "shape",
+        "--set",
+        "shape.tail=0.1",
+        "--manifest",
+        m,
+        r,
+        "-o",
+    ]
+    .into_iter()
+    .chain([whole.to_str().unwrap()])
+    .collect::<Vec<_>>());
+    assert!(
+        stderr(&o).contains("4 sequences run, 0 already done"),
+        "{}",
+        stderr(&o)
+    );
+
+    // Bad shard specs and a changed archive: exit 2, one line, nothing written.
+    let none = tmp("shard-none");
+    for spec in ["5/4", "0/0", "a/b"] {
+        let o = run(&[
+            "track",
+            "--manifest",
+            m,
+            "--shard",
+            spec,
+            r,
+            "-o",
+            none.to_str().unwrap(),
+        ]);
+        assert_bad_input(&o, &["--shard", spec]);
+    }
+    std::fs::copy(root.join("stills/a.png"), root.join("stills/b.png")).unwrap();
+    let o = run(&["track", "--manifest", m, r, "-o", none.to_str().unwrap()]);
+    assert_bad_input(
+        &o,
+        &["shard-manifest.jsonl:4", "\"stills\"", "file list changed"],
+    );
+    std::fs::remove_dir_all(root.join("sol10")).unwrap();
+    let o = run(&["track", "--manifest", m, r, "-o", none.to_str().unwrap()]);
+    assert_bad_input(&o, &["shard-manifest.jsonl:3", "\"sol10/seq\"", "not found"]);
     assert!(!none.exists());
 }

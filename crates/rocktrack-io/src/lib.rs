@@ -19,7 +19,7 @@
 //! | masks | [`read_binary_mask`], [`read_label_mask`] |
 //! | sequences | [`list_frames`], [`read_sequence`], [`Sequence::open`], [`read_seqinfo`], [`write_seqinfo`], [`MotSequenceWriter`], [`write_mot_sequence`], [`natural_cmp`] |
 //! | labels | [`read_mot`], [`write_mot`], [`read_coco`], [`write_coco`], [`read_yolo`], [`write_yolo`], [`read_yolo_dataset`] |
-//! | archives | [`discover`], [`manifest_to_string`], [`parse_manifest`], [`verify`], [`assign_shards`] |
+//! | archives | [`discover`], [`read_image_list`], [`manifest_to_string`], [`parse_manifest`], [`verify`], [`assign_shards`] |
 //! | files | [`write_atomic`], [`OutputDir`] (atomic folders with a lock), [`holds_tmp_entry`] |
 //!
 //! # Value scaling
@@ -85,7 +85,7 @@ pub use codec::{
 pub use error::IoError;
 pub use manifest::{
     ManifestEntry, SequenceKind, assign_shards, discover, manifest_to_string, parse_manifest,
-    verify,
+    read_image_list, verify,
 };
 pub use mot::{mot_to_string, parse_mot, read_mot, write_mot};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};

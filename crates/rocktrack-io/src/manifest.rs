@@ -105,7 +105,7 @@ pub fn verify(
     let frames = match entry.kind {
         SequenceKind::Mot if path.join("img1").is_dir() => list_frames(&path.join("img1"))?,
         SequenceKind::Frames if path.is_dir() => list_frames(&path)?,
-        SequenceKind::List if path.is_file() => read_list(&path)?,
+        SequenceKind::List if path.is_file() => read_image_list(&path)?,
         _ => return Err(missing("not found")),
     };
     let hash = list_hash(root, &frames);
@@ -235,7 +235,7 @@ fn walk(root: &Path, dir: &Path, found: &mut Vec<Found>) -> Result<(), IoError> 
             found.push(Found {
                 id: relative_id(root, &path),
                 kind: SequenceKind::List,
-                frames: read_list(&path)?,
+                frames: read_image_list(&path)?,
             });
         }
     }
@@ -263,8 +263,13 @@ fn is_image(p: &Path) -> bool {
         .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
 }
 
-/// The frames of an image list, relative to its folder.
-fn read_list(path: &Path) -> Result<Vec<PathBuf>, IoError> {
+/// The frames of an image list (a `*.lst` file: one image path per line, relative to the
+/// list's folder; blank lines and lines starting with `#` skipped), in the list's order.
+///
+/// # Errors
+/// [`IoError::Open`] when the list cannot be read, [`IoError::Parse`] naming the line of a
+/// missing file, [`IoError::Empty`] for a list without frames.
+pub fn read_image_list(path: &Path) -> Result<Vec<PathBuf>, IoError> {
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Open {
         path: path.to_path_buf(),
         source,
