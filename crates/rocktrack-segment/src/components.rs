@@ -12,6 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use rocktrack_core::{BBox, Detection, Mask, Point};
 
+mod large;
+pub use large::{large_blobs, threshold_large_blobs};
+
 /// Pixel adjacency of foreground components.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -537,6 +540,7 @@ fn union(parent: &mut [u32], a: usize, b: usize) {
 }
 
 /// Running statistics of one component.
+#[derive(Clone, Copy)]
 struct Acc {
     first: PixelCoord,
     area: u64,

@@ -45,7 +45,7 @@ mod quantize;
 pub use binarize::{ThresholdMode, Thresholds, binarize, binarize_above, thresholds_for};
 pub use components::{
     Blob, Components, Connectivity, PixelCoord, Run, RunComponents, connected_components,
-    label_runs,
+    label_runs, large_blobs, threshold_large_blobs,
 };
 pub use error::SegmentError;
 pub use filter::{MinArea, filter_blobs};

@@ -11,8 +11,8 @@ use rocktrack_contour::{
 use rocktrack_core::{Detection, Frame, Mask};
 use rocktrack_segment::{
     Blob, Connectivity, Histogram, MinArea, PercentileLevels, RunComponents, TailFraction,
-    ThresholdMode, Thresholds, binarize, filter_blobs, grey_u8_from_frame, label_runs,
-    percentile_levels, thresholds_for,
+    ThresholdMode, Thresholds, binarize, filter_blobs, grey_u8_from_frame, label_runs, large_blobs,
+    percentile_levels, threshold_large_blobs, thresholds_for,
 };
 
 use crate::ShapeError;
@@ -133,8 +133,19 @@ impl ShapeDetector {
         let hist = Histogram::from_u8(grey);
         let levels = percentile_levels(&hist, p.tail);
         let thresholds = thresholds_for(&hist, p.tail, p.mode);
-        let mask = binarize(grey, thresholds, p.mode);
-        let shapes = self.shapes_of_mask(mask.view());
+        let (mask, shapes) = if self.needs_runs() {
+            let mask = binarize(grey, thresholds, p.mode);
+            let shapes = self.shapes_of_mask(mask.view());
+            (mask, shapes)
+        } else {
+            let (height, width) = grey.dim();
+            let min_px = p.min_area.pixels_for(width, height);
+            let (mask, large) =
+                threshold_large_blobs(grey, thresholds, p.mode, p.connectivity, min_px);
+            let blobs = filter_blobs(&large, min_px, p.max_blobs);
+            let shapes = self.shapes_of_blobs(mask.view(), blobs, None);
+            (mask, shapes)
+        };
         ShapeFrame {
             levels,
             thresholds,
@@ -150,17 +161,45 @@ impl ShapeDetector {
     /// blob. [`ShapeDetector::detect_u8`] is thresholding followed by this.
     pub fn shapes_of_mask(&self, mask: ArrayView2<'_, bool>) -> BlobShapes {
         let p = &self.params;
-        let comps = label_runs(mask, p.connectivity);
         let (height, width) = mask.dim();
         let min_px = p.min_area.pixels_for(width, height);
-        let blobs = filter_blobs(&comps.blobs, min_px, p.max_blobs);
+        if self.needs_runs() {
+            let comps = label_runs(mask, p.connectivity);
+            let blobs = filter_blobs(&comps.blobs, min_px, p.max_blobs);
+            self.shapes_of_blobs(mask, blobs, Some(&comps))
+        } else {
+            let large = large_blobs(mask, p.connectivity, min_px);
+            let blobs = filter_blobs(&large, min_px, p.max_blobs);
+            self.shapes_of_blobs(mask, blobs, None)
+        }
+    }
+
+    /// Whether the blobs' runs are needed after labelling: to crop a blob for its raster
+    /// moments or to trace a 4-component alone. Otherwise only the kept blobs are built
+    /// (`large_blobs`: the same blobs, without the statistics of the discarded speckle).
+    fn needs_runs(&self) -> bool {
+        self.params.connectivity == Connectivity::Four
+            || self.params.moments == MomentsSource::Raster
+    }
+
+    /// Contours and detections of the kept `blobs` of `mask`; `comps` (the full labelling)
+    /// must be given when [`ShapeDetector::needs_runs`].
+    fn shapes_of_blobs(
+        &self,
+        mask: ArrayView2<'_, bool>,
+        blobs: Vec<Blob>,
+        comps: Option<&RunComponents>,
+    ) -> BlobShapes {
+        let p = &self.params;
         let mut contours = Vec::with_capacity(blobs.len());
         let mut detections = Vec::with_capacity(blobs.len());
         for blob in &blobs {
-            let contour = self.outer_border(mask, &comps, blob);
+            let contour = self.outer_border(mask, comps, blob);
             let moments = match p.moments {
                 MomentsSource::Contour => polygon_moments(&contour),
                 MomentsSource::Raster => {
+                    // Invariant: `needs_runs` holds for raster moments.
+                    let comps = comps.expect("raster moments come with the runs");
                     // Hu invariants do not depend on the translation to the crop.
                     let (crop, _) = comps.blob_crop(blob.label, 0);
                     raster_moments(crop.view())
@@ -182,7 +221,7 @@ impl ShapeDetector {
     fn outer_border(
         &self,
         mask: ArrayView2<'_, bool>,
-        comps: &RunComponents,
+        comps: Option<&RunComponents>,
         blob: &Blob,
     ) -> Vec<PixelPoint> {
         let start = |dx: i64, dy: i64| {
@@ -203,6 +242,8 @@ impl ShapeDetector {
             }
             // A 4-component may touch another diagonally; trace it alone in a padded crop.
             Connectivity::Four => {
+                // Invariant: `needs_runs` holds for 4-connectivity.
+                let comps = comps.expect("4-connected blobs come with their runs");
                 let (crop, (ox, oy)) = comps.blob_crop(blob.label, 1);
                 let local = start(ox as i64, oy as i64);
                 // Invariant: as above, within the crop holding only this blob.
