@@ -117,6 +117,23 @@ pub fn read_frame(path: &Path, opts: &ReadOptions) -> Result<Frame, IoError> {
 /// # Errors
 /// As [`read_frame`], without [`IoError::Open`].
 pub fn decode_frame(bytes: &[u8], source: &Path, opts: &ReadOptions) -> Result<Frame, IoError> {
+    if bytes.starts_with(&crate::png_direct::SIGNATURE)
+        && let Some(frame) = crate::png_direct::decode(bytes, opts, &mut Vec::new())
+    {
+        return Ok(frame);
+    }
+    let img = decode_dynamic(bytes, source, opts)?;
+    frame_from_dynamic(img, source)
+}
+
+/// [`decode_frame`] through `image`'s decoders and `DynamicImage` only (the reference the
+/// direct PNG path is tested against).
+#[cfg(test)]
+pub(crate) fn decode_frame_via_image(
+    bytes: &[u8],
+    source: &Path,
+    opts: &ReadOptions,
+) -> Result<Frame, IoError> {
     let img = decode_dynamic(bytes, source, opts)?;
     frame_from_dynamic(img, source)
 }
@@ -500,7 +517,9 @@ fn image_err(path: &Path, e: ImageError) -> IoError {
     }
 }
 
-fn frame_from_samples<T: Copy>(
+/// The planes of `w·h` interleaved pixels of `channels` samples (the first one, or the
+/// first three when `colour`, are kept; alpha is dropped), each converted by `f`.
+pub(crate) fn planes_from_samples<T: Copy>(
     w: usize,
     h: usize,
     samples: &[T],
@@ -508,26 +527,40 @@ fn frame_from_samples<T: Copy>(
     colour: bool,
     f: impl Fn(T) -> f32 + Copy,
 ) -> Frame {
-    let n = w * h;
     let shape = (h, w);
     // Invariant (all `expect`s below): the decoder returns exactly w·h pixels of `channels`
     // samples, so each plane gets exactly w·h values.
+    let n = w * h;
+    let samples = &samples[..n * channels];
+    let plane = |v| Plane::from_shape_vec(shape, v).expect("w*h samples");
     if colour {
-        let (mut r, mut g, mut b) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
-        for px in samples.chunks_exact(channels) {
-            r.push(f(px[0]));
-            g.push(f(px[1]));
-            b.push(f(px[2]));
+        // Zero-filled planes written in place from fixed-size pixel arrays (a constant stride,
+        // no bounds or capacity checks per sample).
+        let (mut r, mut g, mut b) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
+        fn fill<T: Copy, const C: usize>(
+            s: &[T],
+            (r, g, b): (&mut [f32], &mut [f32], &mut [f32]),
+            f: impl Fn(T) -> f32,
+        ) {
+            let (px, _) = s.as_chunks::<C>();
+            for (((p, r), g), b) in px.iter().zip(r).zip(g).zip(b) {
+                *r = f(p[0]);
+                *g = f(p[1]);
+                *b = f(p[2]);
+            }
         }
-        let plane = |v| Plane::from_shape_vec(shape, v).expect("w*h samples");
+        let out = (&mut r[..], &mut g[..], &mut b[..]);
+        match channels {
+            3 => fill::<T, 3>(samples, out, f),
+            _ => fill::<T, 4>(samples, out, f),
+        }
         Frame::Rgb(RgbFrame::new(plane(r), plane(g), plane(b)).expect("planes share one shape"))
     } else {
-        let grey: Vec<f32> = samples.chunks_exact(channels).map(|px| f(px[0])).collect();
-        Frame::Grey(Plane::from_shape_vec(shape, grey).expect("w*h samples"))
+        let grey: Vec<f32> = match channels {
+            1 => samples.iter().map(|&v| f(v)).collect(),
+            _ => samples.as_chunks::<2>().0.iter().map(|p| f(p[0])).collect(),
+        };
+        Frame::Grey(plane(grey))
     }
 }
 
@@ -537,16 +570,16 @@ fn frame_from_dynamic(img: DynamicImage, path: &Path) -> Result<Frame, IoError> 
     let u16f = |v: u16| f32::from(v) / 257.0;
     let f32f = |v: f32| v * 255.0;
     Ok(match &img {
-        DynamicImage::ImageLuma8(b) => frame_from_samples(w, h, b.as_raw(), 1, false, u8f),
-        DynamicImage::ImageLumaA8(b) => frame_from_samples(w, h, b.as_raw(), 2, false, u8f),
-        DynamicImage::ImageRgb8(b) => frame_from_samples(w, h, b.as_raw(), 3, true, u8f),
-        DynamicImage::ImageRgba8(b) => frame_from_samples(w, h, b.as_raw(), 4, true, u8f),
-        DynamicImage::ImageLuma16(b) => frame_from_samples(w, h, b.as_raw(), 1, false, u16f),
-        DynamicImage::ImageLumaA16(b) => frame_from_samples(w, h, b.as_raw(), 2, false, u16f),
-        DynamicImage::ImageRgb16(b) => frame_from_samples(w, h, b.as_raw(), 3, true, u16f),
-        DynamicImage::ImageRgba16(b) => frame_from_samples(w, h, b.as_raw(), 4, true, u16f),
-        DynamicImage::ImageRgb32F(b) => frame_from_samples(w, h, b.as_raw(), 3, true, f32f),
-        DynamicImage::ImageRgba32F(b) => frame_from_samples(w, h, b.as_raw(), 4, true, f32f),
+        DynamicImage::ImageLuma8(b) => planes_from_samples(w, h, b.as_raw(), 1, false, u8f),
+        DynamicImage::ImageLumaA8(b) => planes_from_samples(w, h, b.as_raw(), 2, false, u8f),
+        DynamicImage::ImageRgb8(b) => planes_from_samples(w, h, b.as_raw(), 3, true, u8f),
+        DynamicImage::ImageRgba8(b) => planes_from_samples(w, h, b.as_raw(), 4, true, u8f),
+        DynamicImage::ImageLuma16(b) => planes_from_samples(w, h, b.as_raw(), 1, false, u16f),
+        DynamicImage::ImageLumaA16(b) => planes_from_samples(w, h, b.as_raw(), 2, false, u16f),
+        DynamicImage::ImageRgb16(b) => planes_from_samples(w, h, b.as_raw(), 3, true, u16f),
+        DynamicImage::ImageRgba16(b) => planes_from_samples(w, h, b.as_raw(), 4, true, u16f),
+        DynamicImage::ImageRgb32F(b) => planes_from_samples(w, h, b.as_raw(), 3, true, f32f),
+        DynamicImage::ImageRgba32F(b) => planes_from_samples(w, h, b.as_raw(), 4, true, f32f),
         other => {
             return Err(IoError::Unsupported {
                 path: path.to_path_buf(),

@@ -67,6 +67,7 @@ mod codec;
 mod error;
 mod mot;
 mod outdir;
+mod png_direct;
 mod sequence;
 mod yolo;
 
