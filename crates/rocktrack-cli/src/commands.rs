@@ -59,7 +59,7 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     };
     let bar = progress_bar(frames.len() as u64, g.quiet);
     let progress = |n: usize| bar.set_position(n as u64);
-    let (results, timings) = if track {
+    let (results, mut timings) = if track {
         let run = pipeline.run(&frames, &progress)?;
         if run.n_capped_frames > 0 && !g.quiet {
             bar.suspend(|| {
@@ -80,9 +80,15 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
         .enumerate()
         .map(|(i, r)| (FrameNumber::from_index(i), r.detections.as_slice()))
         .collect();
+    let t = std::time::Instant::now();
     let text = render_rows(&rows, format_for(&args.output, args.format));
     rocktrack_io::write_atomic(&args.output, text.as_bytes())?;
     if g.timings {
+        // One write for the whole sequence, shared out over its frames.
+        let per_frame = t.elapsed() / u32::try_from(rows.len().max(1)).unwrap_or(u32::MAX);
+        for _ in 0..rows.len() {
+            timings.record("write", per_frame);
+        }
         eprint!("{}", timings.render());
     }
     Ok(())

@@ -40,7 +40,7 @@ struct Cli {
     /// No progress bar.
     #[arg(long, short, global = true)]
     quiet: bool,
-    /// Print per-stage median timings to stderr.
+    /// Print per-stage timings to stderr: load, detect, track and write per frame (median and p90).
     #[arg(long, global = true)]
     timings: bool,
     #[command(subcommand)]

@@ -145,13 +145,26 @@ impl Timings {
             .collect()
     }
 
-    /// A plain-text table of [`Timings::summary`] (medians in milliseconds).
+    /// The `q`-quantile (0 ..= 1, nearest rank: the value at index `⌊q·(n−1)⌉` of the sorted
+    /// durations) of `stage`, `None` when the stage has no entry.
+    pub fn quantile(&self, stage: &str, q: f64) -> Option<Duration> {
+        let ds = self.stages.get(stage).filter(|ds| !ds.is_empty())?;
+        let mut sorted = ds.clone();
+        sorted.sort();
+        let i = (q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64).round() as usize;
+        Some(sorted[i])
+    }
+
+    /// A plain-text table of [`Timings::summary`] with each stage's 90th percentile
+    /// (milliseconds per frame).
     pub fn render(&self) -> String {
-        let mut out = String::from("stage      frames   median ms    total ms\n");
+        let mut out = String::from("stage      frames   median ms      p90 ms    total ms\n");
         for (stage, n, median, total) in self.summary() {
+            let p90 = self.quantile(stage, 0.9).unwrap_or_default();
             out.push_str(&format!(
-                "{stage:<10} {n:>6} {:>11.3} {:>11.1}\n",
+                "{stage:<10} {n:>6} {:>11.3} {:>11.3} {:>11.1}\n",
                 median.as_secs_f64() * 1e3,
+                p90.as_secs_f64() * 1e3,
                 total.as_secs_f64() * 1e3
             ));
         }
@@ -524,6 +537,27 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn timings_report_median_and_p90_per_stage() {
+        let mut t = Timings::default();
+        for ms in [5u64, 1, 9, 3, 7, 2, 8, 4, 6, 10] {
+            t.record("load", Duration::from_millis(ms));
+        }
+        assert_eq!(t.quantile("load", 0.9), Some(Duration::from_millis(9)));
+        assert_eq!(t.quantile("load", 0.0), Some(Duration::from_millis(1)));
+        assert_eq!(t.quantile("load", 1.0), Some(Duration::from_millis(10)));
+        assert_eq!(t.quantile("write", 0.5), None);
+        let text = t.render();
+        assert!(
+            text.starts_with("stage      frames   median ms      p90 ms"),
+            "{text}"
+        );
+        assert!(
+            text.contains("load           10       6.000       9.000        55.0"),
+            "{text}"
+        );
+    }
 
     #[test]
     fn par_try_map_returns_the_lowest_failure_on_any_thread_count() {
