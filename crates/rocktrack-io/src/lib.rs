@@ -69,6 +69,7 @@ mod error;
 mod manifest;
 mod mot;
 mod outdir;
+mod png_direct;
 mod sequence;
 mod yolo;
 
