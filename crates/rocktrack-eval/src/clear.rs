@@ -2,13 +2,12 @@
 //! (`motmetrics/mot.py`, `metrics.py`) and TrackEval 1.3 (`trackeval/metrics/clear.py`) compute
 //! it; spec §3.5. The two tools' rules are selected by [`Convention`].
 
-use ndarray::Array2;
 use rocktrack_core::FrameNumber;
 use serde::{Deserialize, Serialize};
 
-use crate::assign::{finite_entry_pairs, negative_entry_pairs};
+use crate::assign::{SparseCost, finite_entry_pairs, negative_entry_pairs};
 use crate::iou::EPS;
-use crate::sequence::{Prepared, row_slices};
+use crate::sequence::Prepared;
 use crate::{Convention, IouArithmetic};
 
 /// Per-frame CLEAR counts.
@@ -284,6 +283,12 @@ fn motmetrics_clear(seq: &Prepared, threshold: f64) -> ClearReport {
     );
 
     let ious = seq.ious(IouArithmetic::MotmetricsShifted);
+    // Column of each predicted id in the current frame (`usize::MAX`: absent).
+    let mut column_of = vec![usize::MAX; n_pred_ids];
+    let dist_of = |v: f64| {
+        let d = 1.0 - v;
+        if d > distth { f64::NAN } else { d }
+    };
     for (f, iou) in seq.frames.iter().zip(ious) {
         let (no, nh) = (f.gt.len(), f.pred.len());
         let mut o_masked = vec![false; no];
@@ -296,37 +301,46 @@ fn motmetrics_clear(seq: &Prepared, threshold: f64) -> ClearReport {
             idsw: 0,
         };
         if no * nh > 0 {
-            let mut dist = iou.mapv(|v| {
-                let d = 1.0 - v;
-                if d > distth { f64::NAN } else { d }
-            });
+            for (j, &h) in f.pred_idx.iter().enumerate() {
+                column_of[h] = j;
+            }
+            // Cells left out of the sparse matrix have IoU 0, distance 1 > distth: forbidden.
             // 1. Re-establish previous correspondences of any age.
-            for i in 0..no {
-                let o = f.gt_idx[i];
+            for (i, &o) in f.gt_idx.iter().enumerate() {
                 let Some(hprev) = m[o] else { continue };
-                let Some(j) = (0..nh).find(|&j| !h_masked[j] && f.pred_idx[j] == hprev) else {
+                let j = column_of[hprev];
+                if j == usize::MAX || h_masked[j] {
                     continue;
-                };
-                if dist[[i, j]].is_finite() {
+                }
+                let v = iou.get(i, j);
+                let d = dist_of(v);
+                if d.is_finite() {
                     o_masked[i] = true;
                     h_masked[j] = true;
                     last_match[o] = true;
                     hyp_history[hprev] = true;
                     frame.tp += 1;
                     c.matches += 1;
-                    c.distance_sum += dist[[i, j]];
-                    c.iou_sum += iou[[i, j]];
+                    c.distance_sum += d;
+                    c.iou_sum += v;
                 }
             }
             // 2. Assign the rest, forbidden pairs handled as py-motmetrics' scipy solver does.
-            for i in 0..no {
-                for j in 0..nh {
-                    if o_masked[i] || h_masked[j] {
-                        dist[[i, j]] = f64::NAN;
-                    }
-                }
-            }
-            for (i, j) in finite_entry_pairs(&dist) {
+            let allowed: Vec<(usize, usize, f64)> = iou
+                .entries()
+                .filter(|&(i, j, _)| !o_masked[i] && !h_masked[j])
+                .filter_map(|(i, j, v)| {
+                    let d = dist_of(v);
+                    d.is_finite().then_some((i, j, d))
+                })
+                .collect();
+            let cost = SparseCost {
+                n_rows: no,
+                n_cols: nh,
+                entries: &allowed,
+                dense_cells: seq.dense_cells,
+            };
+            for (i, j) in finite_entry_pairs(cost) {
                 let (o, h) = (f.gt_idx[i], f.pred_idx[j]);
                 let is_switch = m[o].is_some_and(|prev| prev != h);
                 if is_switch && !hyp_history[h] {
@@ -346,12 +360,16 @@ fn motmetrics_clear(seq: &Prepared, threshold: f64) -> ClearReport {
                     c.matches += 1;
                 }
                 frame.tp += 1;
-                c.distance_sum += dist[[i, j]];
-                c.iou_sum += iou[[i, j]];
+                let v = iou.get(i, j);
+                c.distance_sum += dist_of(v);
+                c.iou_sum += v;
                 o_masked[i] = true;
                 h_masked[j] = true;
                 m[o] = Some(h);
                 res_m[h] = Some(o);
+            }
+            for &h in &f.pred_idx {
+                column_of[h] = usize::MAX;
             }
         }
         frame.fn_ = o_masked.iter().filter(|&&x| !x).count();
@@ -411,6 +429,14 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
     let mut prev_tracker_id: Vec<Option<usize>> = vec![None; n_gt_ids];
     let mut prev_timestep_tracker_id: Vec<Option<usize>> = vec![None; n_gt_ids];
     let sims = seq.ious(IouArithmetic::Corners);
+    // Column of each tracker id in the current frame (`usize::MAX`: absent).
+    let mut column_of = vec![usize::MAX; seq.pred_ids.len()];
+    // GT ids matched in the last frame with boxes on both sides.
+    let mut tracked_last: Vec<usize> = Vec::new();
+    // Cells left out of the sparse matrix have similarity 0, below `threshold − ε` (and so
+    // score −0) unless the threshold is at most ε; then a continuing pair scores −1000 even
+    // at zero overlap, and is listed explicitly below.
+    let zero_passes = 0.0 >= threshold - EPS;
     for (f, sim) in seq.frames.iter().zip(sims) {
         let (ng, nt) = (f.gt.len(), f.pred.len());
         let mut frame = ClearFrame {
@@ -429,25 +455,47 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
             c.add_frame(frame);
             continue;
         }
+        for (j, &t) in f.pred_idx.iter().enumerate() {
+            column_of[t] = j;
+        }
         // Negated TrackEval score: 1000·[continues the previous timestep] + similarity, 0 for
         // pairs below the threshold.
-        let mut data = Vec::with_capacity(ng * nt);
-        for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
+        let mut scores: Vec<(usize, usize, f64)> = Vec::with_capacity(sim.nnz());
+        for (i, &g) in f.gt_idx.iter().enumerate() {
             let prev = prev_timestep_tracker_id[g];
-            data.extend(row.iter().zip(&f.pred_idx).map(|(&s, &t)| {
-                if s < threshold - EPS {
-                    -0.0
-                } else {
-                    let cont = prev == Some(t);
-                    -(1000.0 * f64::from(u8::from(cont)) + s)
+            let row_start = scores.len();
+            scores.extend(
+                sim.row(i)
+                    .filter(|&(_, s)| s >= threshold - EPS)
+                    .map(|(j, s)| {
+                        let cont = prev == Some(f.pred_idx[j]);
+                        (i, j, -(1000.0 * f64::from(u8::from(cont)) + s))
+                    }),
+            );
+            if let Some(t) = prev.filter(|_| zero_passes) {
+                let j = column_of[t];
+                if j != usize::MAX && sim.get(i, j) == 0.0 {
+                    scores.push((i, j, -(1000.0 + 0.0)));
+                    scores[row_start..].sort_unstable_by_key(|e| e.1);
                 }
-            }));
+            }
         }
-        // Invariant: `data` has one entry per cell of `sim`, in row-major order.
-        let neg = Array2::from_shape_vec((ng, nt), data).unwrap_or_default();
-        let matched: Vec<(usize, usize)> = negative_entry_pairs(&neg)
+        let score_of = |i: usize, j: usize| {
+            let k = scores.partition_point(|e| (e.0, e.1) < (i, j));
+            scores
+                .get(k)
+                .filter(|e| (e.0, e.1) == (i, j))
+                .map_or(-0.0, |e| e.2)
+        };
+        let cost = SparseCost {
+            n_rows: ng,
+            n_cols: nt,
+            entries: &scores,
+            dense_cells: seq.dense_cells,
+        };
+        let matched: Vec<(usize, usize)> = negative_entry_pairs(cost)
             .into_iter()
-            .filter(|&(i, j)| -neg[[i, j]] > EPS)
+            .filter(|&(i, j)| -score_of(i, j) > EPS)
             .collect();
         for &(i, j) in &matched {
             let (g, t) = (f.gt_idx[i], f.pred_idx[j]);
@@ -458,21 +506,30 @@ fn trackeval_clear(seq: &Prepared, threshold: f64) -> ClearReport {
         for &g in &f.gt_idx {
             gt_id_count[g] += 1;
         }
-        let not_previously_tracked: Vec<bool> = prev_timestep_tracker_id
+        // Each GT id appears once in a frame, so reading before clearing is TrackEval's
+        // "not tracked in the previous timestep" mask.
+        let not_previously_tracked: Vec<bool> = matched
             .iter()
-            .map(Option::is_none)
+            .map(|&(i, _)| prev_timestep_tracker_id[f.gt_idx[i]].is_none())
             .collect();
-        prev_timestep_tracker_id.fill(None);
-        for &(i, j) in &matched {
+        for g in tracked_last.drain(..) {
+            prev_timestep_tracker_id[g] = None;
+        }
+        for (&(i, j), &fresh) in matched.iter().zip(&not_previously_tracked) {
             let (g, t) = (f.gt_idx[i], f.pred_idx[j]);
             gt_matched_count[g] += 1;
             prev_tracker_id[g] = Some(t);
             prev_timestep_tracker_id[g] = Some(t);
-            if not_previously_tracked[g] {
+            tracked_last.push(g);
+            if fresh {
                 gt_frag_count[g] += 1;
             }
-            c.iou_sum += sim[[i, j]];
-            c.distance_sum += 1.0 - sim[[i, j]];
+            let v = sim.get(i, j);
+            c.iou_sum += v;
+            c.distance_sum += 1.0 - v;
+        }
+        for &t in &f.pred_idx {
+            column_of[t] = usize::MAX;
         }
         frame.tp = matched.len();
         frame.fn_ = ng - matched.len();

@@ -12,15 +12,13 @@
 use std::borrow::Cow;
 use std::collections::HashMap;
 
-use ndarray::{Array2, ArrayView1};
 use rayon::prelude::*;
-use rocktrack_assign::linear_sum_assignment;
 use serde::{Deserialize, Serialize};
 
 use crate::IouArithmetic;
-use crate::assign::negative_entry_pairs;
+use crate::assign::{SparseCost, all_pairs, negative_entry_pairs};
 use crate::iou::EPS;
-use crate::sequence::{Prepared, PreparedFrame, row_slices};
+use crate::sequence::{Prepared, PreparedFrame, SparseIou};
 
 /// Number of localisation thresholds α = 0.05, 0.10, …, 0.95.
 pub const N_ALPHAS: usize = 19;
@@ -123,10 +121,10 @@ pub(crate) fn hota_metrics(seq: &Prepared, keep_ious: bool) -> HotaReport {
     } else {
         seq.cached_ious(IouArithmetic::Corners)
     };
-    let sim_of = |k: usize, f: &PreparedFrame| -> Cow<'_, Array2<f64>> {
+    let sim_of = |k: usize, f: &PreparedFrame| -> Cow<'_, SparseIou> {
         match cached {
             Some(all) => Cow::Borrowed(&all[k]),
-            None => Cow::Owned(f.iou_matrix(IouArithmetic::Corners)),
+            None => Cow::Owned(f.sparse_iou(IouArithmetic::Corners)),
         }
     };
 
@@ -141,15 +139,14 @@ pub(crate) fn hota_metrics(seq: &Prepared, keep_ious: bool) -> HotaReport {
             let sim = sim_of(k, f);
             let col_sums = column_sums(&sim);
             let mut out = Vec::new();
-            for (row, &g) in row_slices(&sim).zip(&f.gt_idx) {
-                // ndarray's (unrolled) sum, as before: the bits of the row sum must not move.
-                let row_sum = ArrayView1::from(row).sum();
-                for ((&v, &t), &col_sum) in row.iter().zip(&f.pred_idx).zip(&col_sums) {
-                    if v == 0.0 {
-                        continue;
-                    }
-                    // TrackEval: sim / (column sum + row sum − sim), 0 unless the
-                    // denominator > ε.
+            for (i, &g) in f.gt_idx.iter().enumerate() {
+                // ndarray's (unrolled) sum of the dense row, as before: the bits of the row
+                // sum must not move.
+                let row_sum = unrolled_sum(sim.n_cols, sim.row(i));
+                for (j, v) in sim.row(i) {
+                    let (t, col_sum) = (f.pred_idx[j], col_sums[j]);
+                    // Entries are non-zero. TrackEval: sim / (column sum + row sum − sim), 0
+                    // unless the denominator > ε.
                     let denom = col_sum + row_sum - v;
                     if denom > EPS {
                         out.push((g, t, v / denom));
@@ -192,33 +189,33 @@ pub(crate) fn hota_metrics(seq: &Prepared, keep_ious: bool) -> HotaReport {
                 return Vec::new();
             }
             let sim = sim_of(k, f);
-            let sim: &Array2<f64> = &sim;
             let mut underflow = false;
-            let mut data = Vec::with_capacity(sim.len());
-            for (row, &g) in row_slices(sim).zip(&f.gt_idx) {
-                data.extend(row.iter().zip(&f.pred_idx).map(|(&v, &t)| {
-                    // 0·alignment is 0; skip the division.
-                    if v == 0.0 {
-                        return -0.0;
-                    }
-                    let score = alignment(g, t) * v;
+            let mut scores = Vec::with_capacity(sim.nnz());
+            for (i, &g) in f.gt_idx.iter().enumerate() {
+                scores.extend(sim.row(i).map(|(j, v)| {
+                    // Cells left out (zero similarity) score −0: 0·alignment is 0.
+                    let score = alignment(g, f.pred_idx[j]) * v;
                     underflow |= score == 0.0;
-                    -score
+                    (i, j, -score)
                 }));
             }
-            // Invariant: `data` has one entry per cell of `sim`, in row-major order.
-            let neg_score = Array2::from_shape_vec(sim.dim(), data).unwrap_or_default();
+            let cost = SparseCost {
+                n_rows: sim.n_rows,
+                n_cols: sim.n_cols,
+                entries: &scores,
+                dense_cells: seq.dense_cells,
+            };
             let pairs = if underflow {
                 // A positive similarity with a zero score: TrackEval may still match it, so
                 // keep every pair of the full solution.
-                linear_sum_assignment(neg_score.view())
+                all_pairs(cost)
             } else {
                 // Pairs with zero score have zero similarity and never pass any α.
-                negative_entry_pairs(&neg_score)
+                negative_entry_pairs(cost)
             };
             pairs
                 .into_iter()
-                .map(|(i, j)| (i, j, sim[[i, j]]))
+                .map(|(i, j)| (i, j, sim.get(i, j)))
                 .collect()
         })
         .collect();
@@ -283,18 +280,47 @@ pub(crate) fn hota_metrics(seq: &Prepared, keep_ious: bool) -> HotaReport {
     finish(&s)
 }
 
-/// `sim.columns().map(|c| c.sum())`, bit for bit, in one pass over the rows. ndarray sums a
-/// strided column sequentially from 0 (the same additions in the same order as here) and a
-/// contiguous one (a single column) with its unrolled fold, which we then call as well.
-fn column_sums(sim: &Array2<f64>) -> Vec<f64> {
-    if sim.ncols() <= 1 {
-        return sim.columns().into_iter().map(|c| c.sum()).collect();
-    }
-    let mut sums = vec![0.0; sim.ncols()];
-    for row in row_slices(sim) {
-        for (s, &v) in sums.iter_mut().zip(row) {
-            *s += v;
+/// ndarray's `sum()` of a contiguous vector of `len` values that are zero except `items`
+/// (`(position, value)`, increasing positions), bit for bit: ndarray folds eight interleaved
+/// partial sums over the first `8·⌊len/8⌋` values, adds them pairwise to 0, then adds the
+/// rest in order. Adding a zero leaves every (non-negative) sum unchanged, so skipping the
+/// zeros gives the same bits.
+fn unrolled_sum(len: usize, items: impl Iterator<Item = (usize, f64)>) -> f64 {
+    let main = len - len % 8;
+    let mut p = [0.0f64; 8];
+    let mut tail = [0.0f64; 7];
+    let mut n_tail = 0;
+    for (pos, v) in items {
+        if pos < main {
+            p[pos % 8] += v;
+        } else {
+            tail[n_tail] = v;
+            n_tail += 1;
         }
+    }
+    let mut acc = 0.0;
+    acc += p[0] + p[4];
+    acc += p[1] + p[5];
+    acc += p[2] + p[6];
+    acc += p[3] + p[7];
+    for &v in &tail[..n_tail] {
+        acc += v;
+    }
+    acc
+}
+
+/// The column sums of the dense matrix as `sim.columns().map(|c| c.sum())` gives them, bit
+/// for bit. ndarray sums a strided column (more than one column) sequentially from 0 — the
+/// same additions in the same order as here — and a contiguous one (a single column) with its
+/// unrolled fold, which [`unrolled_sum`] reproduces.
+fn column_sums(sim: &SparseIou) -> Vec<f64> {
+    if sim.n_cols == 1 {
+        let column = (0..sim.n_rows).flat_map(|i| sim.row(i).map(move |(_, v)| (i, v)));
+        return vec![unrolled_sum(sim.n_rows, column)];
+    }
+    let mut sums = vec![0.0; sim.n_cols];
+    for (_, j, v) in sim.entries() {
+        sums[j] += v;
     }
     sums
 }
@@ -432,16 +458,61 @@ mod tests {
     use super::*;
 
     #[test]
-    fn column_sums_match_ndarray_bit_for_bit() {
+    fn sums_match_ndarray_bit_for_bit() {
+        use crate::sequence::PreparedFrame;
+        use rocktrack_core::{BBox, FrameNumber, LabelledBox, TrackId};
+        // Frames of overlapping boxes of every shape up to 17 × 12, so that rows and columns
+        // have zeros at many positions modulo 8.
         let mut x = 0.1f64;
-        for (r, c) in [(1, 1), (1, 5), (5, 1), (3, 4), (17, 3), (9, 12)] {
-            let m = Array2::from_shape_fn((r, c), |_| {
-                x = (x * 7.31 + 0.123).fract();
-                x
-            });
+        let mut next = || {
+            x = (x * 7.31 + 0.123).fract();
+            x
+        };
+        for (r, c) in [
+            (1, 1),
+            (1, 5),
+            (5, 1),
+            (3, 4),
+            (17, 3),
+            (9, 12),
+            (12, 17),
+            (2, 9),
+        ] {
+            let mut boxes = |n: usize| -> Vec<LabelledBox> {
+                (0..n)
+                    .map(|k| LabelledBox {
+                        id: TrackId(k as u64),
+                        bbox: BBox::new(
+                            next() * 30.0,
+                            next() * 30.0,
+                            5.0 + next() * 20.0,
+                            5.0 + next() * 20.0,
+                        )
+                        .unwrap(),
+                        confidence: 1.0,
+                    })
+                    .collect()
+            };
+            let (gt, pred) = (boxes(r), boxes(c));
+            let f = PreparedFrame {
+                frame: FrameNumber::new(1).unwrap(),
+                gt_idx: (0..r).collect(),
+                pred_idx: (0..c).collect(),
+                gt,
+                pred,
+            };
+            let sparse = f.sparse_iou(IouArithmetic::Corners);
+            let m = f.brute_force_iou(IouArithmetic::Corners);
             let reference: Vec<u64> = m.columns().into_iter().map(|c| c.sum().to_bits()).collect();
-            let ours: Vec<u64> = column_sums(&m).iter().map(|s| s.to_bits()).collect();
-            assert_eq!(ours, reference, "{r}x{c}");
+            let ours: Vec<u64> = column_sums(&sparse).iter().map(|s| s.to_bits()).collect();
+            assert_eq!(ours, reference, "columns of {r}x{c}");
+            for i in 0..r {
+                assert_eq!(
+                    unrolled_sum(c, sparse.row(i)).to_bits(),
+                    m.row(i).sum().to_bits(),
+                    "row {i} of {r}x{c}"
+                );
+            }
         }
     }
 

@@ -13,7 +13,7 @@ use ndarray::Array2;
 use rocktrack_assign::linear_sum_assignment;
 use serde::{Deserialize, Serialize};
 
-use crate::sequence::{Prepared, row_slices};
+use crate::sequence::{Prepared, SparseIou};
 use crate::{Convention, IouArithmetic};
 
 /// Identity metrics of one sequence or of combined sequences.
@@ -132,18 +132,15 @@ pub(crate) fn max_weight_matching(
 fn count_passes(
     counts: &mut BTreeMap<(usize, usize), u32>,
     seq: &Prepared,
-    ious: &[Array2<f64>],
+    ious: &[SparseIou],
     passes: impl Fn(f64) -> bool,
 ) {
+    // Cells left out of the sparse matrices have IoU 0, which passes neither rule (the
+    // threshold is in (0, 1]).
     for (f, iou) in seq.frames.iter().zip(ious) {
-        if f.gt.is_empty() || f.pred.is_empty() {
-            continue;
-        }
-        for (row, &g) in row_slices(iou).zip(&f.gt_idx) {
-            for (&v, &t) in row.iter().zip(&f.pred_idx) {
-                if passes(v) {
-                    *counts.entry((g, t)).or_default() += 1;
-                }
+        for (i, j, v) in iou.entries() {
+            if passes(v) {
+                *counts.entry((f.gt_idx[i], f.pred_idx[j])).or_default() += 1;
             }
         }
     }

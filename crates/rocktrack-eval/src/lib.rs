@@ -14,9 +14,15 @@
 //! Conventions: the paper metrics use [`rocktrack_core::BBox::iou`] by default
 //! ([`IouArithmetic`] selects the tools' bit-exact formulas); undefined ratios are 0 except
 //! under [`Convention::PyMotmetrics`], which reports py-motmetrics' `NaN`/`±inf`. Each
-//! sequence's per-frame IoU matrices are computed once per arithmetic (in parallel) and kept
-//! while it is evaluated (8 bytes per GT×prediction pair and frame), except those that only
-//! the paper metrics read, which are computed frame by frame and dropped. Results do not depend on
+//! sequence's per-frame IoU matrices are sparse — only overlapping pairs are listed, found by a
+//! sort-and-sweep along x — computed once per arithmetic (in parallel) and kept while it is
+//! evaluated (16 bytes per overlapping pair), except those that only the paper metrics read,
+//! which are computed frame by frame and dropped. Assignments are solved per connected
+//! component of the overlap graph (exact shortcuts where the optimum is unique), so one frame
+//! of 20,000 scattered boxes takes well under a second and tens of MB. Where a frame's optimum
+//! is tied, frames up to 2²⁰ GT × prediction cells are solved whole as SciPy solves them (the
+//! reference tools' pairs); larger ones per component (same optimum; the tie rule is in the
+//! source of `assign.rs`). Results do not depend on
 //! the number of threads: parallel work is per frame or per metric family, and every
 //! reduction runs in frame order.
 //!

@@ -7,9 +7,9 @@ use rayon::prelude::*;
 use rocktrack_core::{FrameNumber, LabelledBox, TrackId};
 use serde::{Deserialize, Serialize};
 
-use crate::assign::negative_entry_pairs;
+use crate::assign::{DENSE_FALLBACK_CELLS, SparseCost, entries_of, negative_entry_pairs};
 use crate::iou::iou_with;
-use crate::sequence::Prepared;
+use crate::sequence::{Prepared, SparseIou};
 use crate::{EvalConfig, MatchOrder, Normaliser, SwitchCost, SwitchMemory};
 
 /// A true-positive pair of one frame, as indices into the slices given to [`match_frame`].
@@ -145,7 +145,14 @@ pub(crate) fn match_iou_matrix(
         MatchOrder::ThresholdThenAssign => iou.mapv(|v| -(if admissible(v) { v } else { 0.0 })),
     };
     // Entries are ≤ 0; admissible pairs are exactly the negative ones.
-    negative_entry_pairs(&cost)
+    let entries = entries_of(&cost, |c| c != 0.0);
+    let cost = SparseCost {
+        n_rows: iou.nrows(),
+        n_cols: iou.ncols(),
+        entries: &entries,
+        dense_cells: DENSE_FALLBACK_CELLS,
+    };
+    negative_entry_pairs(cost)
         .into_iter()
         .filter_map(|(i, j)| {
             let v = iou[[i, j]];
@@ -158,7 +165,42 @@ pub(crate) fn match_iou_matrix(
         .collect()
 }
 
-/// Paper metrics of one prepared sequence.
+/// [`match_iou_matrix`] on a frame's sparse IoU matrix: the same pairs (the cells it leaves
+/// out are zero, which [`match_iou_matrix`] never matches either).
+pub(crate) fn match_sparse(
+    iou: &SparseIou,
+    threshold: f64,
+    order: MatchOrder,
+    dense_cells: usize,
+) -> Vec<FramePair> {
+    if iou.n_rows == 0 || iou.n_cols == 0 {
+        return Vec::new();
+    }
+    let admissible = |v: f64| v > 0.0 && v >= threshold;
+    let entries: Vec<(usize, usize, f64)> = iou
+        .entries()
+        .filter(|&(_, _, v)| order == MatchOrder::AssignThenThreshold || admissible(v))
+        .map(|(i, j, v)| (i, j, -v))
+        .collect();
+    let cost = SparseCost {
+        n_rows: iou.n_rows,
+        n_cols: iou.n_cols,
+        entries: &entries,
+        dense_cells,
+    };
+    negative_entry_pairs(cost)
+        .into_iter()
+        .filter_map(|(i, j)| {
+            let v = iou.get(i, j);
+            admissible(v).then_some(FramePair {
+                gt_idx: i,
+                pred_idx: j,
+                iou: v,
+            })
+        })
+        .collect()
+}
+
 pub(crate) fn paper_metrics(seq: &Prepared, config: &EvalConfig) -> PaperReport {
     let n_gt_ids = seq.gt_ids.len();
     let mut last_label: Vec<Option<TrackId>> = vec![None; n_gt_ids];
@@ -174,8 +216,8 @@ pub(crate) fn paper_metrics(seq: &Prepared, config: &EvalConfig) -> PaperReport 
         .map(|(k, f)| {
             let (threshold, order) = (config.iou_threshold, config.matching);
             match seq.cached_ious(config.iou) {
-                Some(all) => match_iou_matrix(&all[k], threshold, order),
-                None => match_iou_matrix(&f.iou_matrix(config.iou), threshold, order),
+                Some(all) => match_sparse(&all[k], threshold, order, seq.dense_cells),
+                None => match_sparse(&f.sparse_iou(config.iou), threshold, order, seq.dense_cells),
             }
         })
         .collect();

@@ -220,3 +220,114 @@ fn render_table(rows: &[&SequenceReport]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    //! The sparse evaluation against its dense reference, whole reports at once.
+
+    use proptest::prelude::*;
+    use rocktrack_core::{BBox, FrameNumber, LabelledBox, TrackId};
+
+    use super::*;
+    use crate::assign::ALWAYS_DENSE;
+    use crate::{MatchOrder, SwitchMemory};
+
+    /// Up to 5 frames of up to 7 boxes per side, ids from a pool of 6 (so identities switch),
+    /// each id at most once per frame. `grid` puts boxes on a coarse grid of equal sizes
+    /// (ties, touching edges); otherwise coordinates are continuous. Frames may be empty on
+    /// either side, and boxes often do not overlap at all.
+    fn frames(grid: bool) -> impl Strategy<Value = Vec<FrameLabels>> {
+        let coord = move || {
+            if grid {
+                (0u8..6).prop_map(|k| f64::from(k) * 10.0).boxed()
+            } else {
+                (0.0f64..60.0).boxed()
+            }
+        };
+        let size = move || {
+            if grid {
+                Just(20.0f64).boxed()
+            } else {
+                (2.0f64..30.0).boxed()
+            }
+        };
+        let boxed = (coord(), coord(), size(), size());
+        let frame = proptest::collection::btree_map(0u64..6, boxed, 0..7);
+        proptest::collection::vec(frame, 1..6).prop_map(|fs| {
+            fs.into_iter()
+                .enumerate()
+                .map(|(k, boxes)| FrameLabels {
+                    frame: FrameNumber::new(k as u32 + 1).unwrap(),
+                    boxes: boxes
+                        .into_iter()
+                        .map(|(id, (x, y, w, h))| LabelledBox {
+                            id: TrackId(id),
+                            bbox: BBox::new(x, y, w, h).unwrap(),
+                            confidence: 1.0,
+                        })
+                        .collect(),
+                })
+                .collect()
+        })
+    }
+
+    fn configs() -> Vec<EvalConfig> {
+        let mut out = Vec::new();
+        for convention in [Convention::PyMotmetrics, Convention::TrackEval] {
+            for matching in [
+                MatchOrder::AssignThenThreshold,
+                MatchOrder::ThresholdThenAssign,
+            ] {
+                out.push(EvalConfig {
+                    convention,
+                    matching,
+                    switch_memory: SwitchMemory::LastMatch,
+                    ..EvalConfig::default()
+                });
+            }
+        }
+        // A CLEAR threshold below ε: TrackEval then matches continuing pairs of zero overlap.
+        out.push(EvalConfig {
+            convention: Convention::TrackEval,
+            clear_threshold: 1e-20,
+            ..EvalConfig::default()
+        });
+        out
+    }
+
+    fn report(
+        gt: &[FrameLabels],
+        pred: &[FrameLabels],
+        config: &EvalConfig,
+        cells: usize,
+    ) -> String {
+        let seq = Prepared::new(gt, pred).unwrap().with_dense_cells(cells);
+        serde_json::to_string(&evaluate_prepared("s", &seq, config)).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+
+        /// Ties included: small frames give the dense reference's report bit for bit.
+        #[test]
+        fn sparse_evaluation_equals_the_dense_reference(
+            gt in frames(true), pred in frames(true), gt2 in frames(false), pred2 in frames(false)
+        ) {
+            for config in configs() {
+                for (g, p) in [(&gt, &pred), (&gt2, &pred2), (&gt, &gt)] {
+                    let dense = report(g, p, &config, ALWAYS_DENSE);
+                    prop_assert_eq!(&report(g, p, &config, crate::assign::DENSE_FALLBACK_CELLS), &dense);
+                }
+            }
+        }
+
+        /// Without ties (continuous coordinates), solving components alone — the path of
+        /// frames too large for the dense fallback — gives the same report too.
+        #[test]
+        fn per_component_evaluation_equals_the_dense_reference(gt in frames(false), pred in frames(false)) {
+            for config in configs() {
+                prop_assert_eq!(report(&gt, &pred, &config, 0), report(&gt, &pred, &config, ALWAYS_DENSE));
+            }
+        }
+    }
+}
