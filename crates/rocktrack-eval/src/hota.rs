@@ -403,8 +403,10 @@ enum PairMap<V> {
     Sparse(HashMap<(usize, usize), V>),
 }
 
-/// Largest dense table, in cells.
-const DENSE_LIMIT: usize = 1 << 22;
+/// Largest dense table, in cells (5 MB of per-α match counts): beyond it the table would
+/// grow with GT ids × tracker ids — quadratic in the boxes of one crowded frame — while the
+/// hash map grows with the pairs that actually overlap.
+const DENSE_LIMIT: usize = 1 << 16;
 
 impl<V: Default + Clone> PairMap<V> {
     fn new(ng: usize, nt: usize) -> Self {
