@@ -53,6 +53,7 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     let options = read_options(args.max_pixels)?;
     let input = input_frames(&args.input)?;
     crate::guard::refuse_input_as_output(&args.output, &input.protected())?;
+    rocktrack_io::check_colour_kinds(&input.frames)?;
     let frames = FileFrames {
         paths: input.frames,
         options,
@@ -267,8 +268,16 @@ pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
     if let Some(path) = &args.output {
         rocktrack_io::write_atomic(path, report.as_bytes())?;
     }
-    print!("{report}");
-    Ok(())
+    // A reader that went away (`| head`) is not an error; `print!` would panic on it.
+    let mut stdout = std::io::stdout().lock();
+    match std::io::Write::write_all(&mut stdout, report.as_bytes())
+        .and_then(|()| std::io::Write::flush(&mut stdout))
+    {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::input(format!(
+            "cannot write the report to standard output: {e}"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// `saliency`: the paper's Fig. 2 and 3 for one image.
@@ -363,7 +372,13 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
             canvas.draw_labelled_box(&b.bbox, "", Rgb(255, 255, 255));
         }
         for b in pred.get(&n).unwrap_or(&none) {
-            canvas.draw_labelled_box(&b.bbox, &b.id.0.to_string(), id_colour(b.id));
+            // Untracked detections (id -1, detect's output) carry no id to show.
+            let label = if rocktrack_io::is_untracked(b.id) {
+                String::new()
+            } else {
+                b.id.0.to_string()
+            };
+            canvas.draw_labelled_box(&b.bbox, &label, id_colour(b.id));
         }
         let file = out.path().join(format!("{:06}.png", n.get()));
         rocktrack_io::write_png_rgb(&file, &canvas.to_rgb_frame())?;

@@ -38,6 +38,9 @@ pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
             rocktrack_io::read_mot(&pred)?,
         ));
     }
+    if let Some(note) = untracked_note(&args.pred, &loaded) {
+        eprintln!("{note}");
+    }
     let inputs: Vec<SequenceInput<'_>> = loaded
         .iter()
         .map(
@@ -252,6 +255,81 @@ fn render(
 }
 
 /// `(name, gt file, pred file)` per sequence.
+/// Every prediction file must have its ground-truth sequence and every sequence its
+/// prediction file: a mismatch is refused (exit 2) naming the files, instead of silently
+/// evaluating fewer sequences. Hidden files and files other than `*.txt` in the prediction
+/// folder are not prediction files.
+fn refuse_unmatched(gt: &Path, pred: &Path, seqs: &[PathBuf]) -> Result<(), Failure> {
+    let names: Vec<String> = seqs
+        .iter()
+        .filter_map(|s| s.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    let mut extra: Vec<String> = std::fs::read_dir(pred)
+        .map_err(|e| Failure::input(format!("{}: {e}", pred.display())))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "txt"))
+        .filter_map(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
+        .filter(|n| !n.starts_with('.') && !names.contains(n))
+        .collect();
+    extra.sort();
+    if !extra.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: no ground-truth sequence in {} for {}",
+            pred.display(),
+            gt.display(),
+            list(&extra.iter().map(|n| format!("{n}.txt")).collect::<Vec<_>>())
+        )));
+    }
+    let missing: Vec<String> = names
+        .iter()
+        .filter(|n| !pred.join(format!("{n}.txt")).is_file())
+        .map(|n| format!("{n}.txt"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: no predictions for {} of {} (expected {})",
+            pred.display(),
+            if missing.len() == 1 {
+                "a sequence"
+            } else {
+                "sequences"
+            },
+            gt.display(),
+            list(&missing)
+        )));
+    }
+    Ok(())
+}
+
+/// Up to five names, then how many more.
+fn list(names: &[String]) -> String {
+    let shown = names.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+    match names.len() {
+        n if n > 5 => format!("{shown} and {} more", n - 5),
+        _ => shown,
+    }
+}
+
+/// Untracked predictions (id `-1`, as `detect` writes them): a one-line note on how they are
+/// scored, or `None` if every prediction has an id.
+fn untracked_note(
+    pred: &Path,
+    loaded: &[(String, Vec<FrameLabels>, Vec<FrameLabels>)],
+) -> Option<String> {
+    let n: usize = loaded
+        .iter()
+        .flat_map(|(_, _, p)| p.iter().flat_map(|f| &f.boxes))
+        .filter(|b| rocktrack_io::is_untracked(b.id))
+        .count();
+    (n > 0).then(|| {
+        format!(
+            "rocktrack: note: {}: {n} predicted boxes have id -1 (untracked); each is scored as its own one-box track: detection measures (N-MODA, MODA, precision, recall, AP) as usual, identity measures (MOTA's switches, IDF1, HOTA's AssA) as for a tracker that keeps no identity",
+            pred.display()
+        )
+    })
+}
+
 pub(crate) fn sequence_pairs(
     gt: &Path,
     pred: &Path,
@@ -298,6 +376,7 @@ pub(crate) fn sequence_pairs(
             pred.display()
         )));
     }
+    refuse_unmatched(gt, pred, &seqs)?;
     Ok(seqs
         .into_iter()
         .map(|s| {

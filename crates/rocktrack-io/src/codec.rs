@@ -5,7 +5,7 @@
 //!
 //! Decoded samples land in `[0, 255]`: 8-bit samples as they are, 16-bit samples divided by 257
 //! (so `65535 → 255` and an 8-bit value `v` stored as 16-bit `257·v` decodes to exactly `v`),
-//! 32-bit float samples (TIFF) multiplied by 255. Alpha is dropped: grey+alpha becomes
+//! 32-bit float RGB/RGBA samples (TIFF; grey float TIFF is unsupported) multiplied by 255. Alpha is dropped: grey+alpha becomes
 //! [`Frame::Grey`], RGBA becomes [`Frame::Rgb`].
 //!
 //! Encoding inverts this: a value `v` is clamped to `[0, 255]` (NaN becomes 0) and written as

@@ -66,6 +66,21 @@ pub enum IoError {
         /// `(height, width)` of this frame.
         found: (usize, usize),
     },
+    /// A sequence mixes grey and colour frames ([`crate::check_colour_kinds`]).
+    #[error(
+        "{} is a {found} image but the sequence's first frame {} is {expected}: a sequence must be all grey or all colour (convert the frames)",
+        path.display(), first.display()
+    )]
+    MixedColour {
+        /// The first frame (in order) of the other kind.
+        path: PathBuf,
+        /// `grey` or `colour`: this frame's kind.
+        found: &'static str,
+        /// The sequence's first frame.
+        first: PathBuf,
+        /// `grey` or `colour`: the first frame's kind.
+        expected: &'static str,
+    },
     /// A directory holds no image file.
     #[error("no image files (png, jpg, jpeg, pgm, ppm, pnm, tif, tiff) in {}", dir.display())]
     NoImages {
@@ -113,6 +128,7 @@ impl IoError {
             | IoError::Unsupported { path, .. }
             | IoError::TooLarge { path, .. }
             | IoError::SizeMismatch { path, .. }
+            | IoError::MixedColour { path, .. }
             | IoError::Parse { path, .. }
             | IoError::Encode { path, .. }
             | IoError::Write { path, .. } => path,

@@ -24,7 +24,8 @@
 //! # Value scaling
 //!
 //! Decoded samples land in `[0, 255]`: 8-bit samples as they are, 16-bit samples divided by
-//! 257 (`65535 → 255`), 32-bit float TIFF samples times 255. Grey+alpha decodes to
+//! 257 (`65535 → 255`), 32-bit float RGB and RGBA TIFF samples times 255 (a grey 32-bit float
+//! TIFF is not decoded: [`IoError::Unsupported`], naming the file). Grey+alpha decodes to
 //! [`Frame::Grey`](rocktrack_core::Frame::Grey), RGBA to
 //! [`Frame::Rgb`](rocktrack_core::Frame::Rgb) (alpha dropped). Encoding clamps to `[0, 255]`
 //! (NaN → 0) and writes `round(v)` (8-bit) or `round(257·v)` (16-bit), so every decoded 8- or
@@ -81,11 +82,11 @@ pub use codec::{
     write_jpeg_rgb, write_png_mask, write_png_plane, write_png_rgb,
 };
 pub use error::IoError;
-pub use mot::{mot_to_string, parse_mot, read_mot, write_mot};
+pub use mot::{UNTRACKED_IDS_FROM, is_untracked, mot_to_string, parse_mot, read_mot, write_mot};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};
 pub use sequence::{
-    IMAGE_EXTENSIONS, MotSequenceWriter, SeqInfo, Sequence, list_frames, natural_cmp,
-    parse_seqinfo, read_seqinfo, read_sequence, seqinfo_to_string, write_mot_sequence,
+    IMAGE_EXTENSIONS, MotSequenceWriter, SeqInfo, Sequence, check_colour_kinds, list_frames,
+    natural_cmp, parse_seqinfo, read_seqinfo, read_sequence, seqinfo_to_string, write_mot_sequence,
     write_seqinfo,
 };
 pub use yolo::{

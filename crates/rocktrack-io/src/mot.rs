@@ -16,10 +16,23 @@ const COLUMN_NAMES: [&str; 10] = [
     "frame", "id", "x", "y", "w", "h", "conf", "x3d", "y3d", "z3d",
 ];
 
+/// First of the ids given to untracked boxes (id `-1` in the file): real ids are below it.
+pub const UNTRACKED_IDS_FROM: u64 = 1 << 63;
+
+/// Whether `id` is one that [`parse_mot`] gave to an untracked box (id `-1` in the file).
+pub fn is_untracked(id: TrackId) -> bool {
+    id.0 >= UNTRACKED_IDS_FROM
+}
+
 /// Reads a MOTChallenge text file.
 ///
 /// Returns one [`FrameLabels`] per frame that has at least one box, frames ascending, boxes in
-/// file order. Lines hold 6 to 10 comma-separated columns (spaces around commas are allowed, and
+/// file order. Ids are integers in `0..2⁶³` (the int64 range py-motmetrics and TrackEval read),
+/// or `-1` for an untracked box — what `rocktrack detect` and MOTChallenge `det.txt` files
+/// write. Each untracked box becomes its own one-box track: it gets a fresh id
+/// `UNTRACKED_IDS_FROM + k` (`k` = 0, 1, … in frame order, then file order within a frame;
+/// see [`is_untracked`]), so detection metrics evaluate it as any box and it never merges
+/// with another box's identity; [`mot_to_string`] writes those ids back as `-1`. Lines hold 6 to 10 comma-separated columns (spaces around commas are allowed, and
 /// so are whitespace-only separators as py-motmetrics accepts); blank lines are skipped. With 6
 /// columns the confidence is 1. Columns 8–10 (3-D world coordinates) are ignored.
 ///
@@ -37,8 +50,8 @@ pub fn read_mot(path: &Path) -> Result<Vec<FrameLabels>, IoError> {
 ///
 /// # Errors
 /// [`IoError::Parse`] (with the 1-based line and the column) for: fewer than 6 or more than
-/// 10 columns, a frame number that is not an integer ≥ 1, an id that is not a non-negative
-/// integer, a non-finite coordinate, a negative width or height, a non-finite confidence, or an
+/// 10 columns, a frame number that is not an integer ≥ 1, an id that is neither `-1` nor an
+/// integer in `0..2⁶³`, a non-finite coordinate, a negative width or height, a non-finite confidence, or an
 /// id that appears twice in one frame.
 pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError> {
     let mut frames: BTreeMap<u32, Vec<LabelledBox>> = BTreeMap::new();
@@ -84,12 +97,22 @@ pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError>
                     ),
                 )
             })? as u32;
-        let id = parse_integer(fields[1]).ok_or_else(|| {
-            err(
-                1,
-                format!("expected a non-negative integer id, found {:?}", fields[1]),
-            )
-        })?;
+        let untracked = fields[1].parse::<f64>() == Ok(-1.0);
+        let id = if untracked {
+            UNTRACKED_IDS_FROM
+        } else {
+            parse_integer(fields[1])
+                .filter(|&v| v < UNTRACKED_IDS_FROM)
+                .ok_or_else(|| {
+                    err(
+                        1,
+                        format!(
+                            "expected an integer id in 0..2^63, or -1 for an untracked box, found {:?}",
+                            fields[1]
+                        ),
+                    )
+                })?
+        };
         let mut nums = [0.0f64; 4];
         for (k, num) in nums.iter_mut().enumerate() {
             let col = 2 + k;
@@ -115,7 +138,7 @@ pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError>
                 .ok_or_else(|| err(6, format!("expected a finite number, found {s:?}")))?,
             None => 1.0,
         };
-        if !seen.insert((frame, id)) {
+        if !untracked && !seen.insert((frame, id)) {
             return Err(err(1, format!("id {id} appears twice in frame {frame}")));
         }
         frames.entry(frame).or_default().push(LabelledBox {
@@ -123,6 +146,15 @@ pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError>
             bbox,
             confidence,
         });
+    }
+    // Untracked boxes get their ids in frame order, so that a file written back by
+    // `mot_to_string` (frames sorted) parses to the same labels.
+    let mut next_untracked = UNTRACKED_IDS_FROM;
+    for b in frames.values_mut().flatten() {
+        if is_untracked(b.id) {
+            b.id = TrackId(next_untracked);
+            next_untracked += 1;
+        }
     }
     Ok(frames
         .into_iter()
@@ -137,7 +169,7 @@ pub fn parse_mot(text: &str, source: &Path) -> Result<Vec<FrameLabels>, IoError>
 /// Writes `frames` as a MOTChallenge file, atomically (temporary file, then rename).
 ///
 /// Lines are `frame,id,x,y,w,h,conf,-1,-1,-1` (the 10-column layout of MOTChallenge ground truth
-/// as py-motmetrics reads it), frames in ascending order (stable for repeated frame numbers),
+/// as py-motmetrics reads it; an untracked id, [`is_untracked`], is written `-1`), frames in ascending order (stable for repeated frame numbers),
 /// boxes in the given order. Floats are written in Rust's shortest round-trip form, so
 /// [`read_mot`] gives back exactly the same values; whole numbers have no decimal point (`399`).
 ///
@@ -154,12 +186,18 @@ pub fn mot_to_string(frames: &[FrameLabels]) -> String {
     let mut out = String::new();
     for f in order {
         for b in &f.boxes {
+            let id = if is_untracked(b.id) {
+                -1
+            } else {
+                // Invariant: tracked ids are below 2⁶³.
+                i64::try_from(b.id.0).unwrap_or(-1)
+            };
             // Invariant: writing to a String cannot fail.
             writeln!(
                 out,
                 "{},{},{},{},{},{},{},-1,-1,-1",
                 f.frame.get(),
-                b.id.0,
+                id,
                 b.bbox.x,
                 b.bbox.y,
                 b.bbox.width,
@@ -247,12 +285,33 @@ mod tests {
     }
 
     #[test]
+    fn untracked_boxes_are_one_box_tracks_and_write_back_as_minus_one() {
+        // detect's output: every id -1, several per frame, frames out of order.
+        let text = "2,-1,0,0,5,5,0.9\n1,-1,1,1,5,5,0.8\n1,-1.0,9,9,5,5,0.7\n1,3,20,20,5,5,1\n";
+        let frames = parse(text).unwrap();
+        let ids: Vec<Vec<u64>> = frames
+            .iter()
+            .map(|f| f.boxes.iter().map(|b| b.id.0).collect())
+            .collect();
+        let u = UNTRACKED_IDS_FROM;
+        assert_eq!(ids, vec![vec![u, u + 1, 3], vec![u + 2]]);
+        assert!(is_untracked(TrackId(u + 2)) && !is_untracked(TrackId(3)));
+        let written = mot_to_string(&frames);
+        assert_eq!(
+            written.lines().filter(|l| l.starts_with("1,-1,")).count(),
+            2
+        );
+        assert_eq!(parse(&written).unwrap(), frames);
+    }
+
+    #[test]
     fn malformed_lines_are_located() {
         check_error("1,1,0,0,1,1\n1,2,0,0,1\n", 2, "line");
         check_error("1,1,0,0,1,1,1,1,1,1,1\n", 1, "line");
         check_error("0,1,0,0,1,1\n", 1, "column 1 (frame)");
         check_error("x,1,0,0,1,1\n", 1, "column 1 (frame)");
-        check_error("1,-1,0,0,1,1\n", 1, "column 2 (id)");
+        check_error("1,-2,0,0,1,1\n", 1, "column 2 (id)");
+        check_error("1,9223372036854775808,0,0,1,1\n", 1, "column 2 (id)");
         check_error("1,1,abc,0,1,1\n", 1, "column 3 (x)");
         check_error("1,1,0,nan,1,1\n", 1, "column 4 (y)");
         check_error("1,1,0,0,-1,1\n", 1, "column 5 (w)");

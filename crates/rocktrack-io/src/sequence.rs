@@ -206,8 +206,9 @@ pub fn list_frames(dir: &Path) -> Result<Vec<PathBuf>, IoError> {
 /// first one in order is returned.
 ///
 /// # Errors
-/// The first frame's decoding error ([`read_frame`]), or [`IoError::SizeMismatch`] naming the
-/// first frame whose size differs from the first frame's.
+/// The first frame's decoding error ([`read_frame`]), [`IoError::SizeMismatch`] naming the
+/// first frame whose size differs from the first frame's, or [`IoError::MixedColour`] naming
+/// the first frame that is grey in a colour sequence or colour in a grey one.
 pub fn read_sequence(paths: &[PathBuf], opts: &ReadOptions) -> Result<Vec<Frame>, IoError> {
     let decoded: Vec<Result<Frame, IoError>> =
         paths.par_iter().map(|p| read_frame(p, opts)).collect();
@@ -221,8 +222,71 @@ pub fn read_sequence(paths: &[PathBuf], opts: &ReadOptions) -> Result<Vec<Frame>
                 found: f.dim(),
             });
         }
+        let grey = |f: &Frame| matches!(f, Frame::Grey(_));
+        let kind = |g: bool| if g { "grey" } else { "colour" };
+        if let Some((idx, f)) = frames
+            .iter()
+            .enumerate()
+            .find(|(_, f)| grey(f) != grey(first))
+        {
+            return Err(IoError::MixedColour {
+                path: paths[idx].clone(),
+                found: kind(grey(f)),
+                first: paths[0].clone(),
+                expected: kind(grey(first)),
+            });
+        }
     }
     Ok(frames)
+}
+
+/// Refuses a sequence that mixes grey and colour frames, naming the first frame (in order)
+/// whose kind differs from the first frame's. Only the image headers are read. A grey and a
+/// colour frame go through different detector paths (the saliency detector has a colour
+/// channel only for colour frames), so a mixed sequence would be scored inconsistently; it is
+/// almost always a data-preparation mistake. Files whose header cannot be read are left to
+/// the decoder, which reports them when their turn comes.
+///
+/// # Errors
+/// [`IoError::MixedColour`] for the first frame of the other kind.
+pub fn check_colour_kinds(paths: &[PathBuf]) -> Result<(), IoError> {
+    let kinds: Vec<Option<bool>> = paths.par_iter().map(|p| header_is_grey(p)).collect();
+    let mut first: Option<(usize, bool)> = None;
+    for (idx, kind) in kinds.iter().enumerate() {
+        let Some(grey) = *kind else { continue };
+        match first {
+            None => first = Some((idx, grey)),
+            Some((f, g)) if g != grey => {
+                let name = |grey: bool| if grey { "grey" } else { "colour" };
+                return Err(IoError::MixedColour {
+                    path: paths[idx].clone(),
+                    found: name(grey),
+                    first: paths[f].clone(),
+                    expected: name(g),
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// Whether the image's header announces a grey (or grey+alpha) image; `None` if unreadable.
+fn header_is_grey(path: &Path) -> Option<bool> {
+    use image::ImageDecoder as _;
+    let decoder = image::ImageReader::open(path)
+        .ok()?
+        .with_guessed_format()
+        .ok()?
+        .into_decoder()
+        .ok()?;
+    Some(matches!(
+        decoder.color_type(),
+        image::ColorType::L8
+            | image::ColorType::L16
+            | image::ColorType::La8
+            | image::ColorType::La16
+    ))
 }
 
 /// Natural order of file names: runs of ASCII digits compare by numeric value (`2 < 10`), other

@@ -7,8 +7,8 @@ use rocktrack_core::{
     BBox, Frame, FrameLabels, FrameNumber, LabelledBox, Plane, RgbFrame, TrackId,
 };
 use rocktrack_io::{
-    BitDepth, IoError, MotSequenceWriter, ReadOptions, SeqInfo, Sequence, list_frames, read_frame,
-    read_sequence, write_frame, write_mot_sequence,
+    BitDepth, IoError, MotSequenceWriter, ReadOptions, SeqInfo, Sequence, check_colour_kinds,
+    list_frames, read_frame, read_sequence, write_frame, write_mot_sequence,
 };
 
 fn constant(h: usize, w: usize, v: f32) -> Plane {
@@ -208,4 +208,40 @@ fn sequence_writer_rejects_odd_frames_and_empty_sequences() {
     let err = w.finish(Some(&[])).unwrap_err();
     assert!(matches!(err, IoError::Encode { .. }), "{err:?}");
     assert!(err.to_string().contains("seqinfo.ini"), "{err}");
+}
+
+#[test]
+fn mixed_grey_and_colour_frames_are_refused_naming_the_first_other_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let rgb = || {
+        Frame::Rgb(
+            RgbFrame::new(
+                constant(4, 5, 1.0),
+                constant(4, 5, 2.0),
+                constant(4, 5, 3.0),
+            )
+            .unwrap(),
+        )
+    };
+    let grey = || Frame::Grey(constant(4, 5, 7.0));
+    let mut paths = Vec::new();
+    for (k, f) in [grey(), grey(), rgb(), grey(), rgb()].iter().enumerate() {
+        let p = dir.path().join(format!("{:06}.png", k + 1));
+        write_frame(&p, f, BitDepth::Eight).unwrap();
+        paths.push(p);
+    }
+    for err in [
+        read_sequence(&paths, &ReadOptions::default()).unwrap_err(),
+        check_colour_kinds(&paths).unwrap_err(),
+    ] {
+        assert!(matches!(err, IoError::MixedColour { .. }), "{err:?}");
+        assert_eq!(err.path(), paths[2].as_path());
+        let msg = err.to_string();
+        assert!(
+            msg.contains("colour") && msg.contains("000001.png"),
+            "{msg}"
+        );
+    }
+    assert!(check_colour_kinds(&paths[..2]).is_ok());
+    assert!(check_colour_kinds(&paths[2..3]).is_ok());
 }
