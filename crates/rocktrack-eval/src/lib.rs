@@ -22,7 +22,9 @@
 //! of 20,000 scattered boxes takes well under a second and tens of MB. Where a frame's optimum
 //! is tied, frames up to 2²⁰ GT × prediction cells are solved whole as SciPy solves them (the
 //! reference tools' pairs); larger ones per component (same optimum; the tie rule is in the
-//! source of `assign.rs`). Results do not depend on
+//! source of `assign.rs`). The cost follows the overlapping pairs: boxes piled on one another
+//! (each overlapping thousands of others) are still quadratic in memory, and a large connected
+//! component with tied optima is solved by the cubic dense solver. Results do not depend on
 //! the number of threads: parallel work is per frame or per metric family, and every
 //! reduction runs in frame order.
 //!
