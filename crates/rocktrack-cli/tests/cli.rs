@@ -708,6 +708,9 @@ fn sharded_track_runs_equal_one_run_and_skip_finished_sequences() {
     );
     std::fs::remove_dir_all(root.join("sol10")).unwrap();
     let o = run(&["track", "--manifest", m, r, "-o", none.to_str().unwrap()]);
-    assert_bad_input(&o, &["shard-manifest.jsonl:3", "\"sol10/seq\"", "not found"]);
+    assert_bad_input(
+        &o,
+        &["shard-manifest.jsonl:3", "\"sol10/seq\"", "not found"],
+    );
     assert!(!none.exists());
 }
