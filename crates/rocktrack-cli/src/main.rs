@@ -29,7 +29,9 @@ Examples:
   rocktrack render --pred lab30/pred.txt lab30 -o overlay
   rocktrack experiment configs/paper --report target/reproduce
   rocktrack track --pipeline fused seq/ -o pred.txt
-  rocktrack train configs/train/fused.toml -o model.json";
+  rocktrack train configs/train/fused.toml -o model.json
+  rocktrack manifest archive/ -o manifest.jsonl
+  rocktrack track --manifest manifest.jsonl --shard 0/4 archive/ -o out/";
 
 #[derive(Debug, Parser)]
 #[command(name = "rocktrack", version, about = "Detect and track rocks in planetary-rover camera sequences", after_help = EXAMPLES)]

@@ -714,3 +714,88 @@ fn sharded_track_runs_equal_one_run_and_skip_finished_sequences() {
     );
     assert!(!none.exists());
 }
+
+/// The command lines of `docs/scale-out.md`'s Slurm and Kubernetes recipes (the lines that
+/// run `rocktrack ... --shard env/N`), as argument lists after `rocktrack`.
+fn recipe_commands() -> Vec<Vec<String>> {
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/scale-out.md"),
+    )
+    .unwrap();
+    doc.lines()
+        .map(|l| l.trim().trim_start_matches("- "))
+        .filter(|l| l.starts_with("rocktrack ") && l.contains("--shard env/"))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|w| w.trim_matches('"').to_string())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn scale_out_recipes_run_as_documented() {
+    let cmds = recipe_commands();
+    assert_eq!(cmds.len(), 2, "one Slurm and one Kubernetes command line");
+    let root = tmp("recipe-root");
+    make_archive(&root);
+    let manifest = tmp("recipe-manifest.jsonl");
+    let o = run(&[
+        "manifest",
+        root.to_str().unwrap(),
+        "-o",
+        manifest.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole = tmp("recipe-whole");
+    let o = run(&[
+        "--quiet",
+        "track",
+        "--pipeline",
+        "saliency",
+        "--manifest",
+        manifest.to_str().unwrap(),
+        root.to_str().unwrap(),
+        "-o",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (cmd, var) in cmds
+        .iter()
+        .zip(["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"])
+    {
+        let out = tmp(&format!("recipe-{var}"));
+        let n: usize = cmd
+            .iter()
+            .find_map(|a| a.strip_prefix("env/"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        let args: Vec<String> = cmd
+            .iter()
+            .map(|a| match a.as_str() {
+                "$SLURM_CPUS_PER_TASK" => "1".to_string(),
+                "manifest.jsonl" => manifest.display().to_string(),
+                "/data/archive" => root.display().to_string(),
+                "/data/out" => out.display().to_string(),
+                _ => a.clone(),
+            })
+            .collect();
+        for i in 0..n {
+            let o = bin()
+                .args(&args)
+                .env_remove("SLURM_ARRAY_TASK_ID")
+                .env_remove("JOB_COMPLETION_INDEX")
+                .env(var, i.to_string())
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{var}={i}: {}", stderr(&o));
+        }
+        assert_eq!(
+            tree(&out),
+            tree(&whole),
+            "{var}: the array's outputs equal one run"
+        );
+    }
+}
