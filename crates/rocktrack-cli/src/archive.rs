@@ -210,12 +210,7 @@ fn options_digest(args: &RunArgs, track: bool) -> String {
         .and_then(|p| std::fs::read_to_string(p).ok())
         .unwrap_or_default();
     let text = format!("{track}\n{a:?}\n{config}");
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    format!("{:016x}", rocktrack_io::fnv1a(&text))
 }
 
 #[cfg(test)]

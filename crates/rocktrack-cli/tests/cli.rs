@@ -489,18 +489,32 @@ fn make_archive(root: &Path) {
     .unwrap();
 }
 
-#[test]
-fn manifest_lists_the_sequences_of_an_archive() {
-    let root = tmp("archive-root");
+/// [`make_archive`] under `<name>-root` and its manifest `<name>-manifest.jsonl`.
+fn archive_with_manifest(name: &str) -> (PathBuf, PathBuf) {
+    let root = tmp(&format!("{name}-root"));
     make_archive(&root);
-    let out = tmp("archive-manifest.jsonl");
+    let manifest = tmp(&format!("{name}-manifest.jsonl"));
     let o = run(&[
         "manifest",
         root.to_str().unwrap(),
         "-o",
-        out.to_str().unwrap(),
+        manifest.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    (root, manifest)
+}
+
+#[test]
+fn manifest_lists_the_sequences_of_an_archive() {
+    let (root, out) = archive_with_manifest("archive");
+    let again = tmp("archive-again.jsonl");
+    let o = run(&[
+        "manifest",
+        root.to_str().unwrap(),
+        "-o",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(std::fs::read(&again).unwrap(), std::fs::read(&out).unwrap());
     assert!(
         stderr(&o).contains("4 sequences, 11 frames"),
         "{}",
@@ -578,16 +592,7 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn sharded_track_runs_equal_one_run_and_skip_finished_sequences() {
-    let root = tmp("shard-root");
-    make_archive(&root);
-    let manifest = tmp("shard-manifest.jsonl");
-    let o = run(&[
-        "manifest",
-        root.to_str().unwrap(),
-        "-o",
-        manifest.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (root, manifest) = archive_with_manifest("shard");
     let (r, m) = (root.to_str().unwrap(), manifest.to_str().unwrap());
     let track = |shard: &str, out: &Path| {
         bin()
@@ -738,16 +743,7 @@ fn recipe_commands() -> Vec<Vec<String>> {
 fn scale_out_recipes_run_as_documented() {
     let cmds = recipe_commands();
     assert_eq!(cmds.len(), 2, "one Slurm and one Kubernetes command line");
-    let root = tmp("recipe-root");
-    make_archive(&root);
-    let manifest = tmp("recipe-manifest.jsonl");
-    let o = run(&[
-        "manifest",
-        root.to_str().unwrap(),
-        "-o",
-        manifest.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (root, manifest) = archive_with_manifest("recipe");
     let whole = tmp("recipe-whole");
     let o = run(&[
         "--quiet",

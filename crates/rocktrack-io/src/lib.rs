@@ -86,8 +86,8 @@ pub use codec::{
 };
 pub use error::IoError;
 pub use manifest::{
-    ManifestEntry, SequenceKind, assign_shards, discover, manifest_to_string, parse_manifest,
-    read_image_list, verify,
+    ManifestEntry, SequenceKind, assign_shards, discover, fnv1a, manifest_to_string,
+    parse_manifest, read_image_list, verify,
 };
 pub use mot::{UNTRACKED_IDS_FROM, is_untracked, mot_to_string, parse_mot, read_mot, write_mot};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};

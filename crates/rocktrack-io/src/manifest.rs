@@ -313,17 +313,25 @@ fn relative_id(root: &Path, path: &Path) -> String {
     }
 }
 
+/// 64-bit FNV-1a of `text`'s bytes: a stable, dependency-free hash for cache keys and file
+/// lists (not for security).
+pub fn fnv1a(text: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
 /// FNV-1a 64 over `relative path \0 byte length \n` of each frame, as 16 hex digits.
 fn list_hash(root: &Path, frames: &[PathBuf]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut text = String::new();
     for f in frames {
         let len = std::fs::metadata(f).map_or(0, |m| m.len());
-        let line = format!("{}\0{len}\n", relative_id(root, f));
-        for b in line.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        text.push_str(&format!("{}\0{len}\n", relative_id(root, f)));
     }
+    let h = fnv1a(&text);
     format!("{h:016x}")
 }
 

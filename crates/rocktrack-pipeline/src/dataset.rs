@@ -312,15 +312,9 @@ fn load_pan(
     })
 }
 
-/// 64-bit FNV-1a: a stable, dependency-free hash for cache keys (not for security).
-pub fn fnv1a(text: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+/// 64-bit FNV-1a: a stable, dependency-free hash for cache keys (not for security); the one
+/// definition is `rocktrack-io`'s, which also hashes archive file lists.
+pub use rocktrack_io::fnv1a;
 
 #[cfg(test)]
 mod tests {
