@@ -3,52 +3,16 @@
 //! frames, and `eval` folders whose sequence files do not match.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use rocktrack_core::{Frame, Plane, RgbFrame};
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rocktrack"))
-        .args(args)
-        .output()
-        .expect("run rocktrack")
-}
+mod support;
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use support::{assert_bad_input, assert_ok, bin, run, s, stderr};
 
-#[track_caller]
-fn assert_ok(o: &Output) {
-    assert!(o.status.success(), "stderr: {}", stderr(o));
-}
-
-/// Exit code 2 and a single-line message containing every `needle`.
-#[track_caller]
-fn assert_bad_input(o: &Output, needles: &[&str]) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "one line expected: {err}"
-    );
-    for n in needles {
-        assert!(err.contains(n), "message {err:?} lacks {n:?}");
-    }
-}
-
+/// A fresh, empty scratch folder for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("probe_leftovers")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    support::scratch("probe_leftovers", name)
 }
 
 /// A 3-frame 96 × 64 synthetic sequence (ground truth with ids) at `dir/seq`.
@@ -241,7 +205,7 @@ fn eval_into_a_closed_pipe_exits_cleanly() {
         .map(|f| format!("{f},1,10,10,20,20,1,-1,-1,-1\n"))
         .collect();
     std::fs::write(&gt, text).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rocktrack"))
+    let mut child = bin()
         .args([
             "eval",
             "-q",
