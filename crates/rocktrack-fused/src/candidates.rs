@@ -29,6 +29,9 @@ pub enum CandidateKind {
     Dark,
     /// A saliency ROI (Otsu on S at a fine level).
     Saliency,
+    /// Pixels whose chromaticity differs from the local background's by the threshold
+    /// (colour frames only): a grey rock on reddish dust that has the dust's brightness.
+    Chroma,
 }
 
 impl CandidateKind {
@@ -40,6 +43,7 @@ impl CandidateKind {
             CandidateKind::Dark => 2.0,
             CandidateKind::Saliency => 3.0,
             CandidateKind::Trimmed => 4.0,
+            CandidateKind::Chroma => 5.0,
         }
     }
 }
@@ -89,6 +93,61 @@ pub struct Prepared {
     /// Pixels above / below the first threshold (bright / dark parts of the whole frame).
     pub(crate) sum_bright: Integral,
     pub(crate) sum_dark: Integral,
+    /// The chromaticity plane of a colour frame (see [`Prepared::with_chroma`]).
+    pub(crate) chroma: Option<Chroma>,
+}
+
+/// A frame's chromaticity `128 + 510 · (R − B) / (R + G + B + 30)` (8 bits, saturated),
+/// detrended like the grey image. The ratio does not change with illumination, so shading
+/// and shadows do not move it; the +30 keeps it quiet in the darkest pixels.
+#[derive(Debug, Clone)]
+pub(crate) struct Chroma {
+    /// Chromaticity minus its robust large-scale background.
+    pub detrended: Array2<f32>,
+    /// Robust noise scale of `detrended` over ground pixels (≥ 1 level).
+    pub sigma: f64,
+    /// Summed-area table of the chromaticity.
+    pub sum: Integral,
+}
+
+/// The chromaticity plane (see [`Chroma`]) of an RGB frame reduced by `f × f` block means
+/// like [`reduce_u8`]: the chromaticity of each block's mean colour, rounded half up.
+///
+/// # Panics
+/// If `f` is not a power of two (the working factor always is).
+pub(crate) fn chroma_u8(frame: &rocktrack_core::RgbFrame, f: usize) -> Array2<u8> {
+    assert!(f.is_power_of_two(), "reduction factor {f}");
+    let shift = f.trailing_zeros();
+    let (h, w) = frame.dim();
+    let (rh, rw) = (h.div_ceil(f), w.div_ceil(f));
+    let mut values = Vec::with_capacity(rh * rw);
+    let mut sums = vec![[0.0f32; 3]; rw];
+    let (mut br, mut bg, mut bb) = (Vec::new(), Vec::new(), Vec::new());
+    for by in 0..rh {
+        sums.fill([0.0; 3]);
+        let rows = by * f..((by + 1) * f).min(h);
+        let n_rows = rows.len();
+        for y in rows {
+            let r = rocktrack_core::row_slice(frame.r(), y, &mut br);
+            let g = rocktrack_core::row_slice(frame.g(), y, &mut bg);
+            let b = rocktrack_core::row_slice(frame.b(), y, &mut bb);
+            for (x, ((&r, &g), &b)) in r.iter().zip(g).zip(b).enumerate() {
+                let s = &mut sums[x >> shift];
+                s[0] += r;
+                s[1] += g;
+                s[2] += b;
+            }
+        }
+        for (bx, s) in sums.iter().enumerate() {
+            let n = (n_rows * (((bx + 1) * f).min(w) - bx * f)) as f32;
+            let (r, g, b) = (s[0] / n, s[1] / n, s[2] / n);
+            let v = 128.0 + 510.0 * (r - b) / (r + g + b + 30.0).max(1.0);
+            // Half up; NaN (a NaN pixel) saturates to 0.
+            values.push((v.clamp(0.0, 255.0) + 0.5) as u8);
+        }
+    }
+    // Invariant: `values` holds `rh · rw` values.
+    Array2::from_shape_vec((rh, rw), values).expect("rh x rw values")
 }
 
 impl Prepared {
@@ -139,6 +198,7 @@ impl Prepared {
             Integral::from_raster(h, w, side(false)),
         );
         Self {
+            chroma: None,
             sum_bright,
             sum_dark,
             sum_grey,
@@ -151,6 +211,45 @@ impl Prepared {
         }
     }
 
+    /// Adds the chromaticity plane of a colour frame (same shape as the grey image; see
+    /// [`chroma_u8`]): candidates and features then use colour as well as brightness.
+    ///
+    /// # Panics
+    /// If `chroma` has another shape than the grey image.
+    pub(crate) fn with_chroma(
+        mut self,
+        chroma: Array2<u8>,
+        ground: &Mask,
+        params: &FusedParams,
+    ) -> Self {
+        assert_eq!(
+            chroma.dim(),
+            self.dim(),
+            "chroma plane of the frame's shape"
+        );
+        let chroma = if chroma.is_standard_layout() {
+            chroma
+        } else {
+            chroma.as_standard_layout().into_owned()
+        };
+        let (h, w) = chroma.dim();
+        let block = ((h.min(w) as f64 * params.background_block).round() as usize).max(2);
+        let bg = background(chroma.view(), block);
+        let mut detrended = Array2::<f32>::zeros((h, w));
+        Zip::from(&mut detrended)
+            .and(&chroma)
+            .and(&bg)
+            .for_each(|d, &c, &b| *d = f32::from(c) - b);
+        let sigma = noise_sigma(detrended.view(), ground);
+        let sum = Integral::from_raster(h, w, chroma.iter().map(|&v| f64::from(v)));
+        self.chroma = Some(Chroma {
+            detrended,
+            sigma,
+            sum,
+        });
+        self
+    }
+
     /// `(height, width)`.
     pub fn dim(&self) -> (usize, usize) {
         self.grey.dim()
@@ -158,7 +257,7 @@ impl Prepared {
 }
 
 /// Every candidate of a prepared frame, deduplicated (identical boxes keep the first, in the
-/// order merged, trimmed, bright, dark, saliency).
+/// order merged, trimmed, bright, dark, chroma, saliency).
 pub(crate) fn collect(
     prep: &Prepared,
     ground: &Mask,
@@ -216,6 +315,15 @@ pub(crate) fn collect(
         push(CandidateKind::Trimmed, k, trimmed);
         push(CandidateKind::Bright, k, regions(&bright));
         push(CandidateKind::Dark, k, regions(&dark));
+        if let Some(chroma) = &prep.chroma {
+            let t = (k * chroma.sigma) as f32;
+            let mut off = Mask::from_elem((h, w), false);
+            Zip::from(&mut off)
+                .and(ground)
+                .and(&chroma.detrended)
+                .for_each(|o, &g, &v| *o = g && v.abs() > t);
+            push(CandidateKind::Chroma, k, regions(&off));
+        }
     }
     if let Some(mask) = saliency_mask {
         let masked = mask & ground;
@@ -691,6 +799,88 @@ mod tests {
         let ground = Array2::from_shape_fn((10, 10), |(y, x)| (x + y) % 4 == 0);
         let s = noise_sigma(d.view(), &ground);
         assert!((s - 1.4826 * 8.125).abs() < 1e-9, "{s}");
+    }
+
+    /// Reddish textured soil with a grey rock of the soil's brightness (OpenCV grey weights).
+    fn grey_rock_on_red_soil() -> rocktrack_core::RgbFrame {
+        let (h, w) = (80, 100);
+        let soil = |y: usize, x: usize| {
+            let t = ((x * 7 + y * 13) % 9) as f32 - 4.0;
+            (160.0 + t, 130.0 + t, 100.0 + t)
+        };
+        let mut r = rocktrack_core::Plane::zeros((h, w));
+        let mut g = r.clone();
+        let mut b = r.clone();
+        for y in 0..h {
+            for x in 0..w {
+                let (mut rr, mut gg, mut bb) = soil(y, x);
+                if (30..44).contains(&y) && (40..56).contains(&x) {
+                    // Grey of the same luminance: 0.299·160 + 0.587·130 + 0.114·100 = 135.6.
+                    (rr, gg, bb) = (135.6, 135.6, 135.6);
+                }
+                r[[y, x]] = rr;
+                g[[y, x]] = gg;
+                b[[y, x]] = bb;
+            }
+        }
+        rocktrack_core::RgbFrame::new(r, g, b).unwrap()
+    }
+
+    #[test]
+    fn a_grey_rock_of_the_soils_brightness_is_a_chroma_candidate() {
+        let rgb = grey_rock_on_red_soil();
+        let frame = rocktrack_core::Frame::Rgb(rgb.clone());
+        let grey = rocktrack_segment::grey_u8_from_frame(&frame);
+        let ground = Mask::from_elem(grey.dim(), true);
+        let params = FusedParams {
+            min_area_px: 20,
+            saliency_level: 0,
+            ..FusedParams::default()
+        };
+        // Brightness alone does not see it: no candidate covers the rock.
+        let plain = Prepared::new(grey.clone(), &ground, &params);
+        let rock = BBox::from_pixel_range(40, 30, 55, 43);
+        let found = |cands: &[Candidate]| cands.iter().any(|c| c.bbox.iou(&rock) > 0.8);
+        assert!(!found(&collect(&plain, &ground, None, &params, 1)));
+        // Chromaticity does, as a chroma candidate with the rock's box.
+        let prep =
+            Prepared::new(grey, &ground, &params).with_chroma(chroma_u8(&rgb, 1), &ground, &params);
+        let cands = collect(&prep, &ground, None, &params, 1);
+        let chroma: Vec<_> = cands
+            .iter()
+            .filter(|c| c.kind == CandidateKind::Chroma)
+            .collect();
+        assert_eq!(chroma.len(), 1, "{chroma:?}");
+        assert_eq!(chroma[0].bbox, rock);
+        assert_eq!(chroma[0].area, 14.0 * 16.0);
+    }
+
+    #[test]
+    fn chromaticity_ignores_brightness() {
+        // Soil and its shadow at a quarter of the light have nearly the same chromaticity
+        // (the +30 in the denominator moves it a little towards neutral, never across it).
+        let lit = rocktrack_core::RgbFrame::new(
+            rocktrack_core::Plane::from_elem((1, 1), 160.0),
+            rocktrack_core::Plane::from_elem((1, 1), 130.0),
+            rocktrack_core::Plane::from_elem((1, 1), 100.0),
+        )
+        .unwrap();
+        let shade = rocktrack_core::RgbFrame::new(
+            rocktrack_core::Plane::from_elem((1, 1), 40.0),
+            rocktrack_core::Plane::from_elem((1, 1), 32.5),
+            rocktrack_core::Plane::from_elem((1, 1), 25.0),
+        )
+        .unwrap();
+        let grey =
+            rocktrack_core::RgbFrame::from_grey(&rocktrack_core::Plane::from_elem((1, 1), 90.0));
+        let (a, b, n) = (
+            chroma_u8(&lit, 1)[[0, 0]],
+            chroma_u8(&shade, 1)[[0, 0]],
+            chroma_u8(&grey, 1)[[0, 0]],
+        );
+        assert_eq!(n, 128);
+        // 128 + 510 · 60 / 420 = 200.86 and 128 + 510 · 15 / 127.5 = 188.
+        assert_eq!((a, b), (201, 188));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use rocktrack_saliency::{SaliencyDetector, SaliencyParams};
 use rocktrack_scene::{SceneAnalyzer, SceneMask, SceneParams};
 use rocktrack_segment::grey_u8_from_frame;
 
-use crate::candidates::{Candidate, Prepared, cap, collect, reduce_mask_any, reduce_u8};
+use crate::candidates::{Candidate, Prepared, cap, chroma_u8, collect, reduce_mask_any, reduce_u8};
 use crate::features::{
     FEATURE_NAMES, FrameContext, N_FEATURES, ShadingDirection, contained, features, parts,
     shading_direction,
@@ -189,7 +189,13 @@ impl CandidateStage {
         let (h, w) = full.dim();
         let f = self.params.working_factor(h, w);
         let ground: Mask = reduce_mask_any(&scene.masked, f).mapv(|m| !m);
-        let prep = Prepared::new(reduce_u8(full.view(), f), &ground, &self.params);
+        let mut prep = Prepared::new(reduce_u8(full.view(), f), &ground, &self.params);
+        if let Frame::Rgb(rgb) = frame
+            && self.params.colour
+        {
+            let chroma = chroma_u8(rgb, f);
+            prep = prep.with_chroma(chroma, &ground, &self.params);
+        }
         let (saliency_mask, saliency_sum) = match &self.saliency {
             Some(d) => {
                 let out = d.detect(frame);

@@ -10,7 +10,7 @@ use crate::integral::Integral;
 
 /// Names of the features, in vector order; a model file records them and is refused when
 /// they differ.
-pub const FEATURE_NAMES: [&str; 32] = [
+pub const FEATURE_NAMES: [&str; 35] = [
     "log_area",
     "log_box_area",
     "rel_size",
@@ -43,6 +43,9 @@ pub const FEATURE_NAMES: [&str; 32] = [
     "dark_up_sun",
     "bright_down_sun",
     "dark_down_sun",
+    "colour",
+    "chroma_contrast",
+    "chroma_abs",
 ];
 
 /// Number of features.
@@ -226,6 +229,21 @@ pub(crate) fn features(
     };
     let (bright_up, dark_up) = side(-1.0);
     let (bright_down, dark_down) = side(1.0);
+    // Colour: how the candidate's chromaticity differs from its ring's and from the local
+    // background (0 on grey frames, which the `colour` feature tells apart).
+    let (colour, chroma_contrast, chroma_abs) = match &prep.chroma {
+        Some(ch) => {
+            let (c_in, c_ring) = stats(&ch.sum);
+            let mut abs_c = 0.0;
+            for r in c.runs() {
+                for x in r.x_start..r.x_end {
+                    abs_c += f64::from(ch.detrended[[r.y, x]].abs());
+                }
+            }
+            (1.0, (c_in - c_ring) / ch.sigma, abs_c / c.area / ch.sigma)
+        }
+        None => (0.0, 0.0, 0.0),
+    };
     let log_hu = |v: f64| v.abs().max(1e-12).log10();
     let values = [
         c.area.ln(),
@@ -264,6 +282,9 @@ pub(crate) fn features(
         dark_up,
         bright_down,
         dark_down,
+        colour,
+        chroma_contrast,
+        chroma_abs,
     ];
     (values, hu)
 }

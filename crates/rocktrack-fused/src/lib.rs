@@ -6,12 +6,15 @@
 //! 2. **Candidates**: the grey frame is *detrended* by a robust large-scale background (block
 //!    medians), so thresholds are relative to the local soil, and thresholded at a few
 //!    multiples of its robust noise scale σ into bright regions (lit faces), dark regions
-//!    (shaded faces, cast shadows) and merged regions (a lit face with its shadow); saliency ROIs
-//!    (Itti–Koch–Niebur, Otsu on S combined at a fine level) add the paper's first cue.
+//!    (shaded faces, cast shadows) and merged regions (a lit face with its shadow); on colour
+//!    frames the chromaticity `(R − B) / (R + G + B)`, detrended the same way, adds regions
+//!    of another colour than the local soil (a grey rock on reddish dust can have the dust's
+//!    brightness); saliency ROIs (Itti–Koch–Niebur, Otsu on S combined at a fine level) add
+//!    the paper's first cue.
 //! 3. **Features** ([`FEATURE_NAMES`]): size, fill, contrast to a surrounding ring, texture,
 //!    edge strength, local Otsu separability, eccentricity, solidity, Hu invariants, agreement of
 //!    the lit → shadow vector with the frame's shading direction, saliency, height below the
-//!    horizon — all dimensionless.
+//!    horizon, colour contrast to the ring — all dimensionless.
 //! 4. **Verifier**: a gradient-boosted-trees model ([`rocktrack_learn`]) scores each candidate
 //!    in `[0, 1]`; greedy non-maximum suppression keeps the best of overlapping candidates; the
 //!    score is [`rocktrack_core::Detection::confidence`].

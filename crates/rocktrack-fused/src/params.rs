@@ -38,6 +38,10 @@ pub struct FusedParams {
     pub nms_iou: f64,
     /// See `nms_iou`. DEFAULT 0.5; in `(0, 1]`.
     pub nms_containment: f64,
+    /// On colour frames, also search candidates on the chromaticity plane and give the
+    /// verifier colour features (a grey rock on reddish dust can have the dust's
+    /// brightness). Grey frames are unaffected. DEFAULT true.
+    pub colour: bool,
     /// Detections with a verifier score below this are not reported (tracking and N-MODA use
     /// the reported ones; `FusedFrame::ranked` keeps every non-suppressed score, which
     /// experiments use for precision–recall curves and AP). DEFAULT 0.5; in `[0, 1]`.
@@ -56,6 +60,7 @@ impl Default for FusedParams {
             saliency_level: 2,
             nms_iou: 0.3,
             nms_containment: 0.5,
+            colour: true,
             min_confidence: 0.5,
         }
     }
