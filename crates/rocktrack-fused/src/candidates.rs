@@ -905,7 +905,10 @@ mod tests {
             }
         }
         let ground = Mask::from_elem((h, w), true);
+        // σ is its 1-level floor here (most pixels are exactly the background), so the
+        // texture's 3 levels stay below 3σ and only the rock and its shadow pass.
         let params = FusedParams {
+            thresholds_sigma: vec![3.0, 5.0],
             min_area_px: 20,
             saliency_level: 0,
             ..FusedParams::default()

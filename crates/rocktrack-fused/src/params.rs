@@ -11,7 +11,7 @@ use crate::FusedError;
 pub struct FusedParams {
     /// Thresholds on the detrended grey image, in units of its robust noise scale σ (1.4826 ×
     /// the median absolute deviation over ground pixels). Each gives bright, dark and merged
-    /// (bright ∪ dark, dilated) candidates. DEFAULT `[3.0, 5.0]`; each in `[1, 50]`, at most 4.
+    /// (bright ∪ dark, dilated) candidates. DEFAULT `[2.5, 4.0]` (lower thresholds find more of the low-contrast rocks of real frames; the verifier rejects the extra soil candidates); each in `[1, 50]`, at most 4.
     pub thresholds_sigma: Vec<f64>,
     /// Side of the background blocks as a fraction of the frame's shorter side; the background
     /// is the 5×5-block median of block medians, bilinearly upsampled. DEFAULT 1/16; in
@@ -51,7 +51,7 @@ pub struct FusedParams {
 impl Default for FusedParams {
     fn default() -> Self {
         Self {
-            thresholds_sigma: vec![3.0, 5.0],
+            thresholds_sigma: vec![2.5, 4.0],
             background_block: 1.0 / 16.0,
             working_short_side: 192,
             min_area_px: 60,
