@@ -5,15 +5,17 @@
 //!
 //! A shard run first checks every sequence of its shard against the manifest (missing
 //! sequence, changed file list: exit 2, nothing written), then runs them in manifest order.
-//! Each sequence's output `OUT/<id>.txt` is written atomically, then its record
-//! `OUT/<id>.done` (the manifest entry and a digest of the run's options), also atomically:
-//! a re-run skips a sequence whose record matches, so a killed worker loses at most the
-//! sequence it was running and never leaves a partial or duplicate output.
+//! Each sequence's output `OUT/<id>.txt` and then its record `OUT/<id>.done` (the manifest
+//! entry and a digest of the run's options) are written through a scratch folder
+//! `.rocktrack-tmp-<name>-<random>` beside them and renamed into place
+//! ([`rocktrack_io::SequenceOutput`]): a re-run skips a sequence whose record matches and
+//! removes the scratch folders of killed runs, so a killed worker loses at most the sequence
+//! it was running and never leaves a partial, duplicate or temporary file behind.
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use rocktrack_io::ManifestEntry;
+use rocktrack_io::{DoneRecord, ManifestEntry, SequenceOutput};
 
 use crate::{Failure, Globals, RunArgs};
 
@@ -120,6 +122,7 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     let text = std::fs::read_to_string(manifest)
         .map_err(|e| Failure::input(format!("{}: {e}", manifest.display())))?;
     let entries = rocktrack_io::parse_manifest(&text, manifest)?;
+    rocktrack_io::check_output_names(&entries, manifest)?;
     let shards = rocktrack_io::assign_shards(&entries, shard.count);
     let mine: Vec<(usize, &ManifestEntry)> = entries
         .iter()
@@ -136,23 +139,24 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     let digest = options_digest(args, track);
     let (mut ran, mut skipped) = (0, 0);
     for &(_, e) in &mine {
-        let (out, done) = output_paths(&args.output, &e.id);
-        let record = done_record(e, &digest);
-        if out.is_file() && std::fs::read_to_string(&done).is_ok_and(|t| t == record) {
+        let out = SequenceOutput::new(&args.output, &e.id);
+        let record = DoneRecord::new(e, &digest);
+        if out.is_finished(&record) {
+            out.remove_leftovers()?;
             skipped += 1;
             continue;
         }
-        if let Some(parent) = out.parent() {
-            std::fs::create_dir_all(parent)
-                .map_err(|err| Failure::input(format!("{}: {err}", parent.display())))?;
-        }
-        let mut one = args.clone();
-        one.manifest = None;
-        one.shard = None;
-        one.input = root.join(&e.id);
-        one.output = out;
-        crate::commands::detect(&one, g, track)?;
-        rocktrack_io::write_atomic(&done, record.as_bytes())?;
+        out.write(
+            |predictions: &Path| {
+                let mut one = args.clone();
+                one.manifest = None;
+                one.shard = None;
+                one.input = root.join(&e.id);
+                one.output = predictions.to_path_buf();
+                crate::commands::detect(&one, g, track)
+            },
+            &record,
+        )?;
         ran += 1;
         if !g.quiet {
             eprintln!("rocktrack: {} ({} frames) done", e.id, e.frames);
@@ -179,23 +183,6 @@ fn manifest_line(text: &str, i: usize) -> usize {
         .map_or(0, |(n, _)| n + 1)
 }
 
-/// `OUT/<id>.txt` and `OUT/<id>.done` (the root itself, id `.`, is `_root`).
-fn output_paths(out: &Path, id: &str) -> (PathBuf, PathBuf) {
-    let stem = if id == "." { "_root" } else { id };
-    (
-        out.join(format!("{stem}.txt")),
-        out.join(format!("{stem}.done")),
-    )
-}
-
-/// What a finished sequence's `.done` file holds: the manifest entry and the options digest.
-fn done_record(e: &ManifestEntry, digest: &str) -> String {
-    format!(
-        "{{\"id\":{:?},\"frames\":{},\"hash\":{:?},\"options\":{:?}}}\n",
-        e.id, e.frames, e.hash, digest
-    )
-}
-
 /// A digest of everything but the input and output that decides a sequence's result, so a
 /// re-run with other options does not skip sequences finished with the old ones.
 fn options_digest(args: &RunArgs, track: bool) -> String {
@@ -209,8 +196,7 @@ fn options_digest(args: &RunArgs, track: bool) -> String {
         .as_deref()
         .and_then(|p| std::fs::read_to_string(p).ok())
         .unwrap_or_default();
-    let text = format!("{track}\n{a:?}\n{config}");
-    format!("{:016x}", rocktrack_io::fnv1a(&text))
+    rocktrack_io::options_digest(&format!("{track}\n{a:?}\n{config}"))
 }
 
 #[cfg(test)]

@@ -86,8 +86,9 @@ pub use codec::{
 };
 pub use error::IoError;
 pub use manifest::{
-    ManifestEntry, SequenceKind, assign_shards, discover, fnv1a, manifest_to_string,
-    parse_manifest, read_image_list, verify,
+    DoneRecord, ManifestEntry, SequenceKind, SequenceOutput, assign_shards, check_output_names,
+    discover, fnv1a, manifest_to_string, options_digest, output_stem, parse_manifest,
+    read_image_list, verify,
 };
 pub use mot::{UNTRACKED_IDS_FROM, is_untracked, mot_to_string, parse_mot, read_mot, write_mot};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};

@@ -19,6 +19,10 @@
 //! [`assign_shards`] balances sequences over `n` shards by frame count (longest first onto
 //! the least-loaded shard, ties by id): a function of the manifest alone, so every worker of
 //! a job array computes the same assignment without talking to the others.
+//!
+//! [`SequenceOutput`] is how a run writes one sequence's predictions and its [`DoneRecord`]
+//! into an output folder so that a killed run loses at most the sequence it was running,
+//! leaves nothing partial and a re-run skips what is finished.
 
 use std::path::{Path, PathBuf};
 
@@ -193,6 +197,222 @@ pub fn assign_shards(entries: &[ManifestEntry], n: usize) -> Vec<usize> {
         load[s] += entries[i].frames.max(1);
     }
     shard
+}
+
+/// The name of sequence `id`'s files in an output folder, without extension: the id itself
+/// (`/`-separated), or `_root` for the root (id `.`).
+pub fn output_stem(id: &str) -> &str {
+    if id == "." { "_root" } else { id }
+}
+
+/// Refuses a manifest two of whose sequences would write the same output files (only the
+/// root, id `.`, and a sequence `_root` can: both are `_root.txt`).
+///
+/// # Errors
+/// [`IoError::Parse`] naming `manifest` and the later entry's position (1-based).
+pub fn check_output_names(entries: &[ManifestEntry], manifest: &Path) -> Result<(), IoError> {
+    let mut seen = std::collections::BTreeMap::new();
+    for (i, e) in entries.iter().enumerate() {
+        if let Some(first) = seen.insert(output_stem(&e.id), i) {
+            return Err(IoError::parse(
+                manifest,
+                i + 1,
+                format!("sequence {:?}", e.id),
+                format!(
+                    "writes {}.txt, as sequence {:?} (entry {}) does; rename one of the folders",
+                    output_stem(&e.id),
+                    entries[first].id,
+                    first + 1
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// What a finished sequence's record (`<stem>.done`) says: its manifest entry's id, frame
+/// count and file-list hash, and the digest of the options it was run with.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoneRecord {
+    /// The sequence id.
+    pub id: String,
+    /// Its frame count.
+    pub frames: usize,
+    /// Its file-list hash ([`ManifestEntry::hash`]).
+    pub hash: String,
+    /// The options digest ([`options_digest`]).
+    pub options: String,
+}
+
+impl DoneRecord {
+    /// The record of `entry` run with options digest `options`.
+    pub fn new(entry: &ManifestEntry, options: &str) -> Self {
+        Self {
+            id: entry.id.clone(),
+            frames: entry.frames,
+            hash: entry.hash.clone(),
+            options: options.to_string(),
+        }
+    }
+
+    /// The record's file content: one JSON line.
+    pub fn to_line(&self) -> String {
+        // Invariant: plain strings and numbers always serialise.
+        serde_json::to_string(self).expect("records serialise") + "\n"
+    }
+
+    /// Parses a record file's content (`None` if it is not a complete record).
+    pub fn parse(text: &str) -> Option<Self> {
+        let line = text.strip_suffix('\n')?;
+        (!line.contains('\n'))
+            .then(|| serde_json::from_str(line).ok())
+            .flatten()
+    }
+
+    /// Whether this record is `entry`'s (same id, frame count and file-list hash).
+    pub fn is_for(&self, entry: &ManifestEntry) -> bool {
+        self.id == entry.id && self.frames == entry.frames && self.hash == entry.hash
+    }
+}
+
+/// The options digest of a run: FNV-1a 64 of `canonical` (a text that holds everything but the
+/// input and output that decides a sequence's result), 16 hex digits.
+pub fn options_digest(canonical: &str) -> String {
+    format!("{:016x}", fnv1a(canonical))
+}
+
+/// Where one sequence's output goes in an output folder, and the protocol that writes it.
+///
+/// Sequence `id` leaves `OUT/<stem>.txt` (its predictions) and `OUT/<stem>.done` (its
+/// [`DoneRecord`]), `<stem>` from [`output_stem`]. Both are written into a scratch folder
+/// `.rocktrack-tmp-<name>-<random>` beside them (`<name>` the stem's last part, `<random>`
+/// letters, digits or `_`) and renamed into place, predictions first, record last: a sequence
+/// is finished exactly when its record is there, and a run killed at any moment leaves only
+/// complete files and at most that scratch folder. The next run of the sequence removes such
+/// leftovers ([`SequenceOutput::remove_leftovers`]) once the sequence is finished, so two
+/// processes never share a temporary name and a restarted run leaves no temporary entry.
+#[derive(Debug, Clone)]
+pub struct SequenceOutput {
+    parent: PathBuf,
+    name: String,
+}
+
+impl SequenceOutput {
+    /// Sequence `id`'s output in folder `out`.
+    pub fn new(out: &Path, id: &str) -> Self {
+        let path = out.join(output_stem(id));
+        let name = path
+            .file_name()
+            .map_or_else(|| "_root".to_string(), |n| n.to_string_lossy().into_owned());
+        let parent = path
+            .parent()
+            .map_or_else(|| out.to_path_buf(), Path::to_path_buf);
+        Self { parent, name }
+    }
+
+    /// `OUT/<stem>.txt`.
+    pub fn predictions(&self) -> PathBuf {
+        self.parent.join(format!("{}.txt", self.name))
+    }
+
+    /// `OUT/<stem>.done`.
+    pub fn record(&self) -> PathBuf {
+        self.parent.join(format!("{}.done", self.name))
+    }
+
+    /// Whether the sequence is finished with exactly this record (predictions there, record
+    /// content equal to `record`).
+    pub fn is_finished(&self, record: &DoneRecord) -> bool {
+        self.predictions().is_file()
+            && std::fs::read_to_string(self.record())
+                .is_ok_and(|t| DoneRecord::parse(&t).as_ref() == Some(record))
+    }
+
+    /// Writes the sequence: `produce` writes the predictions file at the path it is given (in
+    /// the scratch folder), then predictions and `record` are renamed into place and the
+    /// scratch folder and any leftovers of killed runs are removed (see the type's docs).
+    ///
+    /// # Errors
+    /// `produce`'s error; [`IoError::Write`] when a folder, file or rename fails (the scratch
+    /// folder is removed then, and no record is written).
+    pub fn write<E: From<IoError>>(
+        &self,
+        produce: impl FnOnce(&Path) -> Result<(), E>,
+        record: &DoneRecord,
+    ) -> Result<(), E> {
+        let wrap = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| IoError::Write { path, source }
+        };
+        std::fs::create_dir_all(&self.parent).map_err(wrap(&self.parent))?;
+        let scratch = tempfile::Builder::new()
+            .prefix(&self.scratch_prefix())
+            .rand_bytes(6)
+            .tempdir_in(&self.parent)
+            .map_err(wrap(&self.parent))?;
+        let tmp_pred = scratch.path().join(format!("{}.txt", self.name));
+        produce(&tmp_pred)?;
+        if !tmp_pred.is_file() {
+            return Err(E::from(IoError::Write {
+                path: self.predictions(),
+                source: std::io::Error::other("no predictions were written"),
+            }));
+        }
+        std::fs::rename(&tmp_pred, self.predictions()).map_err(wrap(&self.predictions()))?;
+        let tmp_done = scratch.path().join(format!("{}.done", self.name));
+        crate::write_atomic(&tmp_done, record.to_line().as_bytes())?;
+        std::fs::rename(&tmp_done, self.record()).map_err(wrap(&self.record()))?;
+        drop(scratch);
+        self.remove_leftovers()?;
+        Ok(())
+    }
+
+    /// Removes the scratch folders of this sequence left by killed runs (see the type's docs).
+    ///
+    /// # Errors
+    /// [`IoError::Write`] when the folder cannot be listed or a leftover cannot be removed.
+    pub fn remove_leftovers(&self) -> Result<(), IoError> {
+        let prefix = self.scratch_prefix();
+        let entries = match std::fs::read_dir(&self.parent) {
+            Ok(entries) => entries,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(source) => {
+                return Err(IoError::Write {
+                    path: self.parent.clone(),
+                    source,
+                });
+            }
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let ours = name.strip_prefix(&prefix).is_some_and(|rest| {
+                !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_')
+            });
+            if !ours {
+                continue;
+            }
+            let path = e.path();
+            let gone = if path.is_dir() {
+                std::fs::remove_dir_all(&path)
+            } else {
+                std::fs::remove_file(&path)
+            };
+            match gone {
+                Err(source) if source.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(IoError::Write { path, source });
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// `.rocktrack-tmp-<name>-`: a leftover of this sequence is this and then only letters,
+    /// digits and `_`, which no other sequence's name can produce (a name is followed by `-`).
+    fn scratch_prefix(&self) -> String {
+        format!("{}{}-", crate::TMP_PREFIX, self.name)
+    }
 }
 
 fn walk(root: &Path, dir: &Path, found: &mut Vec<Found>) -> Result<(), IoError> {
@@ -394,5 +614,90 @@ mod tests {
             parse_manifest("\n", src),
             Err(IoError::Empty { .. })
         ));
+    }
+
+    #[test]
+    fn sequence_output_writes_through_a_scratch_folder_and_removes_leftovers() {
+        let out = tempfile::tempdir().unwrap();
+        let e = entry("sol2/seq", 3);
+        let o = SequenceOutput::new(out.path(), &e.id);
+        assert_eq!(o.predictions(), out.path().join("sol2/seq.txt"));
+        assert_eq!(o.record(), out.path().join("sol2/seq.done"));
+        let record = DoneRecord::new(&e, "0123456789abcdef");
+        assert!(!o.is_finished(&record));
+        // Leftovers of killed runs of this sequence, and look-alikes that are not its own.
+        let sol2 = out.path().join("sol2");
+        std::fs::create_dir_all(sol2.join(".rocktrack-tmp-seq-Ab3_x9")).unwrap();
+        std::fs::write(sol2.join(".rocktrack-tmp-seq-Ab3_x9/seq.txt"), "1,").unwrap();
+        std::fs::create_dir_all(sol2.join(".rocktrack-tmp-seq-2-Ab3_x9")).unwrap();
+        let mut seen = None;
+        o.write(
+            |p: &Path| -> Result<(), IoError> {
+                seen = Some(p.to_path_buf());
+                assert!(p.file_name().is_some_and(|n| n == "seq.txt"));
+                assert!(p.parent().unwrap().starts_with(&sol2));
+                std::fs::write(p, "1,1,0,0,2,2,1,-1,-1,-1\n").unwrap();
+                Ok(())
+            },
+            &record,
+        )
+        .unwrap();
+        assert!(!seen.unwrap().exists(), "the scratch folder is gone");
+        assert_eq!(
+            std::fs::read_to_string(o.predictions()).unwrap(),
+            "1,1,0,0,2,2,1,-1,-1,-1\n"
+        );
+        assert!(o.is_finished(&record));
+        assert!(!o.is_finished(&DoneRecord::new(&e, "other")));
+        let mut left: Vec<String> = std::fs::read_dir(&sol2)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, [".rocktrack-tmp-seq-2-Ab3_x9", "seq.done", "seq.txt"]);
+        // A failing producer leaves nothing: no scratch folder, no record.
+        let f = SequenceOutput::new(out.path(), "stills");
+        let err = f
+            .write(|_: &Path| Err(IoError::Empty { path: "x".into() }), &record)
+            .unwrap_err();
+        assert!(matches!(err, IoError::Empty { .. }));
+        let err: IoError = f.write(|_: &Path| Ok(()), &record).unwrap_err();
+        assert!(err.to_string().contains("no predictions"), "{err}");
+        assert!(holds_tmp(out.path()).is_none() && !f.record().exists());
+    }
+
+    fn holds_tmp(dir: &Path) -> Option<PathBuf> {
+        crate::holds_tmp_entry(dir)
+    }
+
+    #[test]
+    fn done_records_round_trip_and_refuse_partial_text() {
+        let e = entry("a \"b\"", 3);
+        let r = DoneRecord::new(&e, "ff");
+        let line = r.to_line();
+        assert_eq!(
+            line,
+            "{\"id\":\"a \\\"b\\\"\",\"frames\":3,\"hash\":\"0000000000000000\",\"options\":\"ff\"}\n"
+        );
+        assert_eq!(DoneRecord::parse(&line), Some(r.clone()));
+        assert!(r.is_for(&e) && !r.is_for(&entry("a \"b\"", 4)));
+        assert_eq!(DoneRecord::parse(line.trim_end()), None);
+        assert_eq!(DoneRecord::parse(&line[..10]), None);
+        assert_eq!(DoneRecord::parse(&format!("{line}{line}")), None);
+    }
+
+    #[test]
+    fn the_root_and_a_sequence_named_root_collide() {
+        assert_eq!(output_stem("."), "_root");
+        assert_eq!(output_stem("a/b"), "a/b");
+        let src = Path::new("m.jsonl");
+        check_output_names(&[entry(".", 1), entry("a", 1)], src).unwrap();
+        let err = check_output_names(&[entry(".", 1), entry("a", 1), entry("_root", 1)], src)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("m.jsonl:3") && err.contains("_root.txt") && err.contains("entry 1"),
+            "{err}"
+        );
     }
 }
