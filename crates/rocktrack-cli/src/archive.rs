@@ -174,6 +174,197 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     Ok(())
 }
 
+/// `(name, ground truth, predictions)` per sequence for `eval`: from `--manifest` (see
+/// [`manifest_pairs`]; `note`: print its note on unscored sequences) or else from the
+/// folders or files given ([`crate::evaluate::sequence_pairs`]).
+pub(crate) fn eval_pairs(
+    manifest: Option<&Path>,
+    gt: &Path,
+    pred: &Path,
+    note: bool,
+) -> Result<Vec<(String, PathBuf, PathBuf)>, Failure> {
+    match manifest {
+        Some(m) => manifest_pairs(m, gt, pred, note),
+        None => crate::evaluate::sequence_pairs(gt, pred),
+    }
+}
+
+/// `eval --manifest M --gt ROOT --pred OUT`: the sequences of `M` that have ground truth
+/// (`ROOT/<id>/gt/gt.txt`), named by id, with their predictions `OUT/<id>.txt`, after checking
+/// that `OUT` holds exactly one finished run of the manifest: every sequence's predictions and
+/// a `.done` record for this manifest entry, one options digest for all, and no other
+/// prediction or record files (a duplicate or stale output). The archive must still match the
+/// manifest. Sequences without ground truth are named in a note on stderr (if `note`).
+fn manifest_pairs(
+    manifest: &Path,
+    root: &Path,
+    pred: &Path,
+    note: bool,
+) -> Result<Vec<(String, PathBuf, PathBuf)>, Failure> {
+    let text = std::fs::read_to_string(manifest)
+        .map_err(|e| Failure::input(format!("{}: {e}", manifest.display())))?;
+    let entries = rocktrack_io::parse_manifest(&text, manifest)?;
+    rocktrack_io::check_output_names(&entries, manifest)?;
+    for (what, dir) in [
+        ("--gt (the archive root)", root),
+        ("--pred (the run's output folder)", pred),
+    ] {
+        if !dir.is_dir() {
+            return Err(Failure::input(format!(
+                "{}: not a folder; with --manifest, {what} must be one",
+                dir.display()
+            )));
+        }
+    }
+    for (i, e) in entries.iter().enumerate() {
+        rocktrack_io::verify(root, e, manifest, manifest_line(&text, i))?;
+    }
+    let outputs: Vec<SequenceOutput> = entries
+        .iter()
+        .map(|e| SequenceOutput::new(pred, &e.id))
+        .collect();
+    let ids = |which: &[usize]| {
+        list(
+            &which
+                .iter()
+                .map(|&i| format!("{:?}", entries[i].id))
+                .collect::<Vec<_>>(),
+        )
+    };
+    let missing: Vec<usize> = (0..entries.len())
+        .filter(|&i| !outputs[i].predictions().is_file())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: no predictions for {} of the {} sequences of {} ({}); run them first (a re-run \
+             of the shards does only what is missing)",
+            pred.display(),
+            missing.len(),
+            entries.len(),
+            manifest.display(),
+            ids(&missing)
+        )));
+    }
+    let records: Vec<Option<rocktrack_io::DoneRecord>> = outputs
+        .iter()
+        .map(|o| {
+            std::fs::read_to_string(o.record())
+                .ok()
+                .and_then(|t| rocktrack_io::DoneRecord::parse(&t))
+        })
+        .collect();
+    let unfinished: Vec<usize> = (0..entries.len())
+        .filter(|&i| !records[i].as_ref().is_some_and(|r| r.is_for(&entries[i])))
+        .collect();
+    if !unfinished.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: {} of the {} sequences have no finished .done record for this manifest entry \
+             ({}): a killed run, or outputs of another manifest; run the shards again",
+            pred.display(),
+            unfinished.len(),
+            entries.len(),
+            ids(&unfinished)
+        )));
+    }
+    // Invariant: every record is Some here (checked just above).
+    let digests: Vec<&str> = records
+        .iter()
+        .flatten()
+        .map(|r| r.options.as_str())
+        .collect();
+    if let Some(k) = digests.iter().position(|d| *d != digests[0]) {
+        return Err(Failure::input(format!(
+            "{}: sequences {:?} and {:?} were run with different options (digests {} and {}); \
+             run them again with one set of options",
+            pred.display(),
+            entries[0].id,
+            entries[k].id,
+            digests[0],
+            digests[k]
+        )));
+    }
+    let expected: std::collections::BTreeSet<PathBuf> = outputs
+        .iter()
+        .flat_map(|o| [o.predictions(), o.record()])
+        .collect();
+    let mut stray = Vec::new();
+    find_outputs(pred, &mut stray)
+        .map_err(|e| Failure::input(format!("{}: {e}", pred.display())))?;
+    stray.retain(|p| !expected.contains(p));
+    if !stray.is_empty() {
+        stray.sort();
+        let names: Vec<String> = stray
+            .iter()
+            .map(|p| p.strip_prefix(pred).unwrap_or(p).display().to_string())
+            .collect();
+        return Err(Failure::input(format!(
+            "{}: {} not the output of any sequence of {} (a duplicate or a stale output); \
+             remove {}",
+            pred.display(),
+            list(&names),
+            manifest.display(),
+            if names.len() == 1 { "it" } else { "them" }
+        )));
+    }
+    let mut pairs = Vec::new();
+    let mut no_gt = Vec::new();
+    for (i, e) in entries.iter().enumerate() {
+        let gt = root.join(&e.id).join("gt/gt.txt");
+        if gt.is_file() {
+            pairs.push((e.id.clone(), gt, outputs[i].predictions()));
+        } else {
+            no_gt.push(i);
+        }
+    }
+    if pairs.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: none of the {} sequences of {} has ground truth (<sequence>/gt/gt.txt)",
+            root.display(),
+            entries.len(),
+            manifest.display()
+        )));
+    }
+    if note && !no_gt.is_empty() {
+        eprintln!(
+            "rocktrack: note: {} of the {} sequences have no ground truth (<sequence>/gt/gt.txt) \
+             and are not scored: {}",
+            no_gt.len(),
+            entries.len(),
+            ids(&no_gt)
+        );
+    }
+    Ok(pairs)
+}
+
+/// The prediction and record files (`*.txt`, `*.done`) below `dir`, hidden entries (and so
+/// scratch folders) skipped.
+fn find_outputs(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for e in std::fs::read_dir(dir)? {
+        let path = e?.path();
+        if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        {
+            continue;
+        }
+        if path.is_dir() {
+            find_outputs(&path, found)?;
+        } else if path.extension().is_some_and(|x| x == "txt" || x == "done") {
+            found.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// Up to five items, then how many more.
+fn list(items: &[String]) -> String {
+    let shown = items.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+    match items.len() {
+        n if n > 5 => format!("{shown} and {} more", n - 5),
+        _ => shown,
+    }
+}
+
 /// 1-based line of the `i`-th entry of a manifest (blank lines skipped, as the parser does).
 fn manifest_line(text: &str, i: usize) -> usize {
     text.lines()

@@ -273,7 +273,9 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
     if let Some(path) = &args.output {
         let mut inputs = vec![args.gt.clone(), args.pred.clone()];
-        for (_, gt, pred) in crate::evaluate::sequence_pairs(&args.gt, &args.pred)? {
+        for (_, gt, pred) in
+            crate::archive::eval_pairs(args.manifest.as_deref(), &args.gt, &args.pred, false)?
+        {
             inputs.push(gt);
             inputs.push(pred);
         }

@@ -29,7 +29,7 @@ pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
         ConventionArg::Motmetrics => config.convention = Convention::PyMotmetrics,
         ConventionArg::Trackeval => config.convention = Convention::TrackEval,
     }
-    let pairs = sequence_pairs(&args.gt, &args.pred)?;
+    let pairs = crate::archive::eval_pairs(args.manifest.as_deref(), &args.gt, &args.pred, true)?;
     let mut loaded = Vec::with_capacity(pairs.len());
     for (name, gt, pred) in pairs {
         loaded.push((

@@ -200,6 +200,11 @@ struct EvalArgs {
     /// Also write the report to this file.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Archive manifest: --gt is the archive root and --pred the output folder of a
+    /// `--manifest` run; every sequence must be finished (one run, no duplicates), and those
+    /// with `gt/gt.txt` are scored, one row each and combined.
+    #[arg(long, value_name = "JSONL")]
+    manifest: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -533,3 +533,230 @@ fn a_shard_killed_mid_run_restarts_with_the_bytes_of_an_unkilled_run() {
         "no temporary left"
     );
 }
+
+/// Three SEEKER sequences `seqA..seqC` (MOTChallenge folders with ground truth) side by side
+/// under `<name>-root`, their manifest, and a shape-pipeline `--manifest` run into
+/// `<name>-out`.
+fn flat_run(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let root = fresh(&format!("{name}-root"));
+    for (seq, seed) in [("seqA", 3), ("seqB", 4), ("seqC", 5)] {
+        copy_sequence(&synth_seq("seeker", 4, seed), &root.join(seq));
+    }
+    let manifest = fresh(&format!("{name}-manifest.jsonl"));
+    let o = run(&["manifest", s(&root), "-o", s(&manifest)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = fresh(&format!("{name}-out"));
+    let o = run(&[
+        "--quiet",
+        "track",
+        "--pipeline",
+        "shape",
+        "--manifest",
+        s(&manifest),
+        s(&root),
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (root, manifest, out)
+}
+
+#[test]
+fn eval_manifest_reports_each_sequence_and_combined_as_the_folder_eval_does() {
+    let (root, manifest, out) = flat_run("evalm");
+    for format in ["table", "json"] {
+        let folders = run(&[
+            "eval",
+            "--gt",
+            s(&root),
+            "--pred",
+            s(&out),
+            "--format",
+            format,
+        ]);
+        assert!(folders.status.success(), "{}", stderr(&folders));
+        let report = fresh(&format!("evalm-report.{format}"));
+        let with = run(&[
+            "eval",
+            "--manifest",
+            s(&manifest),
+            "--gt",
+            s(&root),
+            "--pred",
+            s(&out),
+            "--format",
+            format,
+            "-o",
+            s(&report),
+        ]);
+        assert!(with.status.success(), "{}", stderr(&with));
+        assert_eq!(stdout(&with), stdout(&folders), "{format}");
+        assert_eq!(std::fs::read_to_string(&report).unwrap(), stdout(&with));
+    }
+    let table = stdout(&run(&[
+        "eval",
+        "--manifest",
+        s(&manifest),
+        "--gt",
+        s(&root),
+        "--pred",
+        s(&out),
+    ]));
+    for row in ["seqA:", "seqB:", "seqC:", "COMBINED:"] {
+        assert!(table.contains(row), "{row} missing in {table}");
+    }
+
+    // Nested ids (which folder eval cannot pair) and sequences without ground truth: those
+    // are named in a note and the others scored under their ids.
+    let (root, manifest) = archive_with_manifest("evaln");
+    let out = fresh("evaln-out");
+    let o = run(&[
+        "--quiet",
+        "track",
+        "--pipeline",
+        "shape",
+        "--manifest",
+        s(&manifest),
+        s(&root),
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&[
+        "eval",
+        "--manifest",
+        s(&manifest),
+        "--gt",
+        s(&root),
+        "--pred",
+        s(&out),
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("2 of the 4 sequences have no ground truth")
+            && stderr(&o).contains("\"picks.lst\", \"stills\""),
+        "{}",
+        stderr(&o)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let names: Vec<&str> = v["sequences"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["sol2/seq", "sol10/seq"]);
+    // Both are the same frames tracked the same way: each scores as the single sequence.
+    let single = run(&[
+        "eval",
+        "--gt",
+        &format!("{}/sol2/seq", s(&root)),
+        "--pred",
+        s(&out.join("sol2/seq.txt")),
+        "--format",
+        "json",
+    ]);
+    let one: serde_json::Value = serde_json::from_str(&stdout(&single)).unwrap();
+    assert_eq!(v["sequences"][0]["paper"], one["sequences"][0]["paper"]);
+    assert_eq!(v["sequences"][0]["hota"], one["sequences"][0]["hota"]);
+}
+
+#[test]
+fn eval_manifest_refuses_incomplete_duplicated_and_mixed_runs() {
+    let (root, manifest, out) = flat_run("evalbad");
+    let report = fresh("evalbad-report.txt");
+    let eval = |m: &Path| {
+        run(&[
+            "eval",
+            "--manifest",
+            s(m),
+            "--gt",
+            s(&root),
+            "--pred",
+            s(&out),
+            "-o",
+            s(&report),
+        ])
+    };
+    let refused = |m: &Path, needles: &[&str]| {
+        assert_bad_input(&eval(m), needles);
+        assert!(!report.exists(), "nothing written on error");
+    };
+    let keep = |p: &Path| std::fs::read(p).unwrap();
+    let (txt, done) = (out.join("seqB.txt"), out.join("seqB.done"));
+    let (txt_bytes, done_bytes) = (keep(&txt), keep(&done));
+
+    // A sequence not run (or its predictions lost).
+    std::fs::remove_file(&txt).unwrap();
+    refused(
+        &manifest,
+        &["no predictions for 1 of the 3 sequences", "\"seqB\""],
+    );
+    std::fs::write(&txt, &txt_bytes).unwrap();
+    // Predictions without a finished record: a killed run, or a truncated record.
+    std::fs::remove_file(&done).unwrap();
+    refused(&manifest, &["no finished .done record", "\"seqB\""]);
+    std::fs::write(&done, &done_bytes[..done_bytes.len() / 2]).unwrap();
+    refused(&manifest, &["no finished .done record", "\"seqB\""]);
+    // A record of another run's options.
+    let other = String::from_utf8(done_bytes.clone()).unwrap();
+    let digest = other.rsplit('"').nth(1).unwrap().to_string();
+    std::fs::write(&done, other.replace(&digest, "00000000deadbeef")).unwrap();
+    refused(
+        &manifest,
+        &["different options", "00000000deadbeef", "\"seqB\""],
+    );
+    std::fs::write(&done, &done_bytes).unwrap();
+    // The same sequence twice: `seqA.txt` and a stale `seqA/…` prediction beside it.
+    std::fs::create_dir_all(out.join("seqA")).unwrap();
+    std::fs::write(out.join("seqA/pred.txt"), &txt_bytes).unwrap();
+    refused(
+        &manifest,
+        &[
+            "seqA/pred.txt",
+            "not the output of any sequence",
+            "duplicate",
+        ],
+    );
+    std::fs::remove_dir_all(out.join("seqA")).unwrap();
+    assert!(eval(&manifest).status.success());
+    std::fs::remove_file(&report).unwrap();
+
+    // A manifest naming a sequence the archive lacks, and a changed file list.
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let missing = fresh("evalbad-missing.jsonl");
+    std::fs::write(&missing, text.replace("\"seqC\"", "\"seqD\"")).unwrap();
+    refused(
+        &missing,
+        &["evalbad-missing.jsonl:3", "\"seqD\"", "not found"],
+    );
+    std::fs::copy(
+        root.join("seqA/img1/000001.png"),
+        root.join("seqA/img1/000005.png"),
+    )
+    .unwrap();
+    refused(
+        &manifest,
+        &["evalbad-manifest.jsonl:1", "\"seqA\"", "file list changed"],
+    );
+    std::fs::remove_file(root.join("seqA/img1/000005.png")).unwrap();
+
+    // Bad shard specs, for detect as for track (see the sharded test): nothing written.
+    let none = fresh("evalbad-none");
+    for spec in ["5/4", "0/0", "a/b"] {
+        let o = run(&[
+            "detect",
+            "--manifest",
+            s(&manifest),
+            "--shard",
+            spec,
+            s(&root),
+            "-o",
+            s(&none),
+        ]);
+        assert_bad_input(&o, &["--shard", spec]);
+    }
+    assert!(!none.exists());
+}
