@@ -14,7 +14,7 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::Args;
+use clap::{Args, Parser};
 use rocktrack_io::{DoneRecord, ManifestEntry, SequenceOutput};
 
 use crate::{Failure, Globals, RunArgs};
@@ -136,7 +136,7 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     crate::guard::refuse_input_as_output(&args.output, std::slice::from_ref(root))?;
     std::fs::create_dir_all(&args.output)
         .map_err(|e| Failure::input(format!("{}: {e}", args.output.display())))?;
-    let digest = options_digest(args, track);
+    let digest = options_digest(args, track)?;
     let (mut ran, mut skipped) = (0, 0);
     for &(_, e) in &mine {
         let out = SequenceOutput::new(&args.output, &e.id);
@@ -365,29 +365,50 @@ fn list(items: &[String]) -> String {
     }
 }
 
-/// 1-based line of the `i`-th entry of a manifest (blank lines skipped, as the parser does).
+/// 1-based line of the `i`-th entry of a manifest.
 fn manifest_line(text: &str, i: usize) -> usize {
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .nth(i)
-        .map_or(0, |(n, _)| n + 1)
+    rocktrack_io::entry_lines(text).get(i).copied().unwrap_or(0)
 }
 
-/// A digest of everything but the input and output that decides a sequence's result, so a
-/// re-run with other options does not skip sequences finished with the old ones.
-fn options_digest(args: &RunArgs, track: bool) -> String {
-    let mut a = args.clone();
-    a.input = PathBuf::new();
-    a.output = PathBuf::new();
-    a.shard = None;
-    a.manifest = None;
-    let config = args
-        .config
-        .as_deref()
-        .and_then(|p| std::fs::read_to_string(p).ok())
-        .unwrap_or_default();
-    rocktrack_io::options_digest(&format!("{track}\n{a:?}\n{config}"))
+/// The options digest of a run (see [`rocktrack_io::run_options`]): the resolved config, so
+/// that the same run gets the same digest from the command line or from Python, whichever
+/// flags spelled it, and a re-run with other options does not skip sequences finished with
+/// the old ones.
+fn options_digest(args: &RunArgs, track: bool) -> Result<String, Failure> {
+    let (config, _) = crate::commands::run_config(args)?;
+    let json = serde_json::to_string(&config).map_err(Failure::internal)?;
+    let format = match crate::output::format_for(Path::new("x.txt"), args.format) {
+        crate::OutFormat::Mot => "mot",
+        crate::OutFormat::Jsonl => "jsonl",
+        crate::OutFormat::Csv => "csv",
+    };
+    let mode = if track { "track" } else { "detect" };
+    let text = rocktrack_io::run_options(mode, &json, format, &other_options(args));
+    Ok(rocktrack_io::options_digest(&text))
+}
+
+/// The options that are neither the config's, the format, the pixel limit (which only
+/// refuses inputs) nor input, output and archive flags, as debug text when any is set
+/// (a flag added later that changes results counts without being listed here), else empty.
+fn other_options(args: &RunArgs) -> String {
+    let rest = |a: &RunArgs| {
+        let mut a = a.clone();
+        (a.pipeline, a.config, a.set) = (None, None, Vec::new());
+        (a.tail_fraction, a.gate_px, a.max_cost) = (None, None, None);
+        (a.preset, a.model, a.mask, a.format, a.max_pixels) = (None, None, None, None, None);
+        (a.manifest, a.shard) = (None, None);
+        (a.input, a.output) = (PathBuf::new(), PathBuf::new());
+        format!("{a:?}")
+    };
+    let default = match crate::Cli::try_parse_from(["rocktrack", "track", "in", "-o", "out"]) {
+        Ok(crate::Cli {
+            command: crate::Command::Track(a),
+            ..
+        }) => rest(&a),
+        _ => String::new(),
+    };
+    let mine = rest(args);
+    if mine == default { String::new() } else { mine }
 }
 
 #[cfg(test)]

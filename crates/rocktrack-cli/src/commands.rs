@@ -22,36 +22,7 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     if args.manifest.is_some() || args.shard.is_some() {
         return crate::archive::run_shard(args, g, track);
     }
-    let mut named = Vec::new();
-    if let Some(h) = args.tail_fraction {
-        named.push(("shape.tail".to_string(), toml::Value::Float(h)));
-    }
-    if let Some(px) = args.gate_px {
-        let mut t = toml::Table::new();
-        t.insert("kind".into(), toml::Value::String("pixels".into()));
-        t.insert("value".into(), toml::Value::Float(px));
-        named.push(("centroid_tracker.gate".to_string(), toml::Value::Table(t)));
-    }
-    if let Some(c) = args.max_cost {
-        named.push(("shape_tracker.max_cost".to_string(), toml::Value::Float(c)));
-    }
-    if let Some(crate::ParamPresetArg::AuthorsPort) = args.preset {
-        named.push((
-            "preset".to_string(),
-            toml::Value::String("authors_port".into()),
-        ));
-    }
-    for (key, path) in [("fused_model", &args.model), ("scene.mask", &args.mask)] {
-        if let Some(path) = path {
-            let abs = std::path::absolute(path).unwrap_or_else(|_| path.clone());
-            named.push((
-                key.to_string(),
-                toml::Value::String(abs.display().to_string()),
-            ));
-        }
-    }
-    let (config, source) =
-        pipeline_config(args.config.as_deref(), args.pipeline, &args.set, named)?;
+    let (config, source) = run_config(args)?;
     let pipeline = Pipeline::new(config, &source)?;
     let options = read_options(args.max_pixels)?;
     let input = input_frames(&args.input)?;
@@ -96,6 +67,41 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
         eprint!("{}", timings.render());
     }
     Ok(())
+}
+
+/// The pipeline config of `detect`/`track`: the config file, `--pipeline`, the named flags
+/// (`--tail-fraction`, `--gate-px`, ...) and `--set`, with the path relative paths resolve
+/// against.
+pub(crate) fn run_config(args: &RunArgs) -> Result<(PipelineConfig, PathBuf), Failure> {
+    let mut named = Vec::new();
+    if let Some(h) = args.tail_fraction {
+        named.push(("shape.tail".to_string(), toml::Value::Float(h)));
+    }
+    if let Some(px) = args.gate_px {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), toml::Value::String("pixels".into()));
+        t.insert("value".into(), toml::Value::Float(px));
+        named.push(("centroid_tracker.gate".to_string(), toml::Value::Table(t)));
+    }
+    if let Some(c) = args.max_cost {
+        named.push(("shape_tracker.max_cost".to_string(), toml::Value::Float(c)));
+    }
+    if let Some(crate::ParamPresetArg::AuthorsPort) = args.preset {
+        named.push((
+            "preset".to_string(),
+            toml::Value::String("authors_port".into()),
+        ));
+    }
+    for (key, path) in [("fused_model", &args.model), ("scene.mask", &args.mask)] {
+        if let Some(path) = path {
+            let abs = std::path::absolute(path).unwrap_or_else(|_| path.clone());
+            named.push((
+                key.to_string(),
+                toml::Value::String(abs.display().to_string()),
+            ));
+        }
+    }
+    pipeline_config(args.config.as_deref(), args.pipeline, &args.set, named)
 }
 
 /// The frames of an input, with the files and folders an output must not replace.

@@ -260,6 +260,24 @@ fn sharded_track_runs_equal_one_run_and_skip_finished_sequences() {
         stderr(&o)
     );
     assert_eq!(tree(&whole), t);
+    // The same resolved config spelled otherwise is the same run; a pixel limit only refuses.
+    let o = run(&[
+        "track",
+        "--set",
+        "detector=shape",
+        "--max-pixels",
+        "1000000",
+        "--manifest",
+        m,
+        r,
+        "-o",
+        s(&whole),
+    ]);
+    assert!(
+        stderr(&o).contains("0 sequences run, 4 already done"),
+        "{}",
+        stderr(&o)
+    );
     // Other options are another run: nothing is skipped.
     let o = run(&[
         "track",

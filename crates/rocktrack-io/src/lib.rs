@@ -87,8 +87,8 @@ pub use codec::{
 pub use error::IoError;
 pub use manifest::{
     DoneRecord, ManifestEntry, SequenceKind, SequenceOutput, assign_shards, check_output_names,
-    discover, fnv1a, manifest_to_string, options_digest, output_stem, parse_manifest,
-    read_image_list, verify,
+    discover, entry_lines, fnv1a, manifest_to_string, options_digest, output_stem, parse_manifest,
+    read_image_list, run_options, verify,
 };
 pub use mot::{UNTRACKED_IDS_FROM, is_untracked, mot_to_string, parse_mot, read_mot, write_mot};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};

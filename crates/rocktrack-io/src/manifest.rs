@@ -171,6 +171,16 @@ pub fn parse_manifest(text: &str, source: &Path) -> Result<Vec<ManifestEntry>, I
     Ok(entries)
 }
 
+/// The 1-based line of each entry of a manifest's text (blank lines skipped, as
+/// [`parse_manifest`] does), for messages naming an entry's line.
+pub fn entry_lines(text: &str) -> Vec<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(n, _)| n + 1)
+        .collect()
+}
+
 /// The shard (`0..n`) of each entry: entries by frame count, longest first (ties by id), each
 /// onto the shard with the fewest frames so far (ties to the lowest index). Depends only on
 /// the entries' ids and frame counts, not on their order in the manifest.
@@ -277,9 +287,19 @@ impl DoneRecord {
 }
 
 /// The options digest of a run: FNV-1a 64 of `canonical` (a text that holds everything but the
-/// input and output that decides a sequence's result), 16 hex digits.
+/// input and output that decides a sequence's result, see [`run_options`]), 16 hex digits.
 pub fn options_digest(canonical: &str) -> String {
     format!("{:016x}", fnv1a(canonical))
+}
+
+/// The canonical options text of a run over an archive, which [`options_digest`] hashes: the
+/// mode (`detect` or `track`), the resolved pipeline config as JSON (`serde_json` of
+/// `PipelineConfig`: every key, defaults filled in), the output format (`mot`, `jsonl`,
+/// `csv`) and any other option that changes results (empty when there is none). The command
+/// line and the Python package build it alike, so the same run gets the same `.done`
+/// records from either and one resumes the other.
+pub fn run_options(mode: &str, config_json: &str, format: &str, extra: &str) -> String {
+    format!("{mode}\n{config_json}\n{format}\n{extra}")
 }
 
 /// Where one sequence's output goes in an output folder, and the protocol that writes it.

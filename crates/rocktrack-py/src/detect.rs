@@ -194,6 +194,13 @@ impl PyPipeline {
     }
 }
 
+impl PyPipeline {
+    /// The resolved configuration (for the options digest of archive runs).
+    pub(crate) fn resolved(&self) -> &PipelineConfig {
+        self.inner.config()
+    }
+}
+
 /// `**kwargs` as (key, value) pairs in the caller's order.
 pub(crate) fn dict_items<'py>(
     d: Option<&Bound<'py, PyDict>>,

@@ -20,7 +20,10 @@ use crate::errors::{Failure, compute};
 /// `rocktrack-io`'s rules: integer frames ≥ 1, non-negative integer ids unique per frame,
 /// finite coordinates, non-negative sizes, finite confidence (1 when absent); frames
 /// ascending, boxes in row order.
-fn labels_from(obj: &Bound<'_, PyAny>, name: &str) -> Result<(Vec<FrameLabels>, String), Failure> {
+pub(crate) fn labels_from(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+) -> Result<(Vec<FrameLabels>, String), Failure> {
     label_source(obj, name)?.read()
 }
 

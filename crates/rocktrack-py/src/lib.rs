@@ -26,6 +26,7 @@
 //!     print(len(dets), dets.track_id)
 //! ```
 
+mod archive;
 mod convert;
 mod detect;
 mod errors;
@@ -171,6 +172,12 @@ fn _rocktrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eval::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(eval::read_mot, m)?)?;
     m.add_function(wrap_pyfunction!(eval::write_mot, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_archive_entries, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_archive_frames, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_archive_record, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_archive_outputs, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_archive_finished, m)?)?;
+    m.add_function(wrap_pyfunction!(archive::_archive_write, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }
