@@ -422,6 +422,92 @@ mod tests {
         }
     }
 
+    fn run_args(args: &[&str]) -> RunArgs {
+        let argv = ["rocktrack", "track"].iter().chain(args).copied();
+        match crate::Cli::try_parse_from(argv).unwrap().command {
+            crate::Command::Track(a) => a,
+            _ => unreachable!("a track command line"),
+        }
+    }
+
+    #[test]
+    fn the_digest_is_the_resolved_config_whatever_the_spelling() {
+        let digest = |a: &[&str]| options_digest(&run_args(a), true).unwrap();
+        let plain = digest(&["--pipeline", "shape", "in", "-o", "out"]);
+        assert_eq!(
+            digest(&["--set", "detector=shape", "in2", "-o", "o2"]),
+            plain
+        );
+        assert_eq!(
+            digest(&[
+                "--pipeline",
+                "shape",
+                "--max-pixels",
+                "9",
+                "--manifest",
+                "m",
+                "in",
+                "-o",
+                "o"
+            ]),
+            plain
+        );
+        assert_ne!(
+            digest(&[
+                "--pipeline",
+                "shape",
+                "--tail-fraction",
+                "0.1",
+                "in",
+                "-o",
+                "o"
+            ]),
+            plain
+        );
+        assert_ne!(
+            digest(&["--pipeline", "shape", "--format", "csv", "in", "-o", "o"]),
+            plain
+        );
+        assert_ne!(
+            options_digest(&run_args(&["--pipeline", "shape", "in", "-o", "o"]), false).unwrap(),
+            plain
+        );
+        // Every flag of today is either in the config, the format, or irrelevant to results:
+        // a flag added later and not cleared by `other_options` counts on its own.
+        let all = run_args(&[
+            "--pipeline",
+            "shape",
+            "--config",
+            "c.toml",
+            "--set",
+            "shape.tail=0.1",
+            "--tail-fraction",
+            "0.1",
+            "--gate-px",
+            "9",
+            "--max-cost",
+            "0.2",
+            "--preset",
+            "authors-port",
+            "--model",
+            "m.json",
+            "--mask",
+            "k.png",
+            "--format",
+            "csv",
+            "--max-pixels",
+            "9",
+            "--manifest",
+            "m",
+            "--shard",
+            "0/2",
+            "in",
+            "-o",
+            "o",
+        ]);
+        assert_eq!(other_options(&all), "");
+    }
+
     #[test]
     fn shard_specs() {
         let none = |_: &str| None;
