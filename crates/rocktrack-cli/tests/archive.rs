@@ -552,6 +552,22 @@ fn a_shard_killed_mid_run_restarts_with_the_bytes_of_an_unkilled_run() {
     );
 }
 
+/// `rocktrack --quiet track --pipeline shape --manifest M ROOT -o OUT`, which must succeed.
+fn shape_run(manifest: &Path, root: &Path, out: &Path) {
+    let o = run(&[
+        "--quiet",
+        "track",
+        "--pipeline",
+        "shape",
+        "--manifest",
+        s(manifest),
+        s(root),
+        "-o",
+        s(out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 /// Three SEEKER sequences `seqA..seqC` (MOTChallenge folders with ground truth) side by side
 /// under `<name>-root`, their manifest, and a shape-pipeline `--manifest` run into
 /// `<name>-out`.
@@ -564,19 +580,23 @@ fn flat_run(name: &str) -> (PathBuf, PathBuf, PathBuf) {
     let o = run(&["manifest", s(&root), "-o", s(&manifest)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = fresh(&format!("{name}-out"));
-    let o = run(&[
-        "--quiet",
-        "track",
-        "--pipeline",
-        "shape",
-        "--manifest",
-        s(&manifest),
-        s(&root),
-        "-o",
-        s(&out),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    shape_run(&manifest, &root, &out);
     (root, manifest, out)
+}
+
+/// `rocktrack eval --manifest M --gt ROOT --pred OUT` and `extra` arguments.
+fn eval_manifest(manifest: &Path, root: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "eval",
+        "--manifest",
+        s(manifest),
+        "--gt",
+        s(root),
+        "--pred",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
 }
 
 #[test]
@@ -594,32 +614,17 @@ fn eval_manifest_reports_each_sequence_and_combined_as_the_folder_eval_does() {
         ]);
         assert!(folders.status.success(), "{}", stderr(&folders));
         let report = fresh(&format!("evalm-report.{format}"));
-        let with = run(&[
-            "eval",
-            "--manifest",
-            s(&manifest),
-            "--gt",
-            s(&root),
-            "--pred",
-            s(&out),
-            "--format",
-            format,
-            "-o",
-            s(&report),
-        ]);
+        let with = eval_manifest(
+            &manifest,
+            &root,
+            &out,
+            &["--format", format, "-o", s(&report)],
+        );
         assert!(with.status.success(), "{}", stderr(&with));
         assert_eq!(stdout(&with), stdout(&folders), "{format}");
         assert_eq!(std::fs::read_to_string(&report).unwrap(), stdout(&with));
     }
-    let table = stdout(&run(&[
-        "eval",
-        "--manifest",
-        s(&manifest),
-        "--gt",
-        s(&root),
-        "--pred",
-        s(&out),
-    ]));
+    let table = stdout(&eval_manifest(&manifest, &root, &out, &[]));
     for row in ["seqA:", "seqB:", "seqC:", "COMBINED:"] {
         assert!(table.contains(row), "{row} missing in {table}");
     }
@@ -628,29 +633,8 @@ fn eval_manifest_reports_each_sequence_and_combined_as_the_folder_eval_does() {
     // are named in a note and the others scored under their ids.
     let (root, manifest) = archive_with_manifest("evaln");
     let out = fresh("evaln-out");
-    let o = run(&[
-        "--quiet",
-        "track",
-        "--pipeline",
-        "shape",
-        "--manifest",
-        s(&manifest),
-        s(&root),
-        "-o",
-        s(&out),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let o = run(&[
-        "eval",
-        "--manifest",
-        s(&manifest),
-        "--gt",
-        s(&root),
-        "--pred",
-        s(&out),
-        "--format",
-        "json",
-    ]);
+    shape_run(&manifest, &root, &out);
+    let o = eval_manifest(&manifest, &root, &out, &["--format", "json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("2 of the 4 sequences have no ground truth")
@@ -685,19 +669,7 @@ fn eval_manifest_reports_each_sequence_and_combined_as_the_folder_eval_does() {
 fn eval_manifest_refuses_incomplete_duplicated_and_mixed_runs() {
     let (root, manifest, out) = flat_run("evalbad");
     let report = fresh("evalbad-report.txt");
-    let eval = |m: &Path| {
-        run(&[
-            "eval",
-            "--manifest",
-            s(m),
-            "--gt",
-            s(&root),
-            "--pred",
-            s(&out),
-            "-o",
-            s(&report),
-        ])
-    };
+    let eval = |m: &Path| eval_manifest(m, &root, &out, &["-o", s(&report)]);
     let refused = |m: &Path, needles: &[&str]| {
         assert_bad_input(&eval(m), needles);
         assert!(!report.exists(), "nothing written on error");
