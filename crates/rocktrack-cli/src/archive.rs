@@ -5,15 +5,17 @@
 //!
 //! A shard run first checks every sequence of its shard against the manifest (missing
 //! sequence, changed file list: exit 2, nothing written), then runs them in manifest order.
-//! Each sequence's output `OUT/<id>.txt` is written atomically, then its record
-//! `OUT/<id>.done` (the manifest entry and a digest of the run's options), also atomically:
-//! a re-run skips a sequence whose record matches, so a killed worker loses at most the
-//! sequence it was running and never leaves a partial or duplicate output.
+//! Each sequence's output `OUT/<id>.txt` and then its record `OUT/<id>.done` (the manifest
+//! entry and a digest of the run's options) are written through a scratch folder
+//! `.rocktrack-tmp-<name>-<random>` beside them and renamed into place
+//! ([`rocktrack_io::SequenceOutput`]): a re-run skips a sequence whose record matches and
+//! removes the scratch folders of killed runs, so a killed worker loses at most the sequence
+//! it was running and never leaves a partial, duplicate or temporary file behind.
 
 use std::path::{Path, PathBuf};
 
-use clap::Args;
-use rocktrack_io::ManifestEntry;
+use clap::{Args, Parser};
+use rocktrack_io::{DoneRecord, ManifestEntry, SequenceOutput};
 
 use crate::{Failure, Globals, RunArgs};
 
@@ -120,6 +122,7 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     let text = std::fs::read_to_string(manifest)
         .map_err(|e| Failure::input(format!("{}: {e}", manifest.display())))?;
     let entries = rocktrack_io::parse_manifest(&text, manifest)?;
+    rocktrack_io::check_output_names(&entries, manifest)?;
     let shards = rocktrack_io::assign_shards(&entries, shard.count);
     let mine: Vec<(usize, &ManifestEntry)> = entries
         .iter()
@@ -133,26 +136,27 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     crate::guard::refuse_input_as_output(&args.output, std::slice::from_ref(root))?;
     std::fs::create_dir_all(&args.output)
         .map_err(|e| Failure::input(format!("{}: {e}", args.output.display())))?;
-    let digest = options_digest(args, track);
+    let digest = options_digest(args, track)?;
     let (mut ran, mut skipped) = (0, 0);
     for &(_, e) in &mine {
-        let (out, done) = output_paths(&args.output, &e.id);
-        let record = done_record(e, &digest);
-        if out.is_file() && std::fs::read_to_string(&done).is_ok_and(|t| t == record) {
+        let out = SequenceOutput::new(&args.output, &e.id);
+        let record = DoneRecord::new(e, &digest);
+        if out.is_finished(&record) {
+            out.remove_leftovers()?;
             skipped += 1;
             continue;
         }
-        if let Some(parent) = out.parent() {
-            std::fs::create_dir_all(parent)
-                .map_err(|err| Failure::input(format!("{}: {err}", parent.display())))?;
-        }
-        let mut one = args.clone();
-        one.manifest = None;
-        one.shard = None;
-        one.input = root.join(&e.id);
-        one.output = out;
-        crate::commands::detect(&one, g, track)?;
-        rocktrack_io::write_atomic(&done, record.as_bytes())?;
+        out.write(
+            |predictions: &Path| {
+                let mut one = args.clone();
+                one.manifest = None;
+                one.shard = None;
+                one.input = root.join(&e.id);
+                one.output = predictions.to_path_buf();
+                crate::commands::detect(&one, g, track)
+            },
+            &record,
+        )?;
         ran += 1;
         if !g.quiet {
             eprintln!("rocktrack: {} ({} frames) done", e.id, e.frames);
@@ -170,47 +174,241 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
     Ok(())
 }
 
-/// 1-based line of the `i`-th entry of a manifest (blank lines skipped, as the parser does).
+/// `(name, ground truth, predictions)` per sequence for `eval`: from `--manifest` (see
+/// [`manifest_pairs`]; `note`: print its note on unscored sequences) or else from the
+/// folders or files given ([`crate::evaluate::sequence_pairs`]).
+pub(crate) fn eval_pairs(
+    manifest: Option<&Path>,
+    gt: &Path,
+    pred: &Path,
+    note: bool,
+) -> Result<Vec<(String, PathBuf, PathBuf)>, Failure> {
+    match manifest {
+        Some(m) => manifest_pairs(m, gt, pred, note),
+        None => crate::evaluate::sequence_pairs(gt, pred),
+    }
+}
+
+/// `eval --manifest M --gt ROOT --pred OUT`: the sequences of `M` that have ground truth
+/// (`ROOT/<id>/gt/gt.txt`), named by id, with their predictions `OUT/<id>.txt`, after checking
+/// that `OUT` holds exactly one finished run of the manifest: every sequence's predictions and
+/// a `.done` record for this manifest entry, one options digest for all, and no other
+/// prediction or record files (a duplicate or stale output). The archive must still match the
+/// manifest. Sequences without ground truth are named in a note on stderr (if `note`).
+fn manifest_pairs(
+    manifest: &Path,
+    root: &Path,
+    pred: &Path,
+    note: bool,
+) -> Result<Vec<(String, PathBuf, PathBuf)>, Failure> {
+    let text = std::fs::read_to_string(manifest)
+        .map_err(|e| Failure::input(format!("{}: {e}", manifest.display())))?;
+    let entries = rocktrack_io::parse_manifest(&text, manifest)?;
+    rocktrack_io::check_output_names(&entries, manifest)?;
+    for (what, dir) in [
+        ("--gt (the archive root)", root),
+        ("--pred (the run's output folder)", pred),
+    ] {
+        if !dir.is_dir() {
+            return Err(Failure::input(format!(
+                "{}: not a folder; with --manifest, {what} must be one",
+                dir.display()
+            )));
+        }
+    }
+    for (i, e) in entries.iter().enumerate() {
+        rocktrack_io::verify(root, e, manifest, manifest_line(&text, i))?;
+    }
+    let outputs: Vec<SequenceOutput> = entries
+        .iter()
+        .map(|e| SequenceOutput::new(pred, &e.id))
+        .collect();
+    let ids = |which: &[usize]| {
+        list(
+            &which
+                .iter()
+                .map(|&i| format!("{:?}", entries[i].id))
+                .collect::<Vec<_>>(),
+        )
+    };
+    let missing: Vec<usize> = (0..entries.len())
+        .filter(|&i| !outputs[i].predictions().is_file())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: no predictions for {} of the {} sequences of {} ({}); run them first (a re-run \
+             of the shards does only what is missing)",
+            pred.display(),
+            missing.len(),
+            entries.len(),
+            manifest.display(),
+            ids(&missing)
+        )));
+    }
+    let records: Vec<Option<rocktrack_io::DoneRecord>> = outputs
+        .iter()
+        .map(|o| {
+            std::fs::read_to_string(o.record())
+                .ok()
+                .and_then(|t| rocktrack_io::DoneRecord::parse(&t))
+        })
+        .collect();
+    let unfinished: Vec<usize> = (0..entries.len())
+        .filter(|&i| !records[i].as_ref().is_some_and(|r| r.is_for(&entries[i])))
+        .collect();
+    if !unfinished.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: {} of the {} sequences have no finished .done record for this manifest entry \
+             ({}): a killed run, or outputs of another manifest; run the shards again",
+            pred.display(),
+            unfinished.len(),
+            entries.len(),
+            ids(&unfinished)
+        )));
+    }
+    // Invariant: every record is Some here (checked just above).
+    let digests: Vec<&str> = records
+        .iter()
+        .flatten()
+        .map(|r| r.options.as_str())
+        .collect();
+    if let Some(k) = digests.iter().position(|d| *d != digests[0]) {
+        return Err(Failure::input(format!(
+            "{}: sequences {:?} and {:?} were run with different options (digests {} and {}); \
+             run them again with one set of options",
+            pred.display(),
+            entries[0].id,
+            entries[k].id,
+            digests[0],
+            digests[k]
+        )));
+    }
+    let expected: std::collections::BTreeSet<PathBuf> = outputs
+        .iter()
+        .flat_map(|o| [o.predictions(), o.record()])
+        .collect();
+    let mut stray = Vec::new();
+    find_outputs(pred, &mut stray)
+        .map_err(|e| Failure::input(format!("{}: {e}", pred.display())))?;
+    stray.retain(|p| !expected.contains(p));
+    if !stray.is_empty() {
+        stray.sort();
+        let names: Vec<String> = stray
+            .iter()
+            .map(|p| p.strip_prefix(pred).unwrap_or(p).display().to_string())
+            .collect();
+        return Err(Failure::input(format!(
+            "{}: {} not the output of any sequence of {} (a duplicate or a stale output); \
+             remove {}",
+            pred.display(),
+            list(&names),
+            manifest.display(),
+            if names.len() == 1 { "it" } else { "them" }
+        )));
+    }
+    let mut pairs = Vec::new();
+    let mut no_gt = Vec::new();
+    for (i, e) in entries.iter().enumerate() {
+        let gt = root.join(&e.id).join("gt/gt.txt");
+        if gt.is_file() {
+            pairs.push((e.id.clone(), gt, outputs[i].predictions()));
+        } else {
+            no_gt.push(i);
+        }
+    }
+    if pairs.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: none of the {} sequences of {} has ground truth (<sequence>/gt/gt.txt)",
+            root.display(),
+            entries.len(),
+            manifest.display()
+        )));
+    }
+    if note && !no_gt.is_empty() {
+        eprintln!(
+            "rocktrack: note: {} of the {} sequences have no ground truth (<sequence>/gt/gt.txt) \
+             and are not scored: {}",
+            no_gt.len(),
+            entries.len(),
+            ids(&no_gt)
+        );
+    }
+    Ok(pairs)
+}
+
+/// The prediction and record files (`*.txt`, `*.done`) below `dir`, hidden entries (and so
+/// scratch folders) skipped.
+fn find_outputs(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for e in std::fs::read_dir(dir)? {
+        let path = e?.path();
+        if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        {
+            continue;
+        }
+        if path.is_dir() {
+            find_outputs(&path, found)?;
+        } else if path.extension().is_some_and(|x| x == "txt" || x == "done") {
+            found.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// Up to five items, then how many more.
+fn list(items: &[String]) -> String {
+    let shown = items.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+    match items.len() {
+        n if n > 5 => format!("{shown} and {} more", n - 5),
+        _ => shown,
+    }
+}
+
+/// 1-based line of the `i`-th entry of a manifest.
 fn manifest_line(text: &str, i: usize) -> usize {
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .nth(i)
-        .map_or(0, |(n, _)| n + 1)
+    rocktrack_io::entry_lines(text).get(i).copied().unwrap_or(0)
 }
 
-/// `OUT/<id>.txt` and `OUT/<id>.done` (the root itself, id `.`, is `_root`).
-fn output_paths(out: &Path, id: &str) -> (PathBuf, PathBuf) {
-    let stem = if id == "." { "_root" } else { id };
-    (
-        out.join(format!("{stem}.txt")),
-        out.join(format!("{stem}.done")),
-    )
+/// The options digest of a run (see [`rocktrack_io::run_options`]): the resolved config, so
+/// that the same run gets the same digest from the command line or from Python, whichever
+/// flags spelled it, and a re-run with other options does not skip sequences finished with
+/// the old ones.
+fn options_digest(args: &RunArgs, track: bool) -> Result<String, Failure> {
+    let (config, _) = crate::commands::run_config(args)?;
+    let json = serde_json::to_string(&config).map_err(Failure::internal)?;
+    let format = match crate::output::format_for(Path::new("x.txt"), args.format) {
+        crate::OutFormat::Mot => "mot",
+        crate::OutFormat::Jsonl => "jsonl",
+        crate::OutFormat::Csv => "csv",
+    };
+    let mode = if track { "track" } else { "detect" };
+    let text = rocktrack_io::run_options(mode, &json, format, &other_options(args));
+    Ok(rocktrack_io::options_digest(&text))
 }
 
-/// What a finished sequence's `.done` file holds: the manifest entry and the options digest.
-fn done_record(e: &ManifestEntry, digest: &str) -> String {
-    format!(
-        "{{\"id\":{:?},\"frames\":{},\"hash\":{:?},\"options\":{:?}}}\n",
-        e.id, e.frames, e.hash, digest
-    )
-}
-
-/// A digest of everything but the input and output that decides a sequence's result, so a
-/// re-run with other options does not skip sequences finished with the old ones.
-fn options_digest(args: &RunArgs, track: bool) -> String {
-    let mut a = args.clone();
-    a.input = PathBuf::new();
-    a.output = PathBuf::new();
-    a.shard = None;
-    a.manifest = None;
-    let config = args
-        .config
-        .as_deref()
-        .and_then(|p| std::fs::read_to_string(p).ok())
-        .unwrap_or_default();
-    let text = format!("{track}\n{a:?}\n{config}");
-    format!("{:016x}", rocktrack_io::fnv1a(&text))
+/// The options that are neither the config's, the format, the pixel limit (which only
+/// refuses inputs) nor input, output and archive flags, as debug text when any is set
+/// (a flag added later that changes results counts without being listed here), else empty.
+fn other_options(args: &RunArgs) -> String {
+    let rest = |a: &RunArgs| {
+        let mut a = a.clone();
+        (a.pipeline, a.config, a.set) = (None, None, Vec::new());
+        (a.tail_fraction, a.gate_px, a.max_cost) = (None, None, None);
+        (a.preset, a.model, a.mask, a.format, a.max_pixels) = (None, None, None, None, None);
+        (a.manifest, a.shard) = (None, None);
+        (a.input, a.output) = (PathBuf::new(), PathBuf::new());
+        format!("{a:?}")
+    };
+    let default = match crate::Cli::try_parse_from(["rocktrack", "track", "in", "-o", "out"]) {
+        Ok(crate::Cli {
+            command: crate::Command::Track(a),
+            ..
+        }) => rest(&a),
+        _ => String::new(),
+    };
+    let mine = rest(args);
+    if mine == default { String::new() } else { mine }
 }
 
 #[cfg(test)]
@@ -222,6 +420,92 @@ mod tests {
             "SLURM_ARRAY_TASK_ID" => Some("3".into()),
             _ => None,
         }
+    }
+
+    fn run_args(args: &[&str]) -> RunArgs {
+        let argv = ["rocktrack", "track"].iter().chain(args).copied();
+        match crate::Cli::try_parse_from(argv).unwrap().command {
+            crate::Command::Track(a) => a,
+            _ => unreachable!("a track command line"),
+        }
+    }
+
+    #[test]
+    fn the_digest_is_the_resolved_config_whatever_the_spelling() {
+        let digest = |a: &[&str]| options_digest(&run_args(a), true).unwrap();
+        let plain = digest(&["--pipeline", "shape", "in", "-o", "out"]);
+        assert_eq!(
+            digest(&["--set", "detector=shape", "in2", "-o", "o2"]),
+            plain
+        );
+        assert_eq!(
+            digest(&[
+                "--pipeline",
+                "shape",
+                "--max-pixels",
+                "9",
+                "--manifest",
+                "m",
+                "in",
+                "-o",
+                "o"
+            ]),
+            plain
+        );
+        assert_ne!(
+            digest(&[
+                "--pipeline",
+                "shape",
+                "--tail-fraction",
+                "0.1",
+                "in",
+                "-o",
+                "o"
+            ]),
+            plain
+        );
+        assert_ne!(
+            digest(&["--pipeline", "shape", "--format", "csv", "in", "-o", "o"]),
+            plain
+        );
+        assert_ne!(
+            options_digest(&run_args(&["--pipeline", "shape", "in", "-o", "o"]), false).unwrap(),
+            plain
+        );
+        // Every flag of today is either in the config, the format, or irrelevant to results:
+        // a flag added later and not cleared by `other_options` counts on its own.
+        let all = run_args(&[
+            "--pipeline",
+            "shape",
+            "--config",
+            "c.toml",
+            "--set",
+            "shape.tail=0.1",
+            "--tail-fraction",
+            "0.1",
+            "--gate-px",
+            "9",
+            "--max-cost",
+            "0.2",
+            "--preset",
+            "authors-port",
+            "--model",
+            "m.json",
+            "--mask",
+            "k.png",
+            "--format",
+            "csv",
+            "--max-pixels",
+            "9",
+            "--manifest",
+            "m",
+            "--shard",
+            "0/2",
+            "in",
+            "-o",
+            "o",
+        ]);
+        assert_eq!(other_options(&all), "");
     }
 
     #[test]
