@@ -52,6 +52,7 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     }
     let (config, source) =
         pipeline_config(args.config.as_deref(), args.pipeline, &args.set, named)?;
+    crate::applies::check_run(args, &config, track)?;
     let pipeline = Pipeline::new(config, &source)?;
     let options = read_options(args.max_pixels)?;
     let input = input_frames(&args.input)?;
@@ -87,6 +88,9 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     let t = std::time::Instant::now();
     let text = render_rows(&rows, format_for(&args.output, args.format));
     rocktrack_io::write_atomic(&args.output, text.as_bytes())?;
+    if !g.quiet {
+        println!("{}", run_summary(&results, track, &args.output));
+    }
     if g.timings {
         // One write for the whole sequence, shared out over its frames.
         let per_frame = t.elapsed() / u32::try_from(rows.len().max(1)).unwrap_or(u32::MAX);
@@ -96,6 +100,25 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
         eprint!("{}", timings.render());
     }
     Ok(())
+}
+
+/// `N frames, M detections[, K tracks] -> OUT`: what `detect` and `track` print on success.
+fn run_summary(results: &[rocktrack_pipeline::FrameResult], track: bool, output: &Path) -> String {
+    let detections: usize = results.iter().map(|r| r.detections.len()).sum();
+    let tracks = if track {
+        let ids: std::collections::BTreeSet<_> = results
+            .iter()
+            .flat_map(|r| r.detections.iter().filter_map(|d| d.track_id))
+            .collect();
+        format!(", {} tracks", ids.len())
+    } else {
+        String::new()
+    };
+    format!(
+        "{} frames, {detections} detections{tracks} -> {}",
+        results.len(),
+        output.display()
+    )
 }
 
 /// The frames of an input, with the files and folders an output must not replace.
@@ -270,7 +293,8 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 }
 
 /// `eval`.
-pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
+pub(crate) fn eval(args: &EvalArgs, g: &Globals) -> Result<(), Failure> {
+    crate::eval_options::refuse_inapplicable(args, g)?;
     if let Some(path) = &args.output {
         let mut inputs = vec![args.gt.clone(), args.pred.clone()];
         for (_, gt, pred) in crate::evaluate::sequence_pairs(&args.gt, &args.pred)? {
@@ -279,7 +303,7 @@ pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
         }
         crate::guard::refuse_input_as_output(path, &inputs)?;
     }
-    let report = crate::evaluate::run(args)?;
+    let report = crate::evaluate::run(args, g.quiet)?;
     // Write first, so a failed write does not print a report and then fail.
     if let Some(path) = &args.output {
         rocktrack_io::write_atomic(path, report.as_bytes())?;
@@ -297,7 +321,17 @@ pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
 }
 
 /// `saliency`: the paper's Fig. 2 and 3 for one image.
-pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
+pub(crate) fn saliency(args: &SaliencyArgs, g: &Globals) -> Result<(), Failure> {
+    crate::applies::check_saliency_set(&args.set)?;
+    if let Some(item) = args.set.iter().find(|i| {
+        i.split('=')
+            .next()
+            .is_some_and(|k| k.trim() == "saliency.keep_feature_maps")
+    }) {
+        return Err(Failure::input(format!(
+            "--set {item}: `rocktrack saliency` writes no feature maps, so keeping them changes nothing"
+        )));
+    }
     let named = vec![(
         "detector".to_string(),
         toml::Value::String("saliency".into()),
@@ -316,42 +350,24 @@ pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
     let frame = rocktrack_io::read_frame(&args.image, &options)?;
     let det = detector.detect(&frame);
     let base = Canvas::from_rgb_frame(&frame.to_rgb());
-    let mut files: Vec<(&str, Canvas)> = Vec::new();
-    let mut heat = base.clone();
-    heat.overlay_heat(det.result.saliency.view(), 0.55);
-    files.push(("saliency_overlay.png", heat));
-    files.push((
-        "saliency_map.png",
-        Canvas::from_plane_heat(det.result.saliency.view()),
-    ));
-    files.push((
-        "conspicuity_intensity.png",
-        Canvas::from_plane_grey(det.result.intensity.view()),
-    ));
-    if let Some(c) = &det.result.colour {
-        files.push(("conspicuity_colour.png", Canvas::from_plane_grey(c.view())));
-    }
-    files.push((
-        "conspicuity_orientation.png",
-        Canvas::from_plane_grey(det.result.orientation.view()),
-    ));
-    files.push(("roi_mask.png", Canvas::from_mask(det.rois.mask.view())));
-    let mut rois = base;
-    for (i, d) in det.rois.detections.iter().enumerate() {
-        rois.draw_labelled_box(&d.bbox, &format!("{}", i + 1), Rgb(255, 60, 60));
-    }
-    files.push(("rois.png", rois));
-    for (name, canvas) in files {
+    for (name, canvas) in crate::figures::saliency_figures(&base, &det) {
         rocktrack_io::write_png_rgb(&out.path().join(name), &canvas.to_rgb_frame())?;
     }
+    if args.npy {
+        for (name, bytes) in crate::figures::saliency_arrays(&det) {
+            rocktrack_io::write_atomic(&out.path().join(name), &bytes)?;
+        }
+    }
     out.commit()?;
-    println!(
-        "otsu level {}, {} ROIs, map {}x{}",
-        det.rois.level,
-        det.rois.detections.len(),
-        det.result.saliency.ncols(),
-        det.result.saliency.nrows()
-    );
+    if !g.quiet {
+        println!(
+            "otsu level {}, {} ROIs, map {}x{}",
+            det.rois.level,
+            det.rois.detections.len(),
+            det.result.saliency.ncols(),
+            det.result.saliency.nrows()
+        );
+    }
     Ok(())
 }
 
@@ -403,6 +419,14 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
     })?;
     out.commit()?;
     bar.finish_and_clear();
+    if !g.quiet {
+        println!(
+            "{} frames, {} boxes drawn -> {}",
+            paths.len(),
+            pred.values().map(Vec::len).sum::<usize>() + gt.values().map(Vec::len).sum::<usize>(),
+            args.output.display()
+        );
+    }
     Ok(())
 }
 
@@ -443,12 +467,14 @@ pub(crate) fn synth(args: &SynthArgs, g: &Globals) -> Result<(), Failure> {
         &|k| bar.set_position(k as u64),
     )?;
     bar.finish_and_clear();
-    println!(
-        "{} frames, {} annotated boxes -> {}",
-        summary.n_frames,
-        summary.n_boxes,
-        args.output.display()
-    );
+    if !g.quiet {
+        println!(
+            "{} frames, {} annotated boxes -> {}",
+            summary.n_frames,
+            summary.n_boxes,
+            args.output.display()
+        );
+    }
     Ok(())
 }
 
@@ -485,14 +511,42 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
             "--max-frames 0: must be at least 1 (frames per dataset)",
         ));
     }
+    if args.force && args.report.is_none() {
+        return Err(Failure::input(
+            "--force: replaces the --report folder, and no --report is given",
+        ));
+    }
     let cache = args
         .cache
         .clone()
         .unwrap_or_else(|| PathBuf::from("target/rocktrack-cache"));
     // Parse every file before running any, so a typo in the last one fails at once.
+    let mut overrides = Vec::with_capacity(args.set.len());
+    for item in &args.set {
+        let (key, value) = item
+            .split_once('=')
+            .ok_or_else(|| Failure::input(format!("--set {item}: expected KEY=VALUE")))?;
+        overrides.push((key.trim().to_string(), parse_value(value.trim())));
+    }
     let mut experiments = Vec::with_capacity(files.len());
     for file in &files {
-        experiments.push(rocktrack_pipeline::Experiment::from_file(file)?);
+        let mut exp = rocktrack_pipeline::Experiment::from_file(file)?;
+        for (key, value) in &overrides {
+            if key == "sweep" || key.starts_with("sweep.") {
+                return Err(Failure::input(format!(
+                    "--set {key}: sweeps are not set from the command line (use --no-sweep, or edit [sweep])"
+                )));
+            }
+            exp = exp.with_override(key, value.clone())?;
+        }
+        experiments.push(exp);
+    }
+    let sweeps = !args.no_sweep;
+    if (args.no_sweep || args.sweep) && experiments.iter().all(|e| e.spec.sweep.is_none()) {
+        return Err(Failure::input(format!(
+            "--{}: none of the experiments has a [sweep]",
+            if args.no_sweep { "no-sweep" } else { "sweep" }
+        )));
     }
     let report = match &args.report {
         Some(dir) => {
@@ -515,21 +569,23 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
     let ctx = rocktrack_pipeline::RunContext {
         cache_dir: cache,
         max_frames: args.max_frames,
-        sweeps: true,
+        sweeps,
     };
+    let show = !g.quiet && (args.progress || std::io::stderr().is_terminal());
+    let n = experiments.len();
     let mut results = Vec::new();
-    for exp in experiments {
-        if !g.quiet {
-            eprintln!("rocktrack: running {}", exp.name);
-        }
+    for (k, exp) in experiments.into_iter().enumerate() {
         let t = std::time::Instant::now();
-        let result = rocktrack_pipeline::run_experiment(&exp, &ctx)?;
-        if !g.quiet {
+        let bar = experiment_bar(show, &format!("[{}/{n}] {}", k + 1, exp.name));
+        let result = rocktrack_pipeline::run_experiment_with_progress(&exp, &ctx, &|p| {
+            bar.set_length((p.frames * p.runs) as u64);
+            bar.set_position((p.run * p.frames + p.frames_done) as u64);
+        })?;
+        bar.finish_and_clear();
+        if show {
             eprintln!(
-                "rocktrack: {} done in {:.1} s ({} frames)",
-                exp.name,
-                t.elapsed().as_secs_f64(),
-                result.n_frames
+                "rocktrack: {}",
+                experiment_summary(k, n, &exp, &result, t.elapsed())
             );
         }
         if g.timings {
@@ -545,6 +601,46 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
         println!("report: {}", path.display());
     }
     Ok(())
+}
+
+/// A progress bar for one experiment on stderr (hidden unless `show`; drawn even when stderr
+/// is not a terminal, for `--progress`).
+fn experiment_bar(show: bool, name: &str) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames ({eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(name.to_string());
+    bar
+}
+
+/// The line printed when experiment `k` of `n` is done: its runs, frames, time and headline
+/// scores.
+fn experiment_summary(
+    k: usize,
+    n: usize,
+    exp: &rocktrack_pipeline::Experiment,
+    result: &rocktrack_pipeline::ExperimentResult,
+    elapsed: std::time::Duration,
+) -> String {
+    let num = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.3}"));
+    let sweep = match result.sweep.len() {
+        0 => String::new(),
+        s => format!(" + {s} sweep runs"),
+    };
+    format!(
+        "[{}/{n}] {}: {} frames{sweep}, N-MODA {} MOTA {} TPR {} in {:.1} s",
+        k + 1,
+        exp.name,
+        result.n_frames,
+        num(result.scores.n_moda),
+        num(result.scores.mota),
+        num(result.scores.tpr),
+        elapsed.as_secs_f64()
+    )
 }
 
 /// `train`: the fused detector's verifier.

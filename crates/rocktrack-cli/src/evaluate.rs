@@ -4,31 +4,14 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use rocktrack_core::FrameLabels;
-use rocktrack_eval::{
-    ApParams, ApReport, Convention, EvalConfig, EvalReport, SequenceInput, SequenceReport,
-};
+use rocktrack_eval::{ApParams, ApReport, EvalReport, SequenceInput, SequenceReport};
 use serde::Serialize;
 
-use crate::{ConventionArg, EvalArgs, Failure, MetricFamily, ReportFormat};
+use crate::{EvalArgs, Failure, MetricFamily, ReportFormat};
 
 /// Runs the evaluation and returns the text to print.
-pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
-    if !(args.iou.is_finite() && args.iou > 0.0 && args.iou <= 1.0) {
-        return Err(Failure::input(format!(
-            "--iou {}: must be in (0, 1]",
-            args.iou
-        )));
-    }
-    let mut config = EvalConfig {
-        iou_threshold: args.iou,
-        clear_threshold: args.iou,
-        ..EvalConfig::default()
-    };
-    match args.convention {
-        ConventionArg::Paper => {}
-        ConventionArg::Motmetrics => config.convention = Convention::PyMotmetrics,
-        ConventionArg::Trackeval => config.convention = Convention::TrackEval,
-    }
+pub(crate) fn run(args: &EvalArgs, quiet: bool) -> Result<String, Failure> {
+    let config = crate::eval_options::eval_config(args)?;
     let pairs = sequence_pairs(&args.gt, &args.pred)?;
     let mut loaded = Vec::with_capacity(pairs.len());
     for (name, gt, pred) in pairs {
@@ -38,7 +21,7 @@ pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
             rocktrack_io::read_mot(&pred)?,
         ));
     }
-    if let Some(note) = untracked_note(&args.pred, &loaded) {
+    if let Some(note) = untracked_note(&args.pred, &loaded).filter(|_| !quiet) {
         eprintln!("{note}");
     }
     let inputs: Vec<SequenceInput<'_>> = loaded

@@ -7,15 +7,18 @@
 //! concurrent writer), so a failed or killed run leaves no partial output. An output that is
 //! (or holds) an input is refused before any work starts.
 
+mod applies;
 mod archive;
 mod commands;
+mod eval_options;
 mod evaluate;
+mod figures;
 mod guard;
 mod output;
 
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 
 use std::path::PathBuf;
 
@@ -40,10 +43,11 @@ struct Cli {
     /// a note). Results do not depend on it.
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
-    /// No progress bar.
+    /// No progress bars, notes or summary lines (reports and tables are still printed).
     #[arg(long, short, global = true)]
     quiet: bool,
-    /// Print per-stage timings to stderr: load, detect, track and write per frame (median and p90).
+    /// Print per-stage timings to stderr: load, detect, track and write per frame (median and
+    /// p90). Only `detect`, `track` and `experiment` time anything; elsewhere it is refused.
     #[arg(long, global = true)]
     timings: bool,
     #[command(subcommand)]
@@ -53,10 +57,14 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Detect rocks in an image, a directory of frames or a MOT sequence (no track ids).
-    #[command(after_help = "Example:\n  rocktrack detect --pipeline shape frames/ -o dets.txt")]
+    #[command(
+        long_about = DETECT_ABOUT,
+        after_help = "Example:\n  rocktrack detect --pipeline shape frames/ -o dets.txt"
+    )]
     Detect(RunArgs),
     /// Detect and track rocks through a sequence (one frame size).
     #[command(
+        long_about = TRACK_ABOUT,
         after_help = "Example:\n  rocktrack track --pipeline saliency --gate-px 40 seq/ -o pred.txt"
     )]
     Track(RunArgs),
@@ -65,8 +73,11 @@ enum Command {
         after_help = "Example:\n  rocktrack eval --gt seq/gt/gt.txt --pred pred.txt --iou 0.2 --metrics paper,clear"
     )]
     Eval(EvalArgs),
-    /// Write the saliency heat map, conspicuity maps and Otsu ROI mask of an image as PNGs.
-    #[command(after_help = "Example:\n  rocktrack saliency frame.png -o figs/")]
+    /// Write the saliency heat map, conspicuity maps and Otsu ROI mask of an image as figures.
+    #[command(
+        long_about = SALIENCY_ABOUT,
+        after_help = "Example:\n  rocktrack saliency frame.png -o figs/ --npy"
+    )]
     Saliency(SaliencyArgs),
     /// Draw predicted boxes and track ids over the frames.
     #[command(after_help = "Example:\n  rocktrack render --pred pred.txt seq/ -o overlay/")]
@@ -91,6 +102,46 @@ enum Command {
     #[command(after_help = "Example:\n  rocktrack manifest archive/ -o manifest.jsonl")]
     Manifest(archive::ManifestArgs),
 }
+
+/// `detect --help`: the pipelines and which flags apply to which.
+const DETECT_ABOUT: &str = "\
+Detect rocks in an image, a directory of frames or a MOT sequence (no track ids; id -1).
+
+Pipelines (--pipeline, default saliency):
+  saliency  Itti-Koch-Niebur saliency -> Otsu ROIs (paper pipeline A). Keys: [saliency], --preset.
+  shape     two-tail percentile blobs -> contours -> Hu moments (paper pipeline B). Keys: [shape],
+            --tail-fraction.
+  fused     rocktrack's own detector: scene mask, both cues, a learned verifier with confidences.
+            Keys: [fused], --model.
+--mask and [scene] apply to every pipeline. A flag or --set key the chosen pipeline does not
+use is refused (exit 2); detect runs no tracker, so tracker flags and keys are refused too.";
+
+/// `track --help`.
+const TRACK_ABOUT: &str = "\
+Detect and track rocks through a sequence (one frame size).
+
+Pipelines (--pipeline, default saliency) and their trackers (tracker = \"auto\"):
+  saliency  Itti-Koch-Niebur saliency -> Otsu ROIs (paper pipeline A) + the centroid tracker
+            (k-NN, paper eq. 4; --gate-px, [centroid_tracker]). Keys: [saliency], --preset.
+  shape     two-tail percentile blobs -> contours -> Hu moments (paper pipeline B) + the shape
+            tracker (Hu-moment I1 cost; --max-cost, [shape_tracker]). Keys: [shape], --tail-fraction.
+  fused     rocktrack's own detector: scene mask, both cues, a learned verifier with confidences,
+            + the centroid tracker. Keys: [fused], --model.
+--mask and [scene] apply to every pipeline. A flag or --set key the chosen pipeline or tracker
+does not use is refused (exit 2).";
+
+/// `saliency --help`.
+const SALIENCY_ABOUT: &str = "\
+Write the paper's Fig. 2 and 3 for one image, every figure at the frame's size:
+  saliency_overlay.png   the saliency map over the frame, ROI outlines in white
+  saliency_map.png       the saliency map S (upsampled bilinearly from its pyramid level), with a
+                         colour bar of its values
+  conspicuity_*.png      the intensity, colour and orientation conspicuity maps, with colour bars
+  roi_mask.png, rois.png the Otsu ROI mask; the frame with ROI outlines and numbered boxes
+  histogram.png          the histogram of the 8-bit saliency map with Otsu's level t*
+--npy adds the raw maps (float32, map resolution) as .npy arrays. Only [saliency] keys apply
+(--set of other tables is refused); saliency.keep_feature_maps is refused (no feature maps are
+written).";
 
 /// The detectors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -122,42 +173,48 @@ enum OutFormat {
 
 #[derive(Debug, Clone, Args)]
 struct RunArgs {
-    /// Detector (overrides `detector` of the config).
+    /// Detector (overrides `detector` of the config; default: saliency).
     #[arg(long, value_enum)]
     pipeline: Option<PipelineArg>,
-    /// Pipeline config TOML (see configs/README.md).
+    /// Pipeline config TOML (see configs/README.md; default: none, every key at its default).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Override a config value, e.g. `--set shape.max_blobs=8` (repeatable).
+    /// Override a config value, e.g. `--set shape.max_blobs=8` (repeatable; default: none).
+    /// Keys of a table the pipeline does not use are refused.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Tail fraction H of the shape pipeline's percentile thresholds, in (0, 0.5).
+    /// Tail fraction H of the shape pipeline's percentile thresholds, in (0, 0.5) (default:
+    /// 0.05; shape pipeline only).
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
     tail_fraction: Option<f64>,
-    /// Distance gate of the centroid tracker in pixels.
+    /// Distance gate of the centroid tracker in pixels (default: 5 % of the frame width;
+    /// track with the saliency or fused pipeline only).
     #[arg(long, value_name = "PX", allow_hyphen_values = true)]
     gate_px: Option<f64>,
-    /// Acceptance threshold of the shape tracker (I1 distance).
+    /// Acceptance threshold of the shape tracker, I1 distance (default: 0.1; track with the
+    /// shape pipeline only).
     #[arg(long, value_name = "COST", allow_hyphen_values = true)]
     max_cost: Option<f64>,
-    /// Parameter preset under the config's explicit keys (`preset = "authors_port"`).
+    /// Parameter preset under the config's explicit keys (`preset = "authors_port"`; default:
+    /// none; saliency pipeline only).
     #[arg(long, value_enum)]
     preset: Option<ParamPresetArg>,
-    /// Verifier model of the fused detector (default: the shipped model).
+    /// Verifier model of the fused detector (default: the shipped model; fused pipeline only).
     #[arg(long, value_name = "FILE")]
     model: Option<PathBuf>,
-    /// Static camera mask PNG (non-zero = rover or lander hardware), the frames' size.
+    /// Static camera mask PNG (non-zero = rover or lander hardware), the frames' size
+    /// (default: none; every pipeline).
     #[arg(long, value_name = "PNG")]
     mask: Option<PathBuf>,
     /// Output format (default: by extension, `.jsonl`/`.json` → jsonl, `.csv` → csv, else MOT).
     #[arg(long, value_enum)]
     format: Option<OutFormat>,
-    /// Maximum pixels per decoded image (decompression-bomb guard).
+    /// Maximum pixels per decoded image (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
     /// Archive manifest (`rocktrack manifest`): run its sequences under INPUT (the archive
     /// root), one output file `OUT/<id>.txt` per sequence plus a `.done` record; finished
-    /// sequences are skipped on a re-run.
+    /// sequences are skipped on a re-run (default: none, INPUT is one input).
     #[arg(long, value_name = "JSONL")]
     manifest: Option<PathBuf>,
     /// With --manifest: only shard I of N (`I/N`, 0-based; `env/N` reads I from
@@ -180,9 +237,19 @@ struct EvalArgs {
     /// Predictions: a MOT file, or a folder of `<sequence>.txt` files.
     #[arg(long)]
     pred: PathBuf,
-    /// IoU threshold for a true positive, in (0, 1].
+    /// IoU threshold of a true positive in the paper metrics (N-MODA, MOTA, TP/FP/FN) and of
+    /// AP (also reported at 0.5), in (0, 1]. CLEAR MOT and IDF1 use --clear-iou.
     #[arg(long, default_value_t = 0.2, allow_hyphen_values = true)]
     iou: f64,
+    /// IoU threshold of CLEAR MOT and IDF1, in (0, 1] (0.5, as TrackEval and the README's
+    /// tables).
+    #[arg(
+        long,
+        value_name = "IOU",
+        default_value_t = 0.5,
+        allow_hyphen_values = true
+    )]
+    clear_iou: f64,
     /// Metric families, comma separated: paper, clear, identity, hota, ap (COCO average
     /// precision at --iou and 0.5 from the predictions' conf column, with recall@10).
     #[arg(
@@ -191,13 +258,45 @@ struct EvalArgs {
         default_value = "paper,clear,identity,hota,ap"
     )]
     metrics: Vec<MetricFamily>,
-    /// Conventions: the paper's, or those of py-motmetrics or TrackEval where they differ.
-    #[arg(long, value_enum, default_value_t = ConventionArg::Paper)]
+    /// CLEAR MOT and IDF1 rules where py-motmetrics and TrackEval differ (HOTA is always
+    /// TrackEval's).
+    #[arg(long, value_enum, default_value_t = ConventionArg::Trackeval)]
     convention: ConventionArg,
+    /// Paper metrics: order of the one-to-one assignment and the --iou threshold.
+    #[arg(long, value_enum, default_value_t = eval_options::MatchingArg::AssignThenThreshold)]
+    matching: eval_options::MatchingArg,
+    /// Paper metrics: per-frame normaliser Nᵗ of N-MODA and MOTA.
+    #[arg(long, value_enum, default_value_t = eval_options::NormaliserArg::MaxGtDet)]
+    normaliser: eval_options::NormaliserArg,
+    /// Paper metrics: what an identity switch is measured against.
+    #[arg(long, value_enum, default_value_t = eval_options::SwitchMemoryArg::PrevFrame)]
+    switch_memory: eval_options::SwitchMemoryArg,
+    /// Paper metrics: cost c_s of the identity switches in MOTA.
+    #[arg(long, value_enum, default_value_t = eval_options::SwitchCostArg::Log10OnePlusN)]
+    switch_cost: eval_options::SwitchCostArg,
+    /// Paper metrics: floating-point formula of the IoU (decides pairs exactly on the threshold).
+    #[arg(long, value_enum, default_value_t = eval_options::IouFormulaArg::Core)]
+    iou_formula: eval_options::IouFormulaArg,
+    /// Paper metrics: weight c_ms of a miss in N-MODA and MOTA, >= 0.
+    #[arg(
+        long,
+        value_name = "C_MS",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
+    miss_weight: f64,
+    /// Paper metrics: weight c_f of a false positive in N-MODA and MOTA, >= 0.
+    #[arg(
+        long,
+        value_name = "C_F",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
+    fp_weight: f64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
     format: ReportFormat,
-    /// Also write the report to this file.
+    /// Also write the report to this file (default: standard output only).
     #[arg(short, long)]
     output: Option<PathBuf>,
 }
@@ -213,8 +312,9 @@ enum MetricFamily {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ConventionArg {
-    Paper,
+    /// py-motmetrics 1.4 (distance on shifted boxes, MT ratio >= 0.8, NaN when undefined).
     Motmetrics,
+    /// TrackEval 1.3 (the default; MT ratio > 0.8, 0 when a side is empty).
     Trackeval,
 }
 
@@ -226,15 +326,20 @@ enum ReportFormat {
 
 #[derive(Debug, Args)]
 struct SaliencyArgs {
-    /// Saliency config TOML (a pipeline config; its `[saliency]` table is used).
+    /// Saliency config TOML (a pipeline config; its `[saliency]` table is used; default: none).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Override a config value (repeatable), e.g. `--set saliency.map_level=3`.
+    /// Override a `[saliency]` value (repeatable; default: none), e.g. `--set
+    /// saliency.map_level=3`; keys of other tables are refused.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Maximum pixels of the decoded image (decompression-bomb guard).
+    /// Maximum pixels of the decoded image (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
+    /// Also write the raw maps (float32 at map resolution: saliency.npy, conspicuity_*.npy)
+    /// as NumPy arrays.
+    #[arg(long)]
+    npy: bool,
     /// Replace the output folder if it exists (it is replaced whole).
     #[arg(long)]
     force: bool,
@@ -250,10 +355,10 @@ struct RenderArgs {
     /// Predictions (MOT text) to draw.
     #[arg(long)]
     pred: PathBuf,
-    /// Also draw ground truth boxes (MOT text) in white.
+    /// Also draw ground truth boxes (MOT text) in white (default: none).
     #[arg(long)]
     gt: Option<PathBuf>,
-    /// Maximum pixels per decoded frame (decompression-bomb guard).
+    /// Maximum pixels per decoded frame (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
     /// Replace the output folder if it exists (it is replaced whole).
@@ -277,7 +382,7 @@ struct SynthArgs {
     /// Number of frames, 1..=100000 (default: the preset's).
     #[arg(long)]
     frames: Option<usize>,
-    /// Scene parameter overrides TOML (merged over the preset).
+    /// Scene parameter overrides TOML (merged over the preset; default: none).
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
     /// Replace the output folder if it exists (it is replaced whole).
@@ -302,28 +407,43 @@ struct ExperimentArgs {
     #[arg(required = true)]
     paths: Vec<PathBuf>,
     /// Write REPORT.md and the figures into this directory (atomically; an existing one is
-    /// refused unless --force).
+    /// refused unless --force; default: tables on standard output only).
     #[arg(long)]
     report: Option<PathBuf>,
-    /// Replace the report folder if it exists (it is replaced whole).
+    /// Replace the report folder if it exists (it is replaced whole; needs --report).
     #[arg(long)]
     force: bool,
     /// Synthetic dataset cache (default: `target/rocktrack-cache`; not inside --report).
     #[arg(long)]
     cache: Option<PathBuf>,
-    /// Truncate every dataset to this many frames, at least 1 (quick runs).
+    /// Truncate every dataset to this many frames, at least 1 (quick runs; default: all).
     #[arg(long)]
     max_frames: Option<usize>,
+    /// Override a value of every experiment file, a dotted key into the file, e.g.
+    /// `--set pipeline.shape.tail=0.1` or `--set eval.iou_threshold=0.5` (repeatable;
+    /// default: none).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Run each experiment's `[sweep]` (the default).
+    #[arg(long, overrides_with = "no_sweep")]
+    sweep: bool,
+    /// Skip the `[sweep]`s: only the main run of each experiment (no sweep plots).
+    #[arg(long)]
+    no_sweep: bool,
+    /// A progress bar and one summary line per experiment on stderr even when it is not a
+    /// terminal (default: only on a terminal; --quiet turns both off).
+    #[arg(long)]
+    progress: bool,
 }
 
 #[derive(Debug, Args)]
 struct TrainArgs {
     /// Training spec TOML (see configs/train/).
     spec: PathBuf,
-    /// Where to write the model (JSON).
+    /// Where to write the model (JSON; default: not written, only the report is printed).
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Also write the cross-validation report (Markdown) here.
+    /// Also write the cross-validation report (Markdown) here (default: standard output only).
     #[arg(long)]
     report: Option<PathBuf>,
     /// Synthetic dataset cache (default: `target/rocktrack-cache`).
@@ -371,6 +491,15 @@ impl From<rocktrack_io::IoError> for Failure {
 pub(crate) struct Globals {
     pub quiet: bool,
     pub timings: bool,
+    /// Ids of the subcommand's arguments the user typed (not defaults), e.g. `clear_iou`.
+    pub typed: Vec<String>,
+}
+
+impl Globals {
+    /// Whether the user typed the argument with id `id` (e.g. `"convention"`).
+    pub fn typed(&self, id: &str) -> bool {
+        self.typed.iter().any(|t| t == id)
+    }
 }
 
 /// Threads per core above which `--threads` is capped: more only adds scheduling overhead
@@ -378,7 +507,36 @@ pub(crate) struct Globals {
 const MAX_THREADS_PER_CORE: usize = 4;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    // The subcommand's arguments given on the command line (not defaults): options that
+    // only apply to some settings are refused when typed where they do not apply.
+    let typed: Vec<String> = matches
+        .subcommand()
+        .map(|(_, sub)| {
+            sub.ids()
+                .filter(|id| {
+                    sub.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)
+                })
+                .map(|id| id.as_str().to_string())
+                .collect()
+        })
+        .unwrap_or_default();
+    if cli.timings
+        && !matches!(
+            cli.command,
+            Command::Detect(_) | Command::Track(_) | Command::Experiment(_)
+        )
+    {
+        let name = matches.subcommand_name().unwrap_or("this subcommand");
+        eprintln!(
+            "rocktrack: --timings: `{name}` times nothing (per-stage timings exist for detect, track and experiment)"
+        );
+        return ExitCode::from(2);
+    }
     if let Some(asked) = cli.threads {
         if asked == 0 {
             eprintln!("rocktrack: --threads 0: must be at least 1");
@@ -403,12 +561,13 @@ fn main() -> ExitCode {
     let globals = Globals {
         quiet: cli.quiet,
         timings: cli.timings,
+        typed,
     };
     let result = match cli.command {
         Command::Detect(a) => commands::detect(&a, &globals, false),
         Command::Track(a) => commands::detect(&a, &globals, true),
-        Command::Eval(a) => commands::eval(&a),
-        Command::Saliency(a) => commands::saliency(&a),
+        Command::Eval(a) => commands::eval(&a, &globals),
+        Command::Saliency(a) => commands::saliency(&a, &globals),
         Command::Render(a) => commands::render(&a, &globals),
         Command::Synth(a) => commands::synth(&a, &globals),
         Command::Experiment(a) => commands::experiment(&a, &globals),

@@ -63,7 +63,6 @@ fn detect_output_with_id_minus_one_is_read_by_eval_and_render() {
     for pred in [&det, &hand] {
         let o = run(&[
             "eval",
-            "-q",
             "--format",
             "json",
             "--metrics",
@@ -77,6 +76,10 @@ fn detect_output_with_id_minus_one_is_read_by_eval_and_render() {
         let err = stderr(&o);
         assert!(err.contains("id -1 (untracked)"), "{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        // --quiet drops the note, as it drops every other note.
+        let o = run(&["eval", "-q", "--gt", s(&gt), "--pred", s(pred)]);
+        assert_ok(&o);
+        assert_eq!(stderr(&o), "");
     }
     // The handwritten box on the ground truth is a true positive of the paper metrics.
     let o = run(&[

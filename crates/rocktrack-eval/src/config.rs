@@ -21,6 +21,10 @@ pub struct EvalConfig {
     pub switch_cost: SwitchCost,
     /// Paper metrics: floating-point formula of the overlap ratio.
     pub iou: IouArithmetic,
+    /// Paper metrics: weight `c_ms` of a miss in N-MODA and MOTA (paper eq. 12, 13: 1).
+    pub miss_weight: f64,
+    /// Paper metrics: weight `c_f` of a false positive in N-MODA and MOTA (paper eq. 12, 13: 1).
+    pub fp_weight: f64,
     /// CLEAR MOT and IDF1: similarity threshold (the CLEAR libraries use 0.5).
     pub clear_threshold: f64,
     /// CLEAR MOT and IDF1: which tool's rules to follow where py-motmetrics and TrackEval differ.
@@ -36,6 +40,8 @@ impl Default for EvalConfig {
             switch_memory: SwitchMemory::PrevFrame,
             switch_cost: SwitchCost::Log10OnePlusN,
             iou: IouArithmetic::Core,
+            miss_weight: 1.0,
+            fp_weight: 1.0,
             clear_threshold: 0.5,
             convention: Convention::TrackEval,
         }
@@ -46,8 +52,17 @@ impl EvalConfig {
     /// Checks the options.
     ///
     /// # Errors
-    /// [`EvalError::InvalidThreshold`] when a threshold is not finite or outside `[0, 1]`.
+    /// [`EvalError::InvalidThreshold`] when a threshold is not finite or outside `[0, 1]`;
+    /// [`EvalError::InvalidWeight`] when a weight is negative or not finite.
     pub fn validate(&self) -> Result<(), EvalError> {
+        for (name, value) in [
+            ("miss_weight", self.miss_weight),
+            ("fp_weight", self.fp_weight),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(EvalError::InvalidWeight { name, value });
+            }
+        }
         for (name, value) in [
             ("iou_threshold", self.iou_threshold),
             ("clear_threshold", self.clear_threshold),

@@ -22,6 +22,14 @@ pub enum EvalError {
         /// The value given.
         value: f64,
     },
+    /// A cost weight (`miss_weight`, `fp_weight`) is negative or not finite.
+    #[error("{name} must be a finite number >= 0, got {value}")]
+    InvalidWeight {
+        /// Option name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// [`crate::ApParams::iou_thresholds`] is empty.
     #[error("iou_thresholds must hold at least one threshold, got none")]
     NoApIouThreshold,

@@ -85,9 +85,10 @@ pub struct PaperReport {
     pub idsw: usize,
     /// Σ switch cost `c_s` (configured [`SwitchCost`]).
     pub switch_cost: f64,
-    /// N-MODA = 1 − Σ(msᵗ + fpᵗ)/Σ Nᵗ; 0 when Σ Nᵗ = 0 (paper eq. 12, spec §3.2).
+    /// N-MODA = 1 − Σ(c_ms·msᵗ + c_f·fpᵗ)/Σ Nᵗ (weights [`EvalConfig::miss_weight`] and
+    /// [`EvalConfig::fp_weight`], 1 in the paper); 0 when Σ Nᵗ = 0 (paper eq. 12, spec §3.2).
     pub n_moda: f64,
-    /// MOTA = 1 − Σ(msᵗ + fpᵗ + c_s)/Σ Nᵗ; 0 when Σ Nᵗ = 0 (paper eq. 13, spec §3.3).
+    /// MOTA = 1 − Σ(c_ms·msᵗ + c_f·fpᵗ + c_s)/Σ Nᵗ; 0 when Σ Nᵗ = 0 (paper eq. 13, spec §3.3).
     pub mota: f64,
     /// Table column "Avg Tp/Img": Σ tpᵗ / frames.
     pub avg_tp_per_frame: f64,
@@ -326,10 +327,10 @@ fn summarise(per_frame: Vec<PaperFrame>, switch_cost: f64, config: &EvalConfig) 
         (0.0, 0.0)
     } else {
         let n = sum_n_t as f64;
-        (
-            1.0 - (misses + fp) as f64 / n,
-            1.0 - ((misses + fp) as f64 + switch_cost) / n,
-        )
+        // With the paper's weights (1, 1) this is `(misses + fp) as f64` exactly: both terms
+        // are integers far below 2^53.
+        let errors = config.miss_weight * misses as f64 + config.fp_weight * fp as f64;
+        (1.0 - errors / n, 1.0 - (errors + switch_cost) / n)
     };
     let frames_f = n_frames as f64;
     let with_gt: Vec<&PaperFrame> = per_frame.iter().filter(|f| f.n_gt > 0).collect();

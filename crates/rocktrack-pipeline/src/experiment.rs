@@ -241,6 +241,40 @@ impl Experiment {
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     }
 
+    /// A copy with the dotted `key` set to `value`, its `[sweep]` kept (`rocktrack experiment
+    /// --set`). The modified file is checked as [`Experiment::from_toml_str`] checks a file.
+    ///
+    /// # Errors
+    /// [`PipelineError::Invalid`] when the modified file no longer matches the schema or
+    /// would run nothing meaningful.
+    pub fn with_override(&self, key: &str, value: toml::Value) -> Result<Self, PipelineError> {
+        let mut raw = self.raw.clone();
+        set_dotted(&mut raw, key, value, &self.path)?;
+        let text = toml::to_string(&raw).map_err(|e| PipelineError::invalid(&self.path, e))?;
+        let mut exp = Self::from_toml_str(&text, &self.path).map_err(|e| {
+            let message = match e {
+                PipelineError::Config { message, .. } | PipelineError::Invalid { message, .. } => {
+                    message
+                }
+                other => other.to_string(),
+            };
+            PipelineError::invalid(&self.path, format!("--set {key}: {message}"))
+        })?;
+        exp.name.clone_from(&self.name);
+        Ok(exp)
+    }
+
+    /// The number of runs [`run_experiment`] makes under `ctx`: the main run, plus one per
+    /// sweep value when sweeps are on.
+    pub fn n_runs(&self, ctx: &RunContext) -> usize {
+        1 + self
+            .spec
+            .sweep
+            .as_ref()
+            .filter(|_| ctx.sweeps)
+            .map_or(0, |s| s.values.len())
+    }
+
     /// A copy with the dotted `key` set to `value` (as a sweep does).
     ///
     /// # Errors
@@ -320,6 +354,20 @@ pub struct ExperimentResult {
     pub sweep: Vec<SweepPoint>,
 }
 
+/// Where [`run_experiment_with_progress`] is: run `run` of `runs` (0 is the main run, then
+/// each sweep value), `frames_done` of its `frames` frames processed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunProgress {
+    /// The run, 0-based (0: the main run; then the sweep values in order).
+    pub run: usize,
+    /// Runs in all ([`Experiment::n_runs`]).
+    pub runs: usize,
+    /// Frames of this run processed so far.
+    pub frames_done: usize,
+    /// Frames of this run.
+    pub frames: usize,
+}
+
 /// Runs an experiment (and its sweep).
 ///
 /// # Errors
@@ -328,11 +376,39 @@ pub fn run_experiment(
     exp: &Experiment,
     ctx: &RunContext,
 ) -> Result<ExperimentResult, PipelineError> {
-    let mut result = run_once(exp, ctx)?;
+    run_experiment_with_progress(exp, ctx, &|_| {})
+}
+
+/// [`run_experiment`], calling `progress` as frames are processed (from worker threads, in
+/// no particular order within a run). The results do not depend on it.
+///
+/// # Errors
+/// As [`run_experiment`].
+pub fn run_experiment_with_progress(
+    exp: &Experiment,
+    ctx: &RunContext,
+    progress: &(dyn Fn(RunProgress) + Sync),
+) -> Result<ExperimentResult, PipelineError> {
+    let runs = exp.n_runs(ctx);
+    let mut result = run_once(exp, ctx, &|frames_done, frames| {
+        progress(RunProgress {
+            run: 0,
+            runs,
+            frames_done,
+            frames,
+        })
+    })?;
     if let Some(sweep) = exp.spec.sweep.as_ref().filter(|_| ctx.sweeps) {
-        for value in &sweep.values {
+        for (k, value) in sweep.values.iter().enumerate() {
             let variant = exp.with_value(&sweep.key, value.clone())?;
-            let r = run_once(&variant, ctx)?;
+            let r = run_once(&variant, ctx, &|frames_done, frames| {
+                progress(RunProgress {
+                    run: k + 1,
+                    runs,
+                    frames_done,
+                    frames,
+                })
+            })?;
             result.sweep.push(SweepPoint {
                 value: value.to_string(),
                 x: value
@@ -345,18 +421,25 @@ pub fn run_experiment(
     Ok(result)
 }
 
-fn run_once(exp: &Experiment, ctx: &RunContext) -> Result<ExperimentResult, PipelineError> {
+fn run_once(
+    exp: &Experiment,
+    ctx: &RunContext,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<ExperimentResult, PipelineError> {
     let base = exp.base_dir();
     let data = exp
         .spec
         .dataset
         .load(&base, &ctx.cache_dir, ctx.max_frames)?;
     let pipeline = Pipeline::new(exp.spec.pipeline.clone(), &exp.path)?;
+    let total = data.source.len();
+    progress(0, total);
+    let each = |n: usize| progress(n, total);
     let (frames, timings, dim) = if data.is_sequence {
-        let run = pipeline.run(data.source.as_ref(), &|_| {})?;
+        let run = pipeline.run(data.source.as_ref(), &each)?;
         (run.frames, run.timings, run.dim)
     } else {
-        let (frames, timings) = pipeline.detect_all(data.source.as_ref(), &|_| {})?;
+        let (frames, timings) = pipeline.detect_all(data.source.as_ref(), &each)?;
         (frames, timings, (0, 0))
     };
     let pred = predictions(&frames, data.is_sequence);

@@ -42,8 +42,9 @@ pub use config::{
 pub use dataset::{Dataset, DatasetSpec, LabelFormat, dense_labels, fnv1a, instance_boxes};
 pub use error::PipelineError;
 pub use experiment::{
-    DEFAULT_SOURCE, Experiment, ExperimentResult, ExperimentSpec, PaperTable, RunContext, Scores,
-    Sweep, SweepPoint, predictions, ranked_predictions, run_experiment,
+    DEFAULT_SOURCE, Experiment, ExperimentResult, ExperimentSpec, PaperTable, RunContext,
+    RunProgress, Scores, Sweep, SweepPoint, predictions, ranked_predictions, run_experiment,
+    run_experiment_with_progress,
 };
 pub use report::write_report;
 pub use scoring::{average_precision, score};

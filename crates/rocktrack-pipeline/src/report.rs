@@ -63,7 +63,9 @@ pub fn write_report(
         save(
             &figures,
             "fig7_datasets.png",
-            &tile(&fig7, &fig7_captions, 3),
+            // At most 3 per row, and no wider than the datasets shown (one experiment's
+            // figure is one frame, not a 3-wide canvas two-thirds blank).
+            &tile(&fig7, &fig7_captions, fig7.len().min(3)),
         )?;
         md.push_str("**Fig. 7 analogue — example frames of each dataset, ground truth in white.**\n\n![fig7](figures/fig7_datasets.png)\n\n");
     }

@@ -65,11 +65,12 @@ def files(tmp_path_factory):
     return gt, pred, write(d / "gt.txt", gt), write(d / "pred.txt", pred)
 
 
-@pytest.mark.parametrize("convention, cli_name", [("trackeval", "paper"), ("motmetrics", "motmetrics")])
+@pytest.mark.parametrize("convention, cli_name", [("trackeval", "trackeval"), ("motmetrics", "motmetrics")])
 @pytest.mark.parametrize("iou", [0.2, 0.5])
 def test_evaluate_equals_cli(cli, files, convention, cli_name, iou):
     gt, pred, gt_file, pred_file = files
-    out = cli("eval", "--gt", gt_file, "--pred", pred_file, "--iou", iou, "--convention", cli_name, "--format", "json").stdout
+    # The CLI's CLEAR/IDF1 threshold is --clear-iou (default 0.5); evaluate()'s follows iou.
+    out = cli("eval", "--gt", gt_file, "--pred", pred_file, "--iou", iou, "--clear-iou", iou, "--convention", cli_name, "--format", "json").stdout
     theirs = json.loads(out)
     ours = rocktrack.evaluate(gt_file, pred_file, iou, convention, details=True)
     seq = dict(theirs["sequences"][0])

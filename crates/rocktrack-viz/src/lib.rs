@@ -1,7 +1,9 @@
 //! Figures for rocktrack, drawn in memory: an 8-bit RGB [`Canvas`], heat-map colouring
 //! ([`heat_colour`], [`Canvas::from_plane_heat`]), box and track-id overlays in colours that are
 //! stable per id ([`id_colour`], [`Canvas::draw_labelled_box`]), text in DejaVu Sans
-//! ([`Canvas::draw_text`]), contact sheets ([`tile`]) and line plots ([`line_plot`]).
+//! ([`Canvas::draw_text`]), contact sheets ([`tile`]), line plots ([`line_plot`]), and figure
+//! parts: maps upsampled to the frame with a colour bar ([`map_figure`]), mask outlines
+//! ([`Canvas::outline_mask`]) and histograms with marked levels ([`histogram_figure`]).
 //!
 //! It deliberately does not encode files: convert with [`Canvas::to_rgb_frame`] and write with
 //! `rocktrack-io`. Drawing clips at the canvas edges and never panics on out-of-range
@@ -21,6 +23,7 @@
 //! assert_eq!(frame.dim(), (80, 120));
 //! ```
 
+mod figure;
 mod plot;
 
 use std::sync::OnceLock;
@@ -29,6 +32,9 @@ use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use rocktrack_core::ndarray::{Array2, ArrayView2};
 use rocktrack_core::{BBox, Plane, RgbFrame, TrackId};
 
+pub use figure::{
+    COLOUR_BAR_WIDTH, Colouring, Mark, histogram_figure, map_figure, upsample_bilinear, value_range,
+};
 pub use plot::{PlotError, Series, line_plot};
 
 /// An 8-bit RGB colour.
