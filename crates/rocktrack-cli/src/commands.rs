@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use rocktrack_core::FrameNumber;
-use rocktrack_pipeline::{
-    FileFrames, FrameSource, Pipeline, PipelineConfig, PipelineError, set_dotted,
-};
+use rocktrack_pipeline::{FrameSource, Pipeline, PipelineConfig, PipelineError, set_dotted};
 use rocktrack_viz::{Canvas, Rgb, id_colour};
 
 use crate::output::{format_for, render as render_rows};
@@ -55,12 +53,15 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     crate::applies::check_run(args, &config, track)?;
     let pipeline = Pipeline::new(config, &source)?;
     let options = read_options(args.max_pixels)?;
+    let stretch = crate::stretch::parse(args.stretch.as_deref())?;
     let input = input_frames(&args.input)?;
     crate::guard::refuse_input_as_output(&args.output, &input.protected())?;
     rocktrack_io::check_colour_kinds(&input.frames)?;
-    let frames = FileFrames {
+    let frames = crate::stretch::StretchedFiles {
         paths: input.frames,
         options,
+        stretch,
+        low: crate::stretch::LowRange::default(),
     };
     let bar = progress_bar(frames.len() as u64, g.quiet);
     let progress = |n: usize| bar.set_position(n as u64);
@@ -80,6 +81,9 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
         pipeline.detect_all(&frames, &progress)?
     };
     bar.finish_and_clear();
+    if let Some(w) = frames.low.warning(frames.len()) {
+        eprintln!("{w}");
+    }
     let rows: Vec<(FrameNumber, &[rocktrack_core::Detection])> = results
         .iter()
         .enumerate()
@@ -345,9 +349,19 @@ pub(crate) fn saliency(args: &SaliencyArgs, g: &Globals) -> Result<(), Failure> 
             message: format!("saliency: {e}"),
         })?;
     let options = read_options(args.max_pixels)?;
+    let stretch = crate::stretch::parse(args.stretch.as_deref())?;
     crate::guard::refuse_input_as_output(&args.output, std::slice::from_ref(&args.image))?;
+    let source = crate::stretch::StretchedFiles {
+        paths: vec![args.image.clone()],
+        options,
+        stretch,
+        low: crate::stretch::LowRange::default(),
+    };
+    let frame = source.read(0)?;
+    if let Some(w) = source.low.warning(1) {
+        eprintln!("{w}");
+    }
     let out = rocktrack_io::OutputDir::create(&args.output, args.force)?;
-    let frame = rocktrack_io::read_frame(&args.image, &options)?;
     let det = detector.detect(&frame);
     let base = Canvas::from_rgb_frame(&frame.to_rgb());
     for (name, canvas) in crate::figures::saliency_figures(&base, &det) {
@@ -379,6 +393,7 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
         None => Vec::new(),
     };
     let options = read_options(args.max_pixels)?;
+    let stretch = crate::stretch::parse(args.stretch.as_deref())?;
     let input = input_frames(&args.input)?;
     let mut protected = input.protected();
     protected.push(args.pred.clone());
@@ -386,6 +401,12 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
     crate::guard::refuse_input_as_output(&args.output, &protected)?;
     let out = rocktrack_io::OutputDir::create(&args.output, args.force)?;
     let paths = input.frames;
+    let source = crate::stretch::StretchedFiles {
+        paths: paths.clone(),
+        options,
+        stretch,
+        low: crate::stretch::LowRange::default(),
+    };
     let bar = progress_bar(paths.len() as u64, g.quiet);
     // Boxes by frame number, looked up once per frame.
     let by_frame = |labels: Vec<rocktrack_core::FrameLabels>| {
@@ -398,7 +419,7 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
     let none = Vec::new();
     rocktrack_pipeline::par_try_map(paths.len(), |i| -> Result<(), Failure> {
         let n = FrameNumber::from_index(i);
-        let frame = rocktrack_io::read_frame(&paths[i], &options)?;
+        let frame = source.read(i)?;
         let mut canvas = Canvas::from_rgb_frame(&frame.to_rgb());
         for b in gt.get(&n).unwrap_or(&none) {
             canvas.draw_labelled_box(&b.bbox, "", Rgb(255, 255, 255));
@@ -419,6 +440,9 @@ pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
     })?;
     out.commit()?;
     bar.finish_and_clear();
+    if let Some(w) = source.low.warning(paths.len()) {
+        eprintln!("{w}");
+    }
     if !g.quiet {
         println!(
             "{} frames, {} boxes drawn -> {}",

@@ -15,6 +15,7 @@ mod evaluate;
 mod figures;
 mod guard;
 mod output;
+mod stretch;
 
 use std::process::ExitCode;
 
@@ -212,6 +213,11 @@ struct RunArgs {
     /// Maximum pixels per decoded image (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
+    /// Sample scaling of images with more than 8 bits: `auto` (default: the full range of
+    /// the sample type, with a warning when a frame uses less than 1/16 of it), `bits=N` (N-bit
+    /// data, e.g. `bits=12` for 12-bit samples in 16-bit PNGs) or `none` (as auto, no warning).
+    #[arg(long, value_name = "auto|none|bits=N")]
+    stretch: Option<String>,
     /// Archive manifest (`rocktrack manifest`): run its sequences under INPUT (the archive
     /// root), one output file `OUT/<id>.txt` per sequence plus a `.done` record; finished
     /// sequences are skipped on a re-run (default: none, INPUT is one input).
@@ -336,6 +342,11 @@ struct SaliencyArgs {
     /// Maximum pixels of the decoded image (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
+    /// Sample scaling of images with more than 8 bits: `auto` (default: the full range of
+    /// the sample type, with a warning when a frame uses less than 1/16 of it), `bits=N` (N-bit
+    /// data, e.g. `bits=12` for 12-bit samples in 16-bit PNGs) or `none` (as auto, no warning).
+    #[arg(long, value_name = "auto|none|bits=N")]
+    stretch: Option<String>,
     /// Also write the raw maps (float32 at map resolution: saliency.npy, conspicuity_*.npy)
     /// as NumPy arrays.
     #[arg(long)]
@@ -361,6 +372,11 @@ struct RenderArgs {
     /// Maximum pixels per decoded frame (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
+    /// Sample scaling of images with more than 8 bits: `auto` (default: the full range of
+    /// the sample type, with a warning when a frame uses less than 1/16 of it), `bits=N` (N-bit
+    /// data, e.g. `bits=12` for 12-bit samples in 16-bit PNGs) or `none` (as auto, no warning).
+    #[arg(long, value_name = "auto|none|bits=N")]
+    stretch: Option<String>,
     /// Replace the output folder if it exists (it is replaced whole).
     #[arg(long)]
     force: bool,

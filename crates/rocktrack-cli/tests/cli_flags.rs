@@ -32,6 +32,8 @@ struct Fixture {
     experiment: PathBuf,
     experiment_no_sweep: PathBuf,
     train: PathBuf,
+    /// Two frames of 12-bit grey samples in 16-bit PNGs (as rover cameras write them).
+    twelve: PathBuf,
 }
 
 fn fx() -> &'static Fixture {
@@ -70,8 +72,21 @@ fn fx() -> &'static Fixture {
              [[datasets]]\nname = \"b\"\ndataset = { kind = \"synth\", preset = \"lab\", seed = 1001, frames = 2 }\n",
         )
         .unwrap();
+        let twelve = root.join("twelve");
+        std::fs::create_dir_all(&twelve).unwrap();
+        let frame = seq.join("img1/000001.png");
+        let rgb = rocktrack_io::read_frame(&frame, &Default::default())
+            .unwrap()
+            .to_rgb();
+        // 8-bit value v becomes the 12-bit sample 16·v, written as round(257·v') = 16·v.
+        let grey = (&rgb.r() + &rgb.g() + rgb.b()).mapv(|v| (v / 3.0).round() * 16.0 / 257.0);
+        for name in ["a.png", "b.png"] {
+            rocktrack_io::write_png_plane(&twelve.join(name), grey.view(), rocktrack_io::BitDepth::Sixteen)
+                .unwrap();
+        }
         Fixture {
-            frame: seq.join("img1/000001.png"),
+            twelve,
+            frame,
             gt: seq.join("gt/gt.txt"),
             root,
             seq,
@@ -376,6 +391,34 @@ fn run_cases(sub: &'static str) -> Vec<(&'static str, &'static str, Case)> {
                 &["--mask", s(&m)],
             );
         }),
+        (sub, "--stretch", |sub| {
+            let twelve = s(&fx().twelve);
+            changes(
+                "stretch",
+                &[sub, "--pipeline", "shape", twelve],
+                &["--stretch", "bits=12"],
+            );
+            let out = dir("stretch-warning").join("x.txt");
+            let o = run(&[sub, "-q", "--pipeline", "shape", twelve, "-o", s(&out)]);
+            assert_ok(&o);
+            assert!(
+                stderr(&o)
+                    .contains("warning: 2 of 2 frames use less than 1/16 of their 16-bit range"),
+                "{}",
+                stderr(&o)
+            );
+            let o = run(&[sub, "-q", "--stretch", "none", twelve, "-o", s(&out)]);
+            assert_ok(&o);
+            assert_eq!(stderr(&o), "");
+            refused(
+                &[sub, "--stretch", "bits=7", twelve, "-o", NOWHERE],
+                &["bits=7", "exceeds 127"],
+            );
+            refused(
+                &[sub, "--stretch", "max", twelve, "-o", NOWHERE],
+                &["--stretch max", "bits=N"],
+            );
+        }),
         (sub, "--format", |sub| {
             changes("format", &[sub, s(&fx().seq)], &["--format", "csv"])
         }),
@@ -655,6 +698,18 @@ fn saliency_cases() -> Vec<(&'static str, &'static str, Case)> {
             assert_ok(&run(&["saliency", "-q", s(&fx().frame), "-o", s(&plain)]));
             assert!(!plain.join("saliency.npy").exists());
         }),
+        ("saliency", "--stretch", |_| {
+            let img = fx().twelve.join("a.png");
+            changes_dir(
+                "saliency-stretch",
+                &["saliency", "-q", s(&img)],
+                &["--stretch", "bits=12"],
+            );
+            refused(
+                &["saliency", "--stretch", "bits=20", s(&img), "-o", NOWHERE],
+                &["bits=20"],
+            );
+        }),
         ("saliency", "--max-pixels", |_| {
             refused(
                 &[
@@ -724,6 +779,14 @@ fn render_cases() -> Vec<(&'static str, &'static str, Case)> {
                 "render-gt",
                 &["render", "-q", "--pred", s(&f.tracks), s(&f.seq)],
                 &["--gt", s(&f.gt)],
+            );
+        }),
+        ("render", "--stretch", |_| {
+            let f = fx();
+            changes_dir(
+                "render-stretch",
+                &["render", "-q", "--pred", s(&f.tracks), s(&f.twelve)],
+                &["--stretch", "bits=12"],
             );
         }),
         ("render", "--max-pixels", |_| {

@@ -676,7 +676,7 @@ fn killed_saliency_render_and_experiment_leave_nothing_or_the_previous_result() 
         150,
         4,
         || {
-            assert!(matches!(n_figures(&sal), 0 | 7), "{}", n_figures(&sal));
+            assert!(matches!(n_figures(&sal), 0 | 8), "{}", n_figures(&sal));
         },
     );
     let gt = seq.join("gt/gt.txt");

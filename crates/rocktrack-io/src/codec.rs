@@ -3,6 +3,10 @@
 //!
 //! # Value scaling
 //!
+//! [`read_frame_stretched`] decodes under a [`Stretch`] (`rocktrack --stretch`): `Auto` is
+//! [`read_frame`] plus a flag for frames using under 1/16 of their range, `Bits(N)` maps N-bit
+//! data in a wider container (12-bit in 16-bit PNGs) to the full `[0, 255]`.
+//!
 //! Decoded samples land in `[0, 255]`: 8-bit samples as they are, 16-bit samples divided by 257
 //! (so `65535 → 255` and an 8-bit value `v` stored as 16-bit `257·v` decodes to exactly `v`),
 //! 32-bit float RGB/RGBA samples (TIFF; grey float TIFF is unsupported) multiplied by 255. Alpha is dropped: grey+alpha becomes
@@ -124,6 +128,139 @@ pub fn decode_frame(bytes: &[u8], source: &Path, opts: &ReadOptions) -> Result<F
     }
     let img = decode_dynamic(bytes, source, opts)?;
     frame_from_dynamic(img, source)
+}
+
+/// How samples of more than 8 bits map to `[0, 255]` (`rocktrack --stretch`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stretch {
+    /// DEFAULT: the full range of the sample type (16-bit samples divided by 257, as
+    /// [`decode_frame`]); [`StretchedFrame::uses_little_range`] says when a frame uses less
+    /// than 1/16 of it (e.g. 12-bit data in a 16-bit PNG), so the caller can warn.
+    #[default]
+    Auto,
+    /// As `Auto`, for callers that do not want the warning.
+    None,
+    /// The samples are `N`-bit data (`1..=16`) in their container: `2^N - 1` maps to 255.
+    Bits(u8),
+}
+
+impl std::str::FromStr for Stretch {
+    type Err = String;
+
+    /// `auto`, `none` or `bits=N` with `N` in `1..=16`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        match text.trim() {
+            "auto" => Ok(Stretch::Auto),
+            "none" => Ok(Stretch::None),
+            t => match t.strip_prefix("bits=").map(str::parse::<u8>) {
+                Some(Ok(n)) if (1..=16).contains(&n) => Ok(Stretch::Bits(n)),
+                Some(_) => Err(format!("{t}: N of bits=N must be a whole number in 1..=16")),
+                None => Err(format!("{t}: expected auto, none or bits=N (e.g. bits=12)")),
+            },
+        }
+    }
+}
+
+/// A frame decoded under a [`Stretch`], with what its samples were.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StretchedFrame {
+    /// The frame, values in `[0, 255]`.
+    pub frame: Frame,
+    /// Bits per sample of the file's container: 16 for 16-bit images, else 8.
+    pub container_bits: u8,
+    /// The largest sample in container units (e.g. 4095 for saturated 12-bit data).
+    pub max_sample: u32,
+}
+
+impl StretchedFrame {
+    /// Whether the brightest sample is below 1/16 of the container's range (under 4096 of
+    /// 65536 in 16 bits, under 16 of 256 in 8 bits): the sign of `N`-bit data in a wider
+    /// container, which `Stretch::Auto` leaves dark.
+    pub fn uses_little_range(&self) -> bool {
+        u64::from(self.max_sample) * 16 < 1u64 << self.container_bits
+    }
+}
+
+/// [`read_frame`] under `stretch`. With [`Stretch::Auto`] and [`Stretch::None`] the frame is
+/// exactly [`read_frame`]'s.
+///
+/// # Errors
+/// As [`read_frame`], plus [`IoError::Unsupported`] when `Stretch::Bits(N)` asks for more bits
+/// than the container has or a sample exceeds `2^N - 1`.
+pub fn read_frame_stretched(
+    path: &Path,
+    opts: &ReadOptions,
+    stretch: Stretch,
+) -> Result<StretchedFrame, IoError> {
+    let bytes = read_bytes(path)?;
+    // Decoded exactly as `decode_frame` does, noting the container's sample depth.
+    let (mut frame, container_bits) = if bytes.starts_with(&crate::png_direct::SIGNATURE) {
+        // IHDR is the first chunk: signature (8), length (4), type (4), width, height (4 + 4),
+        // then the bit depth.
+        let bits = if bytes.get(24) == Some(&16) { 16 } else { 8 };
+        (decode_frame(&bytes, path, opts)?, bits)
+    } else {
+        let img = decode_dynamic(&bytes, path, opts)?;
+        let bits = match &img {
+            DynamicImage::ImageLuma16(_)
+            | DynamicImage::ImageLumaA16(_)
+            | DynamicImage::ImageRgb16(_)
+            | DynamicImage::ImageRgba16(_) => 16,
+            _ => 8,
+        };
+        (frame_from_dynamic(img, path)?, bits)
+    };
+    let unit = if container_bits == 16 { 257.0 } else { 1.0 };
+    let max = match &frame {
+        Frame::Grey(p) => p.iter().copied().fold(0.0_f32, f32::max),
+        Frame::Rgb(f) => [f.r(), f.g(), f.b()]
+            .iter()
+            .flat_map(|p| p.iter().copied())
+            .fold(0.0_f32, f32::max),
+    };
+    let max_sample = (max * unit).round() as u32;
+    if let Stretch::Bits(n) = stretch {
+        let unsupported = |what: String| IoError::Unsupported {
+            path: path.to_path_buf(),
+            what,
+        };
+        if n > container_bits {
+            return Err(unsupported(format!(
+                "--stretch bits={n}: the file has {container_bits}-bit samples"
+            )));
+        }
+        let top = (1u32 << n) - 1;
+        if max_sample > top {
+            return Err(unsupported(format!(
+                "--stretch bits={n}: sample {max_sample} exceeds {top}, the largest {n}-bit value"
+            )));
+        }
+        if n != container_bits {
+            // Back to the integer sample, then `top` → 255 (exact at both ends).
+            let scale = |p: &mut Plane| {
+                p.mapv_inplace(|v| ((v * unit).round() * 255.0 / top as f32).min(255.0))
+            };
+            frame = match frame {
+                Frame::Grey(mut p) => {
+                    scale(&mut p);
+                    Frame::Grey(p)
+                }
+                Frame::Rgb(f) => {
+                    let (mut r, mut g, mut b) = f.into_planes();
+                    for p in [&mut r, &mut g, &mut b] {
+                        scale(p);
+                    }
+                    // Invariant: the planes came from one frame.
+                    Frame::Rgb(RgbFrame::new(r, g, b).expect("planes of one frame"))
+                }
+            };
+        }
+    }
+    Ok(StretchedFrame {
+        frame,
+        container_bits,
+        max_sample,
+    })
 }
 
 /// [`decode_frame`] through `image`'s decoders and `DynamicImage` only (the reference the
@@ -642,4 +779,40 @@ fn interleave<T>(f: &RgbFrame, conv: impl Fn(f32) -> T) -> Vec<T> {
         out.push(conv(b));
     }
     out
+}
+
+#[cfg(test)]
+mod stretch_tests {
+    use super::*;
+
+    #[test]
+    fn stretch_bits_12_fills_the_range_and_auto_is_read_frame() {
+        use std::str::FromStr;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("twelve.png");
+        // 12-bit samples 0..=4095 in a 16-bit grey PNG.
+        let raw: Vec<u16> = (0..64u32).map(|i| (i * 65) as u16).chain([4095]).collect();
+        let n = raw.len() as u32;
+        let img =
+            DynamicImage::ImageLuma16(ImageBuffer::<Luma<u16>, _>::from_raw(n, 1, raw).unwrap());
+        img.save(&path).unwrap();
+        let opts = ReadOptions::default();
+        let auto = read_frame_stretched(&path, &opts, Stretch::Auto).unwrap();
+        assert_eq!(auto.frame, read_frame(&path, &opts).unwrap());
+        assert_eq!((auto.container_bits, auto.max_sample), (16, 4095));
+        assert!(auto.uses_little_range());
+        let twelve =
+            read_frame_stretched(&path, &opts, Stretch::from_str("bits=12").unwrap()).unwrap();
+        let Frame::Grey(p) = &twelve.frame else {
+            panic!("grey expected")
+        };
+        assert_eq!(p[[0, 64]], 255.0);
+        assert!((p[[0, 63]] - 63.0 * 65.0 / 4095.0 * 255.0).abs() < 1e-3);
+        let err = read_frame_stretched(&path, &opts, Stretch::Bits(11)).unwrap_err();
+        assert!(
+            err.to_string().contains("sample 4095 exceeds 2047"),
+            "{err}"
+        );
+        assert!(Stretch::from_str("bits=17").is_err() && Stretch::from_str("max").is_err());
+    }
 }

@@ -80,9 +80,10 @@ pub use coco::{
     read_coco, write_coco,
 };
 pub use codec::{
-    BitDepth, DEFAULT_MAX_PIXELS, FrameRef, ReadOptions, decode_frame, encode_frame,
-    encode_png_rgb, read_binary_mask, read_frame, read_image_dim, read_label_mask, write_frame,
-    write_jpeg_rgb, write_png_mask, write_png_plane, write_png_rgb,
+    BitDepth, DEFAULT_MAX_PIXELS, FrameRef, ReadOptions, Stretch, StretchedFrame, decode_frame,
+    encode_frame, encode_png_rgb, read_binary_mask, read_frame, read_frame_stretched,
+    read_image_dim, read_label_mask, write_frame, write_jpeg_rgb, write_png_mask, write_png_plane,
+    write_png_rgb,
 };
 pub use error::IoError;
 pub use manifest::{

@@ -1,5 +1,6 @@
 //! The reproduction report: `REPORT.md` with Tables 1 and 2 and the paper's figures
-//! (Fig. 2 conspicuity maps, Fig. 3 heat map and ROIs, Fig. 5 binary blobs, Fig. 6 tracks,
+//! (Fig. 2 conspicuity maps, Fig. 3 heat map and ROIs, Fig. 4 grey histogram with the two
+//! percentile levels, Fig. 5 binary blobs, Fig. 6 tracks,
 //! Fig. 7 example frames) plus one plot per sweep.
 
 use std::fmt::Write as _;
@@ -7,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use rocktrack_core::{BBox, Frame, FrameLabels};
 use rocktrack_eval::PrPoint;
-use rocktrack_viz::{Canvas, Rgb, Series, id_colour, line_plot, tile};
+use rocktrack_viz::{Canvas, Mark, Rgb, Series, histogram_figure, id_colour, line_plot, tile};
 
 use crate::experiment::{DEFAULT_SOURCE, Experiment, ExperimentResult, RunContext};
 use crate::stages::Pipeline;
@@ -124,6 +125,8 @@ pub fn write_report(
 
     let mut blobs = Vec::new();
     let mut blob_caps = Vec::new();
+    let mut hists = Vec::new();
+    let mut hist_caps = Vec::new();
     for (exp, res) in results.iter().filter(|(e, r)| {
         e.spec.pipeline.detector == DetectorKind::Shape && is_default_paper_row(e) && r.n_frames > 0
     }) {
@@ -132,6 +135,29 @@ pub fn write_report(
         let pipeline = Pipeline::new(exp.spec.pipeline.clone(), &exp.path)?;
         if let Some(det) = pipeline.shape_detector() {
             let out = det.detect(&frame);
+            let grey = rocktrack_segment::grey_u8_from_frame(&frame);
+            let counts = rocktrack_segment::Histogram::from_u8(grey.view());
+            let mark = |level: u8, name: &str, colour| Mark {
+                level: usize::from(level),
+                label: format!("{name} = {level}"),
+                colour,
+            };
+            hists.push(histogram_figure(
+                counts.counts(),
+                &[
+                    mark(out.levels.t0, "t0", Rgb(30, 90, 220)),
+                    mark(out.levels.t1, "t1", Rgb(220, 30, 30)),
+                ],
+                &format!(
+                    "grey levels; rocks: <= t0 or >= t1 (tail {})",
+                    exp.spec.pipeline.shape.tail
+                ),
+            ));
+            hist_caps.push(format!(
+                "{} frame {}",
+                exp.spec.row.clone().unwrap_or_default(),
+                idx + 1
+            ));
             blobs.push(scaled(Canvas::from_rgb_frame(&frame.to_rgb()), 280));
             blob_caps.push(format!(
                 "{} frame {}",
@@ -150,6 +176,14 @@ pub fn write_report(
                 out.detections.len()
             ));
         }
+    }
+    if !hists.is_empty() {
+        save(
+            &figures,
+            "fig4_histogram.png",
+            &tile(&hists, &hist_caps, hists.len().min(2)),
+        )?;
+        md.push_str("**Fig. 4 analogue — grey-level histogram with the two percentile levels t0, t1 of the shape pipeline.**\n\n![fig4](figures/fig4_histogram.png)\n\n");
     }
     if !blobs.is_empty() {
         save(&figures, "fig5_blobs.png", &tile(&blobs, &blob_caps, 2))?;

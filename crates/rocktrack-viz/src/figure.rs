@@ -219,11 +219,14 @@ pub fn histogram_figure(counts: &[u64], marks: &[Mark], title: &str) -> Canvas {
         c.fill_rect(x, top, 2, plot_h, m.colour);
         let y = top + 4 + 16 * j as i64;
         let w = text_width(&m.label, 12.0).ceil() as i64;
-        // Labels sit right of the line unless they would leave the plot.
-        let lx = if x + 6 + w < left + plot_w {
-            x + 6
-        } else {
+        // The first label sits left of its line (a lower level, e.g. t0), the others right,
+        // unless that would leave the plot.
+        let fits_left = x - 6 - w > left;
+        let fits_right = x + 6 + w < left + plot_w;
+        let lx = if (j == 0 && fits_left) || !fits_right {
             x - 6 - w
+        } else {
+            x + 6
         };
         c.draw_text(lx, y, &m.label, 12.0, m.colour);
     }
