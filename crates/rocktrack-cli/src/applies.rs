@@ -74,7 +74,7 @@ fn why_not(what: &str, needs: Needs, config: &PipelineConfig, track: bool) -> Op
                 _ => ("centroid tracker", "shape tracker"),
             };
             Some(format!(
-                "{what}: is a setting of the {wanted}, and the {det} pipeline tracks with the {other} \
+                "{what}: a setting of the {wanted}, and the {det} pipeline tracks with the {other} \
                  (set tracker = \"{}\" to use the {wanted})",
                 if t == TrackerKind::Shape {
                     "shape"

@@ -272,3 +272,41 @@ fn config_serde_defaults_and_strictness() {
     assert!(serde_json::from_str::<EvalConfig>(r#"{"normalizer": "gt"}"#).is_err());
     assert!(serde_json::from_str::<EvalConfig>(r#"{"normaliser": "median"}"#).is_err());
 }
+
+#[test]
+fn miss_and_false_positive_weights() {
+    // Frame 1: one miss; frame 2: one false positive. N = max(N_G, N_D) = 2 + 2.
+    let gt = vec![
+        fr(1, vec![at(1, 0.0), at(2, 50.0)]),
+        fr(2, vec![at(1, 0.0)]),
+    ];
+    let pred = vec![
+        fr(1, vec![at(7, 0.0)]),
+        fr(2, vec![at(7, 0.0), at(8, 200.0)]),
+    ];
+    let with = |miss_weight, fp_weight| {
+        let c = EvalConfig {
+            miss_weight,
+            fp_weight,
+            ..cfg()
+        };
+        evaluate(&gt, &pred, &c).unwrap().paper
+    };
+    close(with(1.0, 1.0).n_moda, 1.0 - 2.0 / 4.0);
+    close(with(2.0, 1.0).n_moda, 1.0 - 3.0 / 4.0);
+    close(with(1.0, 0.0).n_moda, 1.0 - 1.0 / 4.0);
+    close(with(0.0, 0.5).mota, 1.0 - 0.5 / 4.0);
+    // The defaults are the paper's c_ms = c_f = 1, bit for bit.
+    assert_eq!(with(1.0, 1.0), evaluate(&gt, &pred, &cfg()).unwrap().paper);
+    let bad = EvalConfig {
+        fp_weight: -1.0,
+        ..cfg()
+    };
+    assert_eq!(
+        evaluate(&gt, &pred, &bad).unwrap_err(),
+        EvalError::InvalidWeight {
+            name: "fp_weight",
+            value: -1.0
+        }
+    );
+}
