@@ -627,8 +627,8 @@ pub(crate) fn experiment(args: &ExperimentArgs, g: &Globals) -> Result<(), Failu
     Ok(())
 }
 
-/// A progress bar for one experiment on stderr (hidden unless `show`; drawn even when stderr
-/// is not a terminal, for `--progress`).
+/// A progress bar for one experiment on stderr (hidden unless `show`; indicatif draws it only
+/// when stderr is a terminal).
 fn experiment_bar(show: bool, name: &str) -> ProgressBar {
     if !show {
         return ProgressBar::hidden();

@@ -446,8 +446,9 @@ struct ExperimentArgs {
     /// Skip the `[sweep]`s: only the main run of each experiment (no sweep plots).
     #[arg(long)]
     no_sweep: bool,
-    /// A progress bar and one summary line per experiment on stderr even when it is not a
-    /// terminal (default: only on a terminal; --quiet turns both off).
+    /// One summary line per experiment (runs, frames, N-MODA, MOTA, TPR, time) on stderr even
+    /// when it is not a terminal (default: only on a terminal, where a progress bar is drawn
+    /// too; --quiet turns both off).
     #[arg(long)]
     progress: bool,
 }
