@@ -153,7 +153,14 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
                 one.shard = None;
                 one.input = root.join(&e.id);
                 one.output = predictions.to_path_buf();
-                crate::commands::detect(&one, g, track)
+                // The per-sequence summary would name the scratch file; the shard prints its
+                // own line per sequence below.
+                let inner = Globals {
+                    quiet: true,
+                    timings: g.timings,
+                    typed: g.typed.clone(),
+                };
+                crate::commands::detect(&one, &inner, track)
             },
             &record,
         )?;
