@@ -34,9 +34,9 @@ def cli():
             "`cargo build -p rocktrack-cli` (cargo xtask ci does both)"
         )
 
-    def run(*args, check=True):
+    def run(*args, check=True, quiet=True):
         return subprocess.run(
-            [str(path), "--quiet", *map(str, args)],
+            [str(path), *(["--quiet"] if quiet else []), *map(str, args)],
             check=check,
             capture_output=True,
             text=True,

@@ -194,7 +194,10 @@ def test_saliency_maps(cli, lab_dir, lab_frames):
     assert m["map_level"] == 4 and m["feature_maps"] is None
     assert m["roi_mask"].shape == (480, 640) and m["roi_mask"].dtype == bool
     same(m["rois"], rocktrack.detect(lab_frames[0], "saliency"))
-    out = cli("saliency", lab_dir / "img1" / "000001.png", "-o", lab_dir.parent / "sal").stdout
+    # The summary line (which --quiet drops).
+    out = cli(
+        "saliency", lab_dir / "img1" / "000001.png", "-o", lab_dir.parent / "sal", quiet=False
+    ).stdout
     assert out.strip() == f"otsu level {m['otsu_level']}, {len(m['rois'])} ROIs, map 40x30"
     full = rocktrack.saliency_maps(lab_frames[0], feature_maps=True, map_level=3)
     assert full["S"].shape == (60, 80)
