@@ -11,7 +11,7 @@ use rocktrack_pipeline::{
 };
 use rocktrack_viz::{Canvas, Rgb, id_colour};
 
-use crate::output::{format_for, render as render_rows};
+use crate::output::{CocoIds, FrameRows, format_for, frame_names, render as render_rows};
 use crate::{
     EvalArgs, ExperimentArgs, Failure, Globals, PipelineArg, PresetArg, RenderArgs, RunArgs,
     SaliencyArgs, SynthArgs, TrainArgs,
@@ -55,7 +55,17 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
     let pipeline = Pipeline::new(config, &source)?;
     let options = read_options(args.max_pixels)?;
     let input = input_frames(&args.input)?;
-    crate::guard::refuse_input_as_output(&args.output, &input.protected())?;
+    let mut protected = input.protected();
+    protected.extend(args.coco_gt.clone());
+    crate::guard::refuse_input_as_output(&args.output, &protected)?;
+    let out_format = format_for(&args.output, args.format, args.coco_gt.is_some());
+    if args.coco_gt.is_some() && out_format != crate::OutFormat::Coco {
+        return Err(Failure::input(
+            "--coco-gt: applies only to --format coco (COCO image ids)",
+        ));
+    }
+    let names = frame_names(&args.input, &input.frames);
+    let coco_ids = CocoIds::new(args.coco_gt.as_deref(), &names)?;
     rocktrack_io::check_colour_kinds(&input.frames)?;
     let frames = FileFrames {
         paths: input.frames,
@@ -79,13 +89,18 @@ pub(crate) fn detect(args: &RunArgs, g: &Globals, track: bool) -> Result<(), Fai
         pipeline.detect_all(&frames, &progress)?
     };
     bar.finish_and_clear();
-    let rows: Vec<(FrameNumber, &[rocktrack_core::Detection])> = results
+    let rows: Vec<FrameRows<'_>> = results
         .iter()
+        .zip(&names)
         .enumerate()
-        .map(|(i, r)| (FrameNumber::from_index(i), r.detections.as_slice()))
+        .map(|(i, (r, file))| FrameRows {
+            frame: FrameNumber::from_index(i),
+            file,
+            detections: r.detections.as_slice(),
+        })
         .collect();
     let t = std::time::Instant::now();
-    let text = render_rows(&rows, format_for(&args.output, args.format));
+    let text = render_rows(&rows, out_format, &coco_ids);
     rocktrack_io::write_atomic(&args.output, text.as_bytes())?;
     if g.timings {
         // One write for the whole sequence, shared out over its frames.
@@ -273,10 +288,11 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 pub(crate) fn eval(args: &EvalArgs) -> Result<(), Failure> {
     if let Some(path) = &args.output {
         let mut inputs = vec![args.gt.clone(), args.pred.clone()];
-        for (_, gt, pred) in crate::evaluate::sequence_pairs(&args.gt, &args.pred)? {
-            inputs.push(gt);
-            inputs.push(pred);
-        }
+        inputs.extend(crate::labels::eval_input_files(
+            &args.gt,
+            &args.pred,
+            args.gt_format,
+        )?);
         crate::guard::refuse_input_as_output(path, &inputs)?;
     }
     let report = crate::evaluate::run(args)?;
@@ -357,13 +373,15 @@ pub(crate) fn saliency(args: &SaliencyArgs) -> Result<(), Failure> {
 
 /// `render`: boxes and track ids over every frame (the paper's Fig. 6).
 pub(crate) fn render(args: &RenderArgs, g: &Globals) -> Result<(), Failure> {
-    let pred = rocktrack_io::read_mot(&args.pred)?;
-    let gt = match &args.gt {
-        Some(p) => rocktrack_io::read_mot(p)?,
-        None => Vec::new(),
-    };
     let options = read_options(args.max_pixels)?;
     let input = input_frames(&args.input)?;
+    let (pred, gt) = crate::labels::for_render(
+        &args.pred,
+        args.pred_format,
+        args.gt.as_deref(),
+        args.gt_format,
+        &frame_names(&args.input, &input.frames),
+    )?;
     let mut protected = input.protected();
     protected.push(args.pred.clone());
     protected.extend(args.gt.clone());

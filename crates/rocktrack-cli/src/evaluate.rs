@@ -1,4 +1,5 @@
-//! `rocktrack eval`: ground truth and predictions from MOTChallenge files or folders.
+//! `rocktrack eval`: ground truth and predictions from MOTChallenge files or folders, or any
+//! other label format (read in `labels.rs`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -29,15 +30,8 @@ pub(crate) fn run(args: &EvalArgs) -> Result<String, Failure> {
         ConventionArg::Motmetrics => config.convention = Convention::PyMotmetrics,
         ConventionArg::Trackeval => config.convention = Convention::TrackEval,
     }
-    let pairs = sequence_pairs(&args.gt, &args.pred)?;
-    let mut loaded = Vec::with_capacity(pairs.len());
-    for (name, gt, pred) in pairs {
-        loaded.push((
-            name,
-            rocktrack_io::read_mot(&gt)?,
-            rocktrack_io::read_mot(&pred)?,
-        ));
-    }
+    let loaded =
+        crate::labels::eval_inputs(&args.gt, &args.pred, args.gt_format, args.pred_format)?;
     if let Some(note) = untracked_note(&args.pred, &loaded) {
         eprintln!("{note}");
     }

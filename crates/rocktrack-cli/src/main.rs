@@ -11,6 +11,7 @@ mod archive;
 mod commands;
 mod evaluate;
 mod guard;
+mod labels;
 mod output;
 
 use std::process::ExitCode;
@@ -116,8 +117,12 @@ enum OutFormat {
     Mot,
     /// One JSON object per line.
     Jsonl,
-    /// Comma-separated values with a header.
+    /// Comma-separated values with a header (file, frame, id, box, conf, area, centroid, Hu).
     Csv,
+    /// One JSON document: an array of the JSON Lines objects.
+    Json,
+    /// COCO detection results (what pycocotools' `loadRes` reads); ids from --coco-gt.
+    Coco,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -149,9 +154,14 @@ struct RunArgs {
     /// Static camera mask PNG (non-zero = rover or lander hardware), the frames' size.
     #[arg(long, value_name = "PNG")]
     mask: Option<PathBuf>,
-    /// Output format (default: by extension, `.jsonl`/`.json` → jsonl, `.csv` → csv, else MOT).
+    /// Output format (default: by extension, `.jsonl` → jsonl, `.json` → json, `.csv` → csv,
+    /// else MOT; coco with --coco-gt).
     #[arg(long, value_enum)]
     format: Option<OutFormat>,
+    /// COCO ground truth whose image ids (matched by file name) and rock category the COCO
+    /// output uses (default: image id = frame number, category 1).
+    #[arg(long, value_name = "JSON")]
+    coco_gt: Option<PathBuf>,
     /// Maximum pixels per decoded image (decompression-bomb guard).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
@@ -174,12 +184,20 @@ struct RunArgs {
 
 #[derive(Debug, Args)]
 struct EvalArgs {
-    /// Ground truth: a MOT file, a sequence folder (gt/gt.txt), or a folder of sequence folders.
+    /// Ground truth: a MOT file, a sequence folder (gt/gt.txt), a folder of sequence folders,
+    /// a COCO JSON, a YOLO label folder (beside images/), a mask folder, or detect's output.
     #[arg(long)]
     gt: PathBuf,
-    /// Predictions: a MOT file, or a folder of `<sequence>.txt` files.
+    /// Predictions: a MOT file, a folder of `<sequence>.txt` files, detect's JSON Lines, JSON,
+    /// CSV or COCO results.
     #[arg(long)]
     pred: PathBuf,
+    /// Format of --gt (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    gt_format: Option<labels::LabelFormatArg>,
+    /// Format of --pred (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pred_format: Option<labels::LabelFormatArg>,
     /// IoU threshold for a true positive, in (0, 1].
     #[arg(long, default_value_t = 0.2, allow_hyphen_values = true)]
     iou: f64,
@@ -247,12 +265,18 @@ struct SaliencyArgs {
 
 #[derive(Debug, Args)]
 struct RenderArgs {
-    /// Predictions (MOT text) to draw.
+    /// Predictions to draw (any format eval reads).
     #[arg(long)]
     pred: PathBuf,
-    /// Also draw ground truth boxes (MOT text) in white.
+    /// Also draw ground truth boxes (any format eval reads) in white.
     #[arg(long)]
     gt: Option<PathBuf>,
+    /// Format of --pred (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pred_format: Option<labels::LabelFormatArg>,
+    /// Format of --gt (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    gt_format: Option<labels::LabelFormatArg>,
     /// Maximum pixels per decoded frame (decompression-bomb guard).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,

@@ -1,109 +1,356 @@
-//! Writing detections as MOTChallenge text, JSON lines or CSV.
+//! Writing detections (`detect`, `track`): MOTChallenge text, JSON Lines, a JSON document, CSV
+//! and COCO detection results.
+//!
+//! * MOT: `frame,id,x,y,w,h,conf,-1,-1,-1` (no column for a file name: frame `k` is the
+//!   `k`-th input image, natural order).
+//! * JSON Lines (`.jsonl`, `.ndjson`): one object per detection with `file`, `frame`, `id`,
+//!   `x`, `y`, `w`, `h`, `conf`, `area`, `cx`, `cy` and `hu` (the seven Hu invariants of a
+//!   shape-pipeline detection, else `null`).
+//! * JSON (`.json`): one array of those objects, which `json.load` reads.
+//! * CSV (`.csv`): a header row, then `file,frame,id,x,y,w,h,conf,area,cx,cy`, plus
+//!   `hu1`…`hu7` when any detection has Hu invariants (empty cells for one that has none;
+//!   values below 1e-5 in exponent notation).
+//!   A file name with a comma, quote or line break is double-quoted (RFC 4180).
+//! * COCO results (`--format coco`): an array of `{"image_id", "category_id", "bbox",
+//!   "score"}` (plus `track_id` for tracked boxes), what pycocotools' `COCO.loadRes` reads.
+//!   Image ids and the category come from `--coco-gt` (images matched by file name: exactly,
+//!   then by last path component, then by stem); without it the image id is the frame number
+//!   and the category 1.
+//!
+//! `file` is the image's file name (for a `*.lst` list, its path relative to the list's
+//! folder), so detections of a folder of stills map back to their images in every format but
+//! MOT. Untracked detections have id `-1`.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use rocktrack_core::{Detection, FrameNumber};
+use rocktrack_io::{CocoResult, NameIndex};
 
-use crate::OutFormat;
+use crate::{Failure, OutFormat};
 
-/// The format for `path`: `explicit` if given, else by extension.
-pub(crate) fn format_for(path: &Path, explicit: Option<OutFormat>) -> OutFormat {
-    explicit.unwrap_or_else(|| match path.extension().and_then(|e| e.to_str()) {
-        Some("jsonl" | "json" | "ndjson") => OutFormat::Jsonl,
+/// The format for `path`: `explicit` if given, else COCO with `--coco-gt`, else by extension.
+pub(crate) fn format_for(path: &Path, explicit: Option<OutFormat>, coco_gt: bool) -> OutFormat {
+    if let Some(f) = explicit {
+        return f;
+    }
+    if coco_gt {
+        return OutFormat::Coco;
+    }
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("jsonl" | "ndjson") => OutFormat::Jsonl,
+        Some("json") => OutFormat::Json,
         Some("csv") => OutFormat::Csv,
         _ => OutFormat::Mot,
-    })
+    }
 }
 
-/// Renders `frames` (detections per frame, frame numbers from 1) in `format`. Detections
-/// without a track id get id `-1` (the MOTChallenge convention for untracked detections).
-pub(crate) fn render(frames: &[(FrameNumber, &[Detection])], format: OutFormat) -> String {
-    let mut out = String::new();
-    if format == OutFormat::Csv {
-        out.push_str("frame,id,x,y,w,h,conf,area,cx,cy\n");
+/// The name each frame file is written under (see the module docs).
+pub(crate) fn frame_names(input: &Path, frames: &[PathBuf]) -> Vec<String> {
+    let list_dir = input
+        .extension()
+        .is_some_and(|e| e == "lst")
+        .then(|| input.parent().unwrap_or(Path::new("")));
+    frames
+        .iter()
+        .map(|p| match list_dir.and_then(|d| p.strip_prefix(d).ok()) {
+            Some(rel) => rel.to_string_lossy().replace('\\', "/"),
+            None => p.file_name().map_or_else(
+                || p.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            ),
+        })
+        .collect()
+}
+
+/// One frame's detections with its number and file name.
+pub(crate) struct FrameRows<'a> {
+    pub frame: FrameNumber,
+    pub file: &'a str,
+    pub detections: &'a [Detection],
+}
+
+/// COCO image ids (one per frame) and the category id.
+pub(crate) struct CocoIds {
+    image_ids: Vec<u64>,
+    category_id: u64,
+}
+
+impl CocoIds {
+    /// Ids from the COCO ground truth `gt` (images matched to `names` by file name, the
+    /// category the only one, or the only one whose name contains "rock"), or without it the
+    /// frame numbers and category 1.
+    pub(crate) fn new(gt: Option<&Path>, names: &[String]) -> Result<Self, Failure> {
+        let Some(gt) = gt else {
+            return Ok(Self {
+                image_ids: (1..=names.len() as u64).collect(),
+                category_id: 1,
+            });
+        };
+        let data = rocktrack_io::read_coco(gt, &rocktrack_io::CategoryFilter::All)?;
+        let index = NameIndex::new(data.images.iter().map(|i| i.file_name.as_str()));
+        let mut image_ids = Vec::with_capacity(names.len());
+        for n in names {
+            let k = index.get(n).ok_or_else(|| {
+                Failure::input(format!(
+                    "--coco-gt {}: has no image {n:?} (images are matched by file name, then by last path component, then by stem)",
+                    gt.display()
+                ))
+            })?;
+            image_ids.push(data.images[k].id);
+        }
+        let rocks: Vec<u64> = data
+            .categories
+            .iter()
+            .filter(|c| c.name.to_ascii_lowercase().contains("rock"))
+            .map(|c| c.id)
+            .collect();
+        let category_id = match (data.categories.as_slice(), rocks.as_slice()) {
+            ([only], _) => only.id,
+            (_, [rock]) => *rock,
+            ([], _) => 1,
+            (all, _) => {
+                return Err(Failure::input(format!(
+                    "--coco-gt {}: {} categories ({}) and not exactly one named like \"rock\": cannot choose the category of the detections",
+                    gt.display(),
+                    all.len(),
+                    all.iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+        };
+        Ok(Self {
+            image_ids,
+            category_id,
+        })
     }
-    for (frame, dets) in frames {
-        for d in dets.iter() {
+}
+
+/// Renders `frames` in `format` (see the module docs); `coco` is used for COCO only.
+pub(crate) fn render(frames: &[FrameRows<'_>], format: OutFormat, coco: &CocoIds) -> String {
+    let mut out = String::new();
+    let with_hu = frames
+        .iter()
+        .any(|f| f.detections.iter().any(|d| d.shape.is_some()));
+    match format {
+        OutFormat::Csv => {
+            out.push_str("file,frame,id,x,y,w,h,conf,area,cx,cy");
+            if with_hu {
+                out.push_str(",hu1,hu2,hu3,hu4,hu5,hu6,hu7");
+            }
+            out.push('\n');
+        }
+        OutFormat::Json | OutFormat::Coco => out.push('['),
+        OutFormat::Mot | OutFormat::Jsonl => {}
+    }
+    let mut first = true;
+    for (k, f) in frames.iter().enumerate() {
+        for d in f.detections {
             let id = d.track_id.map_or(-1, |t| t.0 as i64);
             let b = &d.bbox;
+            let frame = f.frame.get();
             // Writing to a String cannot fail.
             let _ = match format {
                 OutFormat::Mot => writeln!(
                     out,
-                    "{},{id},{},{},{},{},{},-1,-1,-1",
-                    frame.get(),
-                    b.x,
-                    b.y,
-                    b.width,
-                    b.height,
-                    d.confidence
+                    "{frame},{id},{},{},{},{},{},-1,-1,-1",
+                    b.x, b.y, b.width, b.height, d.confidence
                 ),
-                OutFormat::Csv => writeln!(
-                    out,
-                    "{},{id},{},{},{},{},{},{},{},{}",
-                    frame.get(),
-                    b.x,
-                    b.y,
-                    b.width,
-                    b.height,
-                    d.confidence,
-                    d.area,
-                    d.centroid.x,
-                    d.centroid.y
-                ),
-                OutFormat::Jsonl => writeln!(
-                    out,
-                    "{}",
-                    serde_json::json!({
-                        "frame": frame.get(),
+                OutFormat::Csv => {
+                    let _ = write!(
+                        out,
+                        "{},{frame},{id},{},{},{},{},{},{},{},{}",
+                        csv_field(f.file),
+                        b.x,
+                        b.y,
+                        b.width,
+                        b.height,
+                        d.confidence,
+                        d.area,
+                        d.centroid.x,
+                        d.centroid.y
+                    );
+                    if with_hu {
+                        match d.shape {
+                            Some(s) => s.hu.iter().for_each(|&h| {
+                                let _ = write!(out, ",{}", csv_number(h));
+                            }),
+                            None => out.push_str(",,,,,,,"),
+                        }
+                    }
+                    writeln!(out)
+                }
+                OutFormat::Jsonl | OutFormat::Json => {
+                    if format == OutFormat::Json {
+                        out.push_str(if first { "\n" } else { ",\n" });
+                    }
+                    let obj = serde_json::json!({
+                        "file": f.file,
+                        "frame": frame,
                         "id": id,
                         "x": b.x, "y": b.y, "w": b.width, "h": b.height,
                         "conf": d.confidence,
                         "area": d.area,
                         "cx": d.centroid.x, "cy": d.centroid.y,
                         "hu": d.shape.map(|s| s.hu.to_vec()),
-                    })
-                ),
+                    });
+                    if format == OutFormat::Jsonl {
+                        writeln!(out, "{obj}")
+                    } else {
+                        write!(out, "{obj}")
+                    }
+                }
+                OutFormat::Coco => {
+                    out.push_str(if first { "\n" } else { ",\n" });
+                    let r = CocoResult {
+                        image_id: coco.image_ids.get(k).copied().unwrap_or(frame.into()),
+                        category_id: coco.category_id,
+                        bbox: *b,
+                        score: d.confidence,
+                        track_id: d.track_id.map(|t| t.0),
+                    };
+                    // Invariant: a struct of finite numbers serialises.
+                    write!(out, "{}", serde_json::to_string(&r).unwrap_or_default())
+                }
             };
+            first = false;
         }
     }
+    if matches!(format, OutFormat::Json | OutFormat::Coco) {
+        out.push_str("\n]\n");
+    }
     out
+}
+
+/// A number in shortest round-trip form, in exponent notation when tiny or huge (Hu
+/// invariants reach 1e-20: `1e-20`, not twenty zeros).
+fn csv_number(v: f64) -> String {
+    if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// A CSV field, double-quoted when it holds a comma, quote or line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rocktrack_core::{BBox, Point, TrackId};
+    use rocktrack_core::{BBox, Point, ShapeDescriptor, TrackId};
 
-    #[test]
-    fn formats_by_extension() {
-        assert_eq!(format_for(Path::new("a.csv"), None), OutFormat::Csv);
-        assert_eq!(format_for(Path::new("a.jsonl"), None), OutFormat::Jsonl);
-        assert_eq!(format_for(Path::new("a.txt"), None), OutFormat::Mot);
-        assert_eq!(
-            format_for(Path::new("a.txt"), Some(OutFormat::Csv)),
-            OutFormat::Csv
-        );
-    }
-
-    #[test]
-    fn mot_rows() {
-        let mut d = Detection::new(
+    fn det() -> Detection {
+        Detection::new(
             BBox::new(1.0, 2.0, 3.0, 4.0).unwrap(),
             Point::new(2.0, 3.5),
             12.0,
-        );
-        let f = FrameNumber::new(5).unwrap();
+        )
+    }
+
+    fn plain_ids(n: usize) -> CocoIds {
+        CocoIds::new(None, &vec![String::new(); n]).unwrap()
+    }
+
+    #[test]
+    fn formats_by_extension() {
+        let f = |p: &str| format_for(Path::new(p), None, false);
+        assert_eq!(f("a.csv"), OutFormat::Csv);
+        assert_eq!(f("a.jsonl"), OutFormat::Jsonl);
+        assert_eq!(f("a.json"), OutFormat::Json);
+        assert_eq!(f("a.txt"), OutFormat::Mot);
         assert_eq!(
-            render(&[(f, std::slice::from_ref(&d))], OutFormat::Mot),
+            format_for(Path::new("a.txt"), Some(OutFormat::Csv), false),
+            OutFormat::Csv
+        );
+        assert_eq!(format_for(Path::new("a.json"), None, true), OutFormat::Coco);
+    }
+
+    #[test]
+    fn rows_in_every_format() {
+        let mut d = det();
+        let f = FrameNumber::new(5).unwrap();
+        fn rows(f: FrameNumber, d: &Detection) -> Vec<FrameRows<'_>> {
+            vec![FrameRows {
+                frame: f,
+                file: "a,b.png",
+                detections: std::slice::from_ref(d),
+            }]
+        }
+        let ids = plain_ids(5);
+        assert_eq!(
+            render(&rows(f, &d), OutFormat::Mot, &ids),
             "5,-1,1,2,3,4,1,-1,-1,-1\n"
         );
         d.track_id = Some(TrackId(7));
-        let csv = render(&[(f, std::slice::from_ref(&d))], OutFormat::Csv);
-        assert_eq!(csv.lines().nth(1), Some("5,7,1,2,3,4,1,12,2,3.5"));
-        let json = render(&[(f, std::slice::from_ref(&d))], OutFormat::Jsonl);
+        let csv = render(&rows(f, &d), OutFormat::Csv, &ids);
+        assert_eq!(
+            csv,
+            "file,frame,id,x,y,w,h,conf,area,cx,cy\n\"a,b.png\",5,7,1,2,3,4,1,12,2,3.5\n"
+        );
+        let json = render(&rows(f, &d), OutFormat::Jsonl, &ids);
         let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
-        assert_eq!(v["id"], 7);
+        assert_eq!(
+            (v["id"].as_i64(), v["file"].as_str()),
+            (Some(7), Some("a,b.png"))
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&render(&rows(f, &d), OutFormat::Json, &ids)).unwrap();
+        assert_eq!(doc.as_array().map(Vec::len), Some(1));
+        let coco: serde_json::Value =
+            serde_json::from_str(&render(&rows(f, &d), OutFormat::Coco, &ids)).unwrap();
+        assert_eq!(
+            coco,
+            serde_json::json!([{"image_id": 1, "category_id": 1, "bbox": [1.0, 2.0, 3.0, 4.0], "score": 1.0, "track_id": 7}])
+        );
+        // Empty outputs are still documents.
+        for fmt in [OutFormat::Json, OutFormat::Coco] {
+            let v: serde_json::Value = serde_json::from_str(&render(&[], fmt, &ids)).unwrap();
+            assert_eq!(v, serde_json::json!([]));
+        }
+    }
+
+    #[test]
+    fn csv_has_hu_columns_when_a_detection_has_them() {
+        let mut with = det();
+        with.shape = Some(ShapeDescriptor {
+            hu: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.5],
+        });
+        let without = det();
+        let f = FrameNumber::new(1).unwrap();
+        let dets = [with, without];
+        let csv = render(
+            &[FrameRows {
+                frame: f,
+                file: "x.png",
+                detections: &dets,
+            }],
+            OutFormat::Csv,
+            &plain_ids(1),
+        );
+        let lines: Vec<&str> = csv.lines().collect();
+        assert!(lines[0].ends_with(",hu1,hu2,hu3,hu4,hu5,hu6,hu7"), "{csv}");
+        assert!(lines[1].ends_with(",1,2,3,4,5,6,7.5"), "{csv}");
+        assert_eq!(
+            csv_number(-3.7104173738945055e-10),
+            "-3.7104173738945055e-10"
+        );
+        assert_eq!(csv_number(0.25), "0.25");
+        assert_eq!(csv_number(0.0), "0");
+        assert!(lines[2].ends_with(",,,,,,,"), "{csv}");
+        assert_eq!(lines[2].split(',').count(), 18);
     }
 }

@@ -294,9 +294,13 @@ fn jsonl_and_csv_carry_the_confidence() {
         assert!(hu.iter().all(|v| v.as_f64().is_some_and(f64::is_finite)));
     }
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("frame,id,x,y,w,h,conf,area,cx,cy"));
+    // The file name comes first, and fused detections carry Hu columns.
+    assert_eq!(
+        lines.next(),
+        Some("file,frame,id,x,y,w,h,conf,area,cx,cy,hu1,hu2,hu3,hu4,hu5,hu6,hu7")
+    );
     let csv_conf: Vec<f64> = lines
-        .map(|l| l.split(',').nth(6).unwrap().parse().unwrap())
+        .map(|l| l.split(',').nth(7).unwrap().parse().unwrap())
         .collect();
     let mot_conf: Vec<f64> = mot.iter().map(|r| r.conf).collect();
     assert_eq!(csv_conf, mot_conf);

@@ -2,6 +2,10 @@
 //! `bbox = [x, y, width, height]` in pixels (top-left corner, the half-open convention of
 //! [`rocktrack_core::BBox`]), and `categories`. Segmentations, `info` and `licenses` are
 //! ignored on reading and not written.
+//!
+//! Detection *results* (what pycocotools' `COCO.loadRes` reads and `rocktrack detect --format
+//! coco` writes) are a JSON array of `{"image_id", "category_id", "bbox", "score"}` objects:
+//! [`parse_coco_results`], [`coco_results_to_string`].
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -47,6 +51,8 @@ pub struct CocoBox {
 /// One image with its boxes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CocoImage {
+    /// `id`, unique in the file (what detection results' `image_id` refers to).
+    pub id: u64,
     /// `file_name`, relative to the dataset's image folder.
     pub file_name: String,
     /// `width` in pixels.
@@ -97,14 +103,7 @@ pub fn parse_coco(
     source: &Path,
     filter: &CategoryFilter,
 ) -> Result<CocoDataset, IoError> {
-    let raw: RawCoco = serde_json::from_str(text).map_err(|e| {
-        let msg = e.to_string();
-        let msg = msg
-            .rfind(" at line ")
-            .map_or(msg.as_str(), |i| &msg[..i])
-            .to_owned();
-        IoError::parse(source, e.line(), format!("column {}", e.column()), msg)
-    })?;
+    let raw: RawCoco = serde_json::from_str(text).map_err(|e| json_error(&e, source))?;
     let semantic = |field: String, message: String| IoError::parse(source, 0, field, message);
 
     let names: BTreeMap<u64, &str> = raw
@@ -157,6 +156,7 @@ pub fn parse_coco(
             ));
         }
         images.push(CocoImage {
+            id: img.id,
             file_name: img.file_name,
             width: img.width,
             height: img.height,
@@ -210,7 +210,7 @@ pub fn parse_coco(
     Ok(CocoDataset { images, categories })
 }
 
-/// The JSON [`write_coco`] writes: image ids `1..`, annotation ids `1..` in order, `area =
+/// The JSON [`write_coco`] writes: the images' ids, annotation ids `1..` in order, `area =
 /// width · height`, `iscrowd = 0`, `score` only where present. Floats are written in shortest
 /// round-trip form, so reading gives back the same boxes exactly.
 pub fn coco_to_string(data: &CocoDataset) -> String {
@@ -218,12 +218,11 @@ pub fn coco_to_string(data: &CocoDataset) -> String {
     let images = data
         .images
         .iter()
-        .enumerate()
-        .map(|(i, img)| {
+        .map(|img| {
             for b in &img.boxes {
                 annotations.push(RawAnnotationOut {
                     id: annotations.len() as u64 + 1,
-                    image_id: i as u64 + 1,
+                    image_id: img.id,
                     category_id: b.category_id,
                     bbox: [b.bbox.x, b.bbox.y, b.bbox.width, b.bbox.height],
                     area: b.bbox.area(),
@@ -232,7 +231,7 @@ pub fn coco_to_string(data: &CocoDataset) -> String {
                 });
             }
             RawImage {
-                id: i as u64 + 1,
+                id: img.id,
                 file_name: img.file_name.clone(),
                 width: img.width,
                 height: img.height,
@@ -256,6 +255,94 @@ pub fn coco_to_string(data: &CocoDataset) -> String {
 /// [`IoError::Write`] when writing fails.
 pub fn write_coco(path: &Path, data: &CocoDataset) -> Result<(), IoError> {
     write_atomic(path, coco_to_string(data).as_bytes())
+}
+
+/// One detection of a COCO results file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CocoResult {
+    /// `image_id`: the `id` of an image of the ground-truth file.
+    pub image_id: u64,
+    /// `category_id`.
+    pub category_id: u64,
+    /// `bbox = [x, y, width, height]` in pixels.
+    #[serde(with = "bbox_array")]
+    pub bbox: BBox,
+    /// `score` (COCOeval ranks detections by it); 1 when a file leaves it out.
+    #[serde(default = "one")]
+    pub score: f64,
+    /// `track_id`: rocktrack's addition for tracked boxes (`rocktrack track`); COCO tools
+    /// ignore it. Absent for untracked detections.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track_id: Option<u64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+mod bbox_array {
+    use rocktrack_core::BBox;
+    use serde::{Deserialize, Deserializer, Serializer, de::Error as _};
+
+    pub fn serialize<S: Serializer>(b: &BBox, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq([b.x, b.y, b.width, b.height])
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<BBox, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        match v.as_slice() {
+            &[x, y, w, h] => BBox::new(x, y, w, h).map_err(D::Error::custom),
+            other => Err(D::Error::custom(format!(
+                "bbox: expected [x, y, width, height], found {} numbers",
+                other.len()
+            ))),
+        }
+    }
+}
+
+/// Parses a COCO results file (a JSON array of detections; see the module docs); `source`
+/// names the file in errors.
+///
+/// # Errors
+/// [`IoError::Parse`] with the JSON line and column for malformed JSON, a missing or unknown
+/// key, a `bbox` that is not four finite numbers with non-negative size; with line 0 and the
+/// key path for a non-finite `score`.
+pub fn parse_coco_results(text: &str, source: &Path) -> Result<Vec<CocoResult>, IoError> {
+    let results: Vec<CocoResult> =
+        serde_json::from_str(text).map_err(|e| json_error(&e, source))?;
+    if let Some(i) = results.iter().position(|r| !r.score.is_finite()) {
+        return Err(IoError::parse(
+            source,
+            0,
+            format!("[{i}].score"),
+            "score must be finite",
+        ));
+    }
+    Ok(results)
+}
+
+/// The JSON of a COCO results file: an array with one detection object per line, floats in
+/// shortest round-trip form (so [`parse_coco_results`] gives back the same values).
+pub fn coco_results_to_string(results: &[CocoResult]) -> String {
+    let mut s = String::from("[");
+    for (i, r) in results.iter().enumerate() {
+        s.push_str(if i == 0 { "\n" } else { ",\n" });
+        // Invariant: a struct of finite numbers always serialises.
+        s.push_str(&serde_json::to_string(r).expect("plain struct serialises"));
+    }
+    s.push_str("\n]\n");
+    s
+}
+
+/// An [`IoError::Parse`] for a serde_json error, at its line and column.
+fn json_error(e: &serde_json::Error, source: &Path) -> IoError {
+    let msg = e.to_string();
+    let msg = msg
+        .rfind(" at line ")
+        .map_or(msg.as_str(), |i| &msg[..i])
+        .to_owned();
+    IoError::parse(source, e.line(), format!("column {}", e.column()), msg)
 }
 
 #[derive(Deserialize)]

@@ -100,6 +100,14 @@ pub enum IoError {
         /// What is wrong.
         message: String,
     },
+    /// A label file or folder in none of the formats rocktrack reads (or not the named one).
+    #[error("{}: not a label format rocktrack reads (tried {}): {reason}", path.display(), crate::labels::FORMATS_TRIED)]
+    UnknownFormat {
+        /// The file or folder.
+        path: PathBuf,
+        /// Why it was not recognised.
+        reason: String,
+    },
     /// Data handed to a writer cannot be encoded (e.g. an empty image).
     #[error("cannot encode {}: {reason}", path.display())]
     Encode {
@@ -130,6 +138,7 @@ impl IoError {
             | IoError::SizeMismatch { path, .. }
             | IoError::MixedColour { path, .. }
             | IoError::Parse { path, .. }
+            | IoError::UnknownFormat { path, .. }
             | IoError::Encode { path, .. }
             | IoError::Write { path, .. } => path,
             IoError::NoImages { dir } => dir,

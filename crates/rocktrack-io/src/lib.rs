@@ -18,7 +18,8 @@
 //! | images | [`read_frame`], [`decode_frame`], [`read_image_dim`], [`write_frame`], [`encode_frame`], [`write_png_plane`], [`write_png_mask`], [`write_png_rgb`], [`write_jpeg_rgb`], [`encode_png_rgb`] |
 //! | masks | [`read_binary_mask`], [`read_label_mask`] |
 //! | sequences | [`list_frames`], [`read_sequence`], [`Sequence::open`], [`read_seqinfo`], [`write_seqinfo`], [`MotSequenceWriter`], [`write_mot_sequence`], [`natural_cmp`] |
-//! | labels | [`read_mot`], [`write_mot`], [`read_coco`], [`write_coco`], [`read_yolo`], [`write_yolo`], [`read_yolo_dataset`] |
+//! | labels | [`read_mot`], [`write_mot`], [`read_coco`], [`write_coco`], [`parse_coco_results`], [`coco_results_to_string`], [`read_yolo`], [`write_yolo`], [`read_yolo_dataset`] |
+//! | any label format | [`read_labels`] (named or recognised by content: [`detect_label_format`]), [`align_labels`] (ground truth and predictions on the same frames), [`LabelSet::on_frames`] |
 //! | archives | [`discover`], [`read_image_list`], [`manifest_to_string`], [`parse_manifest`], [`verify`], [`assign_shards`] |
 //! | files | [`write_atomic`], [`OutputDir`] (atomic folders with a lock), [`holds_tmp_entry`] |
 //!
@@ -67,6 +68,7 @@ mod atomic;
 mod coco;
 mod codec;
 mod error;
+mod labels;
 mod manifest;
 mod mot;
 mod outdir;
@@ -76,8 +78,8 @@ mod yolo;
 
 pub use atomic::write_atomic;
 pub use coco::{
-    CategoryFilter, CocoBox, CocoCategory, CocoDataset, CocoImage, coco_to_string, parse_coco,
-    read_coco, write_coco,
+    CategoryFilter, CocoBox, CocoCategory, CocoDataset, CocoImage, CocoResult,
+    coco_results_to_string, coco_to_string, parse_coco, parse_coco_results, read_coco, write_coco,
 };
 pub use codec::{
     BitDepth, DEFAULT_MAX_PIXELS, FrameRef, ReadOptions, decode_frame, encode_frame,
@@ -85,11 +87,18 @@ pub use codec::{
     write_jpeg_rgb, write_png_mask, write_png_plane, write_png_rgb,
 };
 pub use error::IoError;
+pub use labels::{
+    FORMATS_TRIED, LabelFormat, LabelSet, LabelSource, LabelledImage, NameIndex, align_labels,
+    detect_label_format, named_source, read_labels, read_source,
+};
 pub use manifest::{
     ManifestEntry, SequenceKind, assign_shards, discover, fnv1a, manifest_to_string,
     parse_manifest, read_image_list, verify,
 };
-pub use mot::{UNTRACKED_IDS_FROM, is_untracked, mot_to_string, parse_mot, read_mot, write_mot};
+pub use mot::{
+    UNTRACKED_IDS_FROM, is_untracked, mot_gt_to_string, mot_to_string, parse_mot, read_mot,
+    write_mot, write_mot_gt,
+};
 pub use outdir::{OutputDir, TMP_PREFIX, holds_tmp_entry};
 pub use sequence::{
     IMAGE_EXTENSIONS, MotSequenceWriter, SeqInfo, Sequence, check_colour_kinds, list_frames,

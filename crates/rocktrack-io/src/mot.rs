@@ -205,6 +205,49 @@ pub fn mot_to_string(frames: &[FrameLabels]) -> String {
     out
 }
 
+/// Writes `frames` as MOTChallenge *ground truth*, atomically: lines
+/// `frame,id,x,y,w,h,flag,class,visibility` with `flag` 1 (0 for a box of confidence 0: "do
+/// not consider"), class `1` and visibility `1` — the 9-column MOT17 layout, which TrackEval's
+/// default MOT17 preprocessing accepts (class 1 is the evaluated class; `-1` there is
+/// refused as an invalid class) and py-motmetrics reads as `ClassId` and `Visibility`.
+/// [`read_mot`] reads it back to the same boxes (confidence 1, or 0 where written 0).
+/// `gt/gt.txt` of [`crate::MotSequenceWriter`] is written so.
+///
+/// # Errors
+/// [`IoError::Write`] when the file cannot be written.
+pub fn write_mot_gt(path: &Path, frames: &[FrameLabels]) -> Result<(), IoError> {
+    write_atomic(path, mot_gt_to_string(frames).as_bytes())
+}
+
+/// The text [`write_mot_gt`] writes (frames ascending, boxes in the given order).
+pub fn mot_gt_to_string(frames: &[FrameLabels]) -> String {
+    let mut order: Vec<&FrameLabels> = frames.iter().collect();
+    order.sort_by_key(|f| f.frame);
+    let mut out = String::new();
+    for f in order {
+        for b in &f.boxes {
+            let id = if is_untracked(b.id) {
+                -1
+            } else {
+                i64::try_from(b.id.0).unwrap_or(-1)
+            };
+            let flag = u8::from(b.confidence != 0.0);
+            // Invariant: writing to a String cannot fail.
+            writeln!(
+                out,
+                "{},{id},{},{},{},{},{flag},1,1",
+                f.frame.get(),
+                b.bbox.x,
+                b.bbox.y,
+                b.bbox.width,
+                b.bbox.height,
+            )
+            .expect("writing to a String cannot fail");
+        }
+    }
+    out
+}
+
 /// The fields of one (trimmed, non-empty) line: comma-separated, each trimmed, when the line
 /// has a comma, else whitespace-separated; the first ten, and how many there are in all.
 /// (Written out rather than as `split(',').map(str::trim).collect()`, which allocated a
@@ -338,6 +381,33 @@ mod tests {
         let text = mot_to_string(&frames);
         assert_eq!(text, "3,7,399,0.1,0.3333333333333333,121,1,-1,-1,-1\n");
         assert_eq!(parse(&text).unwrap(), frames);
+    }
+
+    #[test]
+    fn ground_truth_has_the_mot17_class_and_visibility_columns() {
+        let b = |id, conf| LabelledBox {
+            id: TrackId(id),
+            bbox: BBox::new(1.5, 2.0, 3.0, 4.0).unwrap(),
+            confidence: conf,
+        };
+        let frames = vec![
+            FrameLabels {
+                frame: FrameNumber::new(2).unwrap(),
+                boxes: vec![b(4, 1.0)],
+            },
+            FrameLabels {
+                frame: FrameNumber::new(1).unwrap(),
+                boxes: vec![b(3, 1.0), b(5, 0.0)],
+            },
+        ];
+        let text = mot_gt_to_string(&frames);
+        assert_eq!(
+            text,
+            "1,3,1.5,2,3,4,1,1,1\n1,5,1.5,2,3,4,0,1,1\n2,4,1.5,2,3,4,1,1,1\n"
+        );
+        let mut sorted = frames.clone();
+        sorted.sort_by_key(|f| f.frame);
+        assert_eq!(parse(&text).unwrap(), sorted);
     }
 
     #[track_caller]

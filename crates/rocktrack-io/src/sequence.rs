@@ -11,7 +11,7 @@ use rocktrack_core::{Frame, FrameLabels};
 use crate::IoError;
 use crate::atomic::write_atomic;
 use crate::codec::{BitDepth, FrameRef, ReadOptions, encode_frame, read_frame};
-use crate::mot::{read_mot, write_mot};
+use crate::mot::{read_mot, write_mot_gt};
 
 /// File extensions (lower case, without the dot) that [`list_frames`] treats as images.
 pub const IMAGE_EXTENSIONS: [&str; 8] = ["png", "jpg", "jpeg", "pgm", "ppm", "pnm", "tif", "tiff"];
@@ -519,7 +519,8 @@ impl MotSequenceWriter {
         Ok(path)
     }
 
-    /// Writes `gt/gt.txt` (when `gt` is `Some`) and `seqinfo.ini`, and returns the final
+    /// Writes `gt/gt.txt` (when `gt` is `Some`; MOT17 ground-truth columns, see
+    /// [`crate::write_mot_gt`]) and `seqinfo.ini`, and returns the final
     /// [`SeqInfo`].
     ///
     /// # Errors
@@ -538,7 +539,7 @@ impl MotSequenceWriter {
                 path: gt_dir.clone(),
                 source,
             })?;
-            write_mot(&gt_dir.join("gt.txt"), gt)?;
+            write_mot_gt(&gt_dir.join("gt.txt"), gt)?;
         }
         let info = SeqInfo {
             seq_length: self.n_written,

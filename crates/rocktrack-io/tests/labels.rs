@@ -22,18 +22,21 @@ fn sample_coco() -> CocoDataset {
     CocoDataset {
         images: vec![
             CocoImage {
+                id: 1,
                 file_name: "a.png".into(),
                 width: 64,
                 height: 48,
                 boxes: vec![b(1.0, 1, None), b(20.25, 2, None), b(3.0, 1, None)],
             },
             CocoImage {
+                id: 2,
                 file_name: "empty.png".into(),
                 width: 64,
                 height: 48,
                 boxes: vec![],
             },
             CocoImage {
+                id: 3,
                 file_name: "b.png".into(),
                 width: 64,
                 height: 48,

@@ -38,7 +38,8 @@ pub enum DatasetSpec {
     Stills {
         /// Image directory, relative to the experiment file.
         images: PathBuf,
-        /// Label directory (YOLO `.txt` per image, or instance masks with the image's stem).
+        /// Label directory (YOLO `.txt` per image, or instance masks with the image's stem), or
+        /// the COCO JSON file, relative to the experiment file.
         labels: PathBuf,
         /// How labels are stored.
         format: LabelFormat,
@@ -65,6 +66,10 @@ pub enum LabelFormat {
     Yolo,
     /// Instance masks (`<stem>.png`): boxes are the 8-connected components of each instance.
     Mask,
+    /// A COCO dataset JSON (`labels` is the file): every annotation's `bbox`, all categories;
+    /// each image is looked up by file name (exactly, then by last path component, then by
+    /// stem), and an image the file does not list is an error.
+    Coco,
 }
 
 fn default_seed() -> u64 {
@@ -211,6 +216,14 @@ pub fn dense_labels(labels: Vec<FrameLabels>, n: usize) -> Vec<FrameLabels> {
     out
 }
 
+/// How [`load_stills`] finds an image's labels.
+enum StillLabels {
+    Yolo,
+    Mask,
+    /// The COCO file read once, its images indexed by file name.
+    Coco(Box<(rocktrack_io::LabelSet, rocktrack_io::NameIndex)>),
+}
+
 fn load_stills(
     images: &Path,
     labels: &Path,
@@ -219,12 +232,23 @@ fn load_stills(
 ) -> Result<Dataset, PipelineError> {
     let mut paths = rocktrack_io::list_frames(images)?;
     paths.truncate(max_frames.unwrap_or(usize::MAX));
+    let reader = match format {
+        LabelFormat::Yolo => StillLabels::Yolo,
+        LabelFormat::Mask => StillLabels::Mask,
+        LabelFormat::Coco => {
+            let set = rocktrack_io::read_labels(labels, Some(rocktrack_io::LabelFormat::Coco))?;
+            let index = rocktrack_io::NameIndex::new(
+                set.images.iter().map(|i| i.file.as_deref().unwrap_or("")),
+            );
+            StillLabels::Coco(Box::new((set, index)))
+        }
+    };
     let mut gt = Vec::with_capacity(paths.len());
     for (i, path) in paths.iter().enumerate() {
         let stem = path.file_stem().unwrap_or_default().to_string_lossy();
         let (h, w) = rocktrack_io::read_image_dim(path)?;
-        let boxes = match format {
-            LabelFormat::Yolo => {
+        let boxes = match &reader {
+            StillLabels::Yolo => {
                 let file = labels.join(format!("{stem}.txt"));
                 if file.exists() {
                     rocktrack_io::read_yolo(&file, (h, w))?
@@ -240,7 +264,18 @@ fn load_stills(
                     Vec::new()
                 }
             }
-            LabelFormat::Mask => {
+            StillLabels::Coco(coco) => {
+                let (coco, index) = &**coco;
+                let name = path.file_name().unwrap_or_default().to_string_lossy();
+                let k = index.get(&name).ok_or_else(|| {
+                    PipelineError::invalid(
+                        labels,
+                        format!("has no image {name:?} (of {})", images.display()),
+                    )
+                })?;
+                coco.images[k].boxes.clone()
+            }
+            StillLabels::Mask => {
                 let file = labels.join(format!("{stem}.png"));
                 let ids = rocktrack_io::read_label_mask(&file)?;
                 instance_boxes(&ids)
@@ -324,6 +359,106 @@ mod tests {
     fn fnv_is_stable() {
         assert_eq!(fnv1a(""), 0xcbf2_9ce4_8422_2325);
         assert_eq!(fnv1a("a"), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    /// `format = "coco"` in an experiment's stills dataset: each image's boxes come from the
+    /// COCO file by file name (not by position), the same boxes as YOLO labels of them give;
+    /// an image the file does not list is an error naming both.
+    #[test]
+    fn stills_read_coco_labels_by_file_name() {
+        use rocktrack_core::BBox;
+        let dir = tempfile::tempdir().unwrap();
+        let images = dir.path().join("images");
+        std::fs::create_dir_all(&images).unwrap();
+        let plane = rocktrack_core::Plane::from_elem((40, 60), 100.0);
+        for name in ["b10.png", "b2.png"] {
+            rocktrack_io::write_frame(&images.join(name), &plane, rocktrack_io::BitDepth::Eight)
+                .unwrap();
+        }
+        let b = |x: f64| rocktrack_io::CocoBox {
+            bbox: BBox::new(x, 4.0, 12.0, 8.0).unwrap(),
+            category_id: 1,
+            score: None,
+        };
+        let img = |id, name: &str, boxes| rocktrack_io::CocoImage {
+            id,
+            file_name: name.into(),
+            width: 60,
+            height: 40,
+            boxes,
+        };
+        let coco = rocktrack_io::CocoDataset {
+            // File order differs from natural order on purpose.
+            images: vec![
+                img(7, "b10.png", vec![b(30.0)]),
+                img(3, "b2.png", vec![b(6.0), b(18.0)]),
+            ],
+            categories: vec![rocktrack_io::CocoCategory {
+                id: 1,
+                name: "rock".into(),
+            }],
+        };
+        rocktrack_io::write_coco(&dir.path().join("coco.json"), &coco).unwrap();
+        let spec: DatasetSpec = toml::from_str(
+            "kind = \"stills\"\nimages = \"images\"\nlabels = \"coco.json\"\nformat = \"coco\"\n",
+        )
+        .unwrap();
+        let data = spec.load(dir.path(), dir.path(), None).unwrap();
+        let xs: Vec<Vec<f64>> = data
+            .gt
+            .iter()
+            .map(|f| f.boxes.iter().map(|b| b.bbox.x).collect())
+            .collect();
+        // Natural order: b2.png is frame 1, b10.png frame 2.
+        assert_eq!(xs, vec![vec![6.0, 18.0], vec![30.0]]);
+
+        // The same boxes as YOLO labels.
+        let labels = dir.path().join("labels");
+        std::fs::create_dir_all(&labels).unwrap();
+        for im in &coco.images {
+            let boxes: Vec<rocktrack_io::YoloBox> = im
+                .boxes
+                .iter()
+                .map(|c| rocktrack_io::YoloBox {
+                    class: 0,
+                    bbox: c.bbox,
+                    shape: rocktrack_io::YoloShape::Box,
+                })
+                .collect();
+            let stem = im.file_name.trim_end_matches(".png");
+            rocktrack_io::write_yolo(&labels.join(format!("{stem}.txt")), &boxes, (40, 60))
+                .unwrap();
+        }
+        let yolo: DatasetSpec = toml::from_str(
+            "kind = \"stills\"\nimages = \"images\"\nlabels = \"labels\"\nformat = \"yolo\"\n",
+        )
+        .unwrap();
+        let y = yolo.load(dir.path(), dir.path(), None).unwrap();
+        for (a, c) in y.gt.iter().zip(&data.gt) {
+            assert_eq!(a.boxes.len(), c.boxes.len());
+            for (p, q) in a.boxes.iter().zip(&c.boxes) {
+                assert!(
+                    (p.bbox.x - q.bbox.x).abs() < 1e-9
+                        && (p.bbox.width - q.bbox.width).abs() < 1e-9
+                );
+            }
+        }
+
+        rocktrack_io::write_frame(
+            &images.join("extra.png"),
+            &plane,
+            rocktrack_io::BitDepth::Eight,
+        )
+        .unwrap();
+        let err = spec
+            .load(dir.path(), dir.path(), None)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            err.contains("coco.json") && err.contains("extra.png"),
+            "{err}"
+        );
     }
 
     #[test]
