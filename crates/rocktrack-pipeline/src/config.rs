@@ -89,7 +89,7 @@ pub enum TrackerKind {
 /// detector = "shape"
 /// tracker = "auto"
 /// [shape]
-/// tail_fraction = 0.05
+/// tail = 0.05
 /// [shape_tracker]
 /// max_cost = 0.1
 /// ```
@@ -240,7 +240,7 @@ pub(crate) fn read_text(path: &Path) -> Result<String, PipelineError> {
     })
 }
 
-/// Sets the value at a dotted `key` (e.g. `shape.tail_fraction`) in a TOML table, creating
+/// Sets the value at a dotted `key` (e.g. `shape.tail`) in a TOML table, creating
 /// intermediate tables; used by sweeps and command-line overrides.
 ///
 /// # Errors

@@ -41,7 +41,7 @@ pub enum DatasetSpec {
         /// Label directory (YOLO `.txt` per image, or instance masks with the image's stem), or
         /// the COCO JSON file, relative to the experiment file.
         labels: PathBuf,
-        /// How labels are stored.
+        /// How labels are stored (*required*, no default: `yolo`, `mask` or `coco`).
         format: LabelFormat,
     },
     /// A sequence made by panning and zooming over one labelled real image.

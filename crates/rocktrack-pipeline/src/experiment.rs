@@ -124,7 +124,7 @@ where
     Ok(tables)
 }
 
-/// A sweep: `key` (dotted, e.g. `pipeline.shape.tail_fraction`) takes each of `values`.
+/// A sweep: `key` (dotted, e.g. `pipeline.shape.tail`) takes each of `values`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sweep {
