@@ -191,16 +191,22 @@ pub(crate) fn render(frames: &[FrameRows<'_>], format: OutFormat, coco: &CocoIds
                     if format == OutFormat::Json {
                         out.push_str(if first { "\n" } else { ",\n" });
                     }
-                    let obj = serde_json::json!({
-                        "file": f.file,
-                        "frame": frame,
-                        "id": id,
-                        "x": b.x, "y": b.y, "w": b.width, "h": b.height,
-                        "conf": d.confidence,
-                        "area": d.area,
-                        "cx": d.centroid.x, "cy": d.centroid.y,
-                        "hu": d.shape.map(|s| s.hu.to_vec()),
-                    });
+                    let row = JsonRow {
+                        file: f.file,
+                        frame,
+                        id,
+                        x: b.x,
+                        y: b.y,
+                        w: b.width,
+                        h: b.height,
+                        conf: d.confidence,
+                        area: d.area,
+                        cx: d.centroid.x,
+                        cy: d.centroid.y,
+                        hu: d.shape.map(|s| s.hu),
+                    };
+                    // Invariant: a struct of numbers and a string serialises.
+                    let obj = serde_json::to_string(&row).unwrap_or_default();
                     if format == OutFormat::Jsonl {
                         writeln!(out, "{obj}")
                     } else {
@@ -227,6 +233,23 @@ pub(crate) fn render(frames: &[FrameRows<'_>], format: OutFormat, coco: &CocoIds
         out.push_str("\n]\n");
     }
     out
+}
+
+/// One detection of the JSON formats, keys in the CSV's column order.
+#[derive(serde::Serialize)]
+struct JsonRow<'a> {
+    file: &'a str,
+    frame: u32,
+    id: i64,
+    x: f64,
+    y: f64,
+    w: f64,
+    h: f64,
+    conf: f64,
+    area: f64,
+    cx: f64,
+    cy: f64,
+    hu: Option<[f64; 7]>,
 }
 
 /// A number in shortest round-trip form, in exponent notation when tiny or huge (Hu
@@ -302,6 +325,10 @@ mod tests {
             "file,frame,id,x,y,w,h,conf,area,cx,cy\n\"a,b.png\",5,7,1,2,3,4,1,12,2,3.5\n"
         );
         let json = render(&rows(f, &d), OutFormat::Jsonl, &ids);
+        assert_eq!(
+            json,
+            "{\"file\":\"a,b.png\",\"frame\":5,\"id\":7,\"x\":1.0,\"y\":2.0,\"w\":3.0,\"h\":4.0,\"conf\":1.0,\"area\":12.0,\"cx\":2.0,\"cy\":3.5,\"hu\":null}\n"
+        );
         let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
         assert_eq!(
             (v["id"].as_i64(), v["file"].as_str()),

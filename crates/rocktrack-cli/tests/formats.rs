@@ -37,9 +37,12 @@ fn gt_of(seq: &Path) -> Vec<FrameLabels> {
     rocktrack_io::read_mot(&seq.join("gt/gt.txt")).unwrap()
 }
 
-/// `eval --format json` (stderr notes dropped).
+/// `eval --format json` (at IoU 0.5 unless `extra` names one; stderr notes dropped).
 fn eval_json(extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["eval", "--format", "json", "--iou", "0.5"];
+    let mut args = vec!["eval", "--format", "json"];
+    if !extra.contains(&"--iou") {
+        args.extend_from_slice(&["--iou", "0.5"]);
+    }
     args.extend_from_slice(extra);
     let o = run(&args);
     assert_ok(&o);
@@ -653,5 +656,53 @@ fn synth_ground_truth_has_the_mot17_class_columns() {
         let cols: Vec<&str> = line.split(',').collect();
         assert_eq!(cols.len(), 9, "{line}");
         assert_eq!(&cols[6..], ["1", "1", "1"], "{line}");
+    }
+}
+
+/// The real YOLO-seg stills (`fixtures/datasets/roboflow-v4`, polygons) as ground truth from
+/// the command line give the numbers the experiment `configs/real/shape-roboflow-v4.toml`
+/// gives through its TOML (`kind = "stills"`, `format = "yolo"`).
+#[test]
+fn yolo_stills_from_the_cli_equal_the_experiment() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let data = root.join("fixtures/datasets/roboflow-v4");
+    let dir = scratch("formats", "roboflow");
+    let dets = dir.join("dets.csv");
+    assert_ok(&run(&[
+        "detect",
+        "--pipeline",
+        "shape",
+        "--quiet",
+        s(&data.join("images")),
+        "-o",
+        s(&dets),
+    ]));
+    let r = eval_json(&["--gt", s(&data), "--pred", s(&dets), "--iou", "0.2"]);
+    let exp = rocktrack_pipeline::Experiment::from_file(
+        &root.join("configs/real/shape-roboflow-v4.toml"),
+    )
+    .unwrap();
+    let ctx = rocktrack_pipeline::RunContext {
+        cache_dir: dir.join("cache"),
+        max_frames: None,
+        sweeps: false,
+    };
+    let res = rocktrack_pipeline::run_experiment(&exp, &ctx).unwrap();
+    let paper = &r["sequences"][0]["paper"];
+    assert_eq!(paper["n_frames"].as_u64(), Some(92));
+    let sc = &res.scores;
+    let ap = &r["ap"]["combined"]["per_iou"][0];
+    let pairs = [
+        ("n_moda", paper["n_moda"].as_f64(), sc.n_moda),
+        ("tpr per frame", paper["tpr_per_frame"].as_f64(), sc.tpr),
+        ("tpr aggregate", paper["tpr"].as_f64(), sc.tpr_aggregate),
+        ("AP@0.2", ap["ap"].as_f64(), sc.ap_02),
+    ];
+    for (what, cli, exp) in pairs {
+        let (cli, exp) = (cli.unwrap(), exp.unwrap());
+        assert!(
+            (cli - exp).abs() < 1e-12,
+            "{what}: eval {cli} vs experiment {exp}"
+        );
     }
 }
