@@ -132,6 +132,11 @@ pub(crate) fn eval_inputs(
     if is_mot_gt(gt, gt_format) {
         let mut out = Vec::new();
         for (name, gt_file, pred_file) in crate::evaluate::sequence_pairs(gt, pred)? {
+            let name = if gt.is_file() {
+                sequence_of_gt_file(gt).unwrap_or(name)
+            } else {
+                name
+            };
             let gt_set = rocktrack_io::read_labels(&gt_file, Some(LabelFormat::Mot))?;
             let pred_set = read_set(&source_of(&pred_file, pred_format)?)?;
             let (g, p) = rocktrack_io::align_labels(&gt_set, &pred_set)?;
@@ -149,6 +154,20 @@ pub(crate) fn eval_inputs(
     }
     .map_or("sequence".to_string(), |s| s.to_string_lossy().into_owned());
     Ok(vec![(name, g, p)])
+}
+
+/// The sequence of a MOTChallenge ground-truth file `<sequence>/gt/gt.txt`: a report row
+/// named after the sequence rather than `gt`.
+fn sequence_of_gt_file(gt: &Path) -> Option<String> {
+    let abs = std::path::absolute(gt).ok()?;
+    let dir = abs.parent()?;
+    (abs.file_name()? == "gt.txt" && dir.file_name()? == "gt")
+        .then(|| {
+            dir.parent()?
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .flatten()
 }
 
 /// Every file `eval` reads (an output must be none of them).
@@ -192,4 +211,25 @@ pub(crate) fn for_render(
         None => Vec::new(),
     };
     Ok((pred_frames, gt_frames))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gt_file_is_named_after_its_sequence() {
+        let dir = std::env::temp_dir().join(format!("rt-labels-{}", std::process::id()));
+        let seq = dir.join("lab30").join("gt");
+        std::fs::create_dir_all(&seq).unwrap();
+        std::fs::write(seq.join("gt.txt"), "").unwrap();
+        std::fs::write(dir.join("gt.txt"), "").unwrap();
+        assert_eq!(
+            sequence_of_gt_file(&seq.join("gt.txt")).as_deref(),
+            Some("lab30")
+        );
+        // A gt.txt not in a gt/ folder keeps its stem (the caller's name).
+        assert_eq!(sequence_of_gt_file(&dir.join("gt.txt")), None);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
