@@ -380,4 +380,96 @@ mod tests {
         assert!(lines[2].ends_with(",,,,,,,"), "{csv}");
         assert_eq!(lines[2].split(',').count(), 18);
     }
+
+    use proptest::prelude::*;
+
+    /// One frame: its file name and its detections as (x, y, w, h, conf, tracked).
+    type RawFrame = (String, Vec<(f64, f64, f64, f64, f64, bool)>);
+
+    fn arb_frames() -> impl Strategy<Value = Vec<RawFrame>> {
+        let det = (
+            -1e6f64..1e6,
+            -1e6f64..1e6,
+            0f64..1e6,
+            0f64..1e6,
+            0f64..=1.0,
+            any::<bool>(),
+        );
+        prop::collection::vec(
+            (
+                "[a-zA-Z0-9 ,\"._\u{e9}-]{1,12}",
+                prop::collection::vec(det, 0..5),
+            ),
+            1..6,
+        )
+    }
+
+    proptest! {
+        /// Everything `render` writes, `rocktrack_io::parse_labels` reads back: the same
+        /// boxes, confidences, track ids (untracked stay untracked) and file names, frame by
+        /// frame, in every format.
+        #[test]
+        fn every_format_reads_back(raw in arb_frames()) {
+            use rocktrack_io::{LabelFormat, is_untracked, parse_labels};
+            let dets: Vec<Vec<Detection>> = raw
+                .iter()
+                .enumerate()
+                .map(|(f, (_, ds))| {
+                    ds.iter()
+                        .enumerate()
+                        .map(|(k, &(x, y, w, h, conf, tracked))| {
+                            let mut d = Detection::new(
+                                BBox::new(x, y, w, h).unwrap(),
+                                Point::new(x, y),
+                                w * h,
+                            );
+                            d.confidence = conf;
+                            d.track_id = tracked.then_some(TrackId((f * 10 + k) as u64));
+                            d
+                        })
+                        .collect()
+                })
+                .collect();
+            let rows: Vec<FrameRows<'_>> = raw
+                .iter()
+                .zip(&dets)
+                .enumerate()
+                .map(|(i, ((file, _), d))| FrameRows {
+                    frame: FrameNumber::from_index(i),
+                    file,
+                    detections: d,
+                })
+                .collect();
+            let ids = plain_ids(rows.len());
+            for (out, format) in [
+                (OutFormat::Mot, LabelFormat::Mot),
+                (OutFormat::Jsonl, LabelFormat::Jsonl),
+                (OutFormat::Json, LabelFormat::Json),
+                (OutFormat::Csv, LabelFormat::Csv),
+                (OutFormat::Coco, LabelFormat::Coco),
+            ] {
+                let text = render(&rows, out, &ids);
+                let images = parse_labels(&text, Path::new("out"), format)
+                    .map_err(|e| TestCaseError::fail(format!("{format:?}: {e}\n{text}")))?;
+                let want: Vec<&FrameRows<'_>> =
+                    rows.iter().filter(|r| !r.detections.is_empty()).collect();
+                prop_assert_eq!(images.len(), want.len(), "{:?}", format);
+                for (img, row) in images.iter().zip(want) {
+                    prop_assert_eq!(img.frame, Some(row.frame));
+                    if matches!(format, LabelFormat::Jsonl | LabelFormat::Json | LabelFormat::Csv) {
+                        prop_assert_eq!(img.file.as_deref(), Some(row.file));
+                    }
+                    prop_assert_eq!(img.boxes.len(), row.detections.len());
+                    for (b, d) in img.boxes.iter().zip(row.detections) {
+                        prop_assert_eq!(b.bbox, d.bbox, "{:?}", format);
+                        prop_assert_eq!(b.confidence, d.confidence);
+                        match d.track_id {
+                            Some(t) => prop_assert_eq!(b.id, t),
+                            None => prop_assert!(is_untracked(b.id)),
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

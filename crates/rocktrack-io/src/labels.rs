@@ -360,19 +360,6 @@ pub fn named_source(path: &Path, format: LabelFormat) -> Result<LabelSource, IoE
 pub fn read_source(src: &LabelSource) -> Result<LabelSet, IoError> {
     let path = src.labels.as_path();
     let images = match src.format {
-        LabelFormat::Mot => {
-            let text = read_text(path)?;
-            parse_mot(&text, path)?
-                .into_iter()
-                .map(|f| LabelledImage {
-                    frame: Some(f.frame),
-                    file: None,
-                    image_id: None,
-                    boxes: f.boxes,
-                })
-                .collect()
-        }
-        LabelFormat::Coco => read_coco_any(path)?,
         LabelFormat::Yolo => {
             let Some(images) = &src.images else {
                 return Err(IoError::UnknownFormat {
@@ -399,16 +386,46 @@ pub fn read_source(src: &LabelSource) -> Result<LabelSet, IoError> {
                 })
                 .collect()
         }
-        LabelFormat::Mask => {
+        LabelFormat::Mask => return Err(mask_refusal(path)),
+        format => parse_labels(&read_text(path)?, path, format)?,
+    };
+    Ok(LabelSet {
+        source: src.clone(),
+        images,
+    })
+}
+
+/// Parses the text of a one-file label format (MOT, COCO, JSON Lines, JSON, CSV); `source`
+/// names the file in errors. Images come in the order [`LabelSet::images`] documents.
+///
+/// # Errors
+/// The format parser's [`IoError::Parse`] (file, line, field); [`IoError::UnknownFormat`]
+/// for the folder formats (YOLO, masks), which need their images.
+pub fn parse_labels(
+    text: &str,
+    source: &Path,
+    format: LabelFormat,
+) -> Result<Vec<LabelledImage>, IoError> {
+    let path = source;
+    Ok(match format {
+        LabelFormat::Mot => parse_mot(text, path)?
+            .into_iter()
+            .map(|f| LabelledImage {
+                frame: Some(f.frame),
+                file: None,
+                image_id: None,
+                boxes: f.boxes,
+            })
+            .collect(),
+        LabelFormat::Coco => parse_coco_any(text, path)?,
+        LabelFormat::Mask => return Err(mask_refusal(path)),
+        LabelFormat::Yolo => {
             return Err(IoError::UnknownFormat {
                 path: path.to_path_buf(),
-                reason: "instance masks are turned into boxes by the caller (connected \
-                         components); rocktrack-io reads only the mask images"
-                    .into(),
+                reason: "YOLO labels are a folder, read with its images (read_labels)".into(),
             });
         }
         LabelFormat::Jsonl => {
-            let text = read_text(path)?;
             let mut rows = Vec::new();
             for (i, line) in text.lines().enumerate() {
                 if line.trim().is_empty() {
@@ -422,8 +439,7 @@ pub fn read_source(src: &LabelSource) -> Result<LabelSet, IoError> {
             group_rows(rows, path)?
         }
         LabelFormat::Json => {
-            let text = read_text(path)?;
-            let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
                 IoError::parse(
                     path,
                     e.line(),
@@ -445,15 +461,18 @@ pub fn read_source(src: &LabelSource) -> Result<LabelSet, IoError> {
             }
             group_rows(rows, path)?
         }
-        LabelFormat::Csv => {
-            let text = read_text(path)?;
-            group_rows(csv_rows(&text, path)?, path)?
-        }
-    };
-    Ok(LabelSet {
-        source: src.clone(),
-        images,
+        LabelFormat::Csv => group_rows(csv_rows(text, path)?, path)?,
     })
+}
+
+/// Instance masks are not read here (see the module docs).
+fn mask_refusal(path: &Path) -> IoError {
+    IoError::UnknownFormat {
+        path: path.to_path_buf(),
+        reason: "instance masks are turned into boxes by the caller (connected components); \
+                 rocktrack-io reads only the mask images"
+            .into(),
+    }
 }
 
 /// A ground-truth box with the next unique id.
@@ -469,10 +488,9 @@ fn gt_box(bbox: BBox, next: &mut u64) -> LabelledBox {
 
 /// A COCO dataset (images in natural order of `file_name`) or a COCO results array (images
 /// by `image_id`).
-fn read_coco_any(path: &Path) -> Result<Vec<LabelledImage>, IoError> {
-    let text = read_text(path)?;
+fn parse_coco_any(text: &str, path: &Path) -> Result<Vec<LabelledImage>, IoError> {
     if text.trim_start().starts_with('[') {
-        let results = parse_coco_results(&text, path)?;
+        let results = parse_coco_results(text, path)?;
         let mut by_id: BTreeMap<u64, Vec<LabelledBox>> = BTreeMap::new();
         let mut untracked = UNTRACKED_IDS_FROM;
         for r in results {
@@ -501,7 +519,7 @@ fn read_coco_any(path: &Path) -> Result<Vec<LabelledImage>, IoError> {
             })
             .collect());
     }
-    let data = parse_coco(&text, path, &CategoryFilter::All)?;
+    let data = parse_coco(text, path, &CategoryFilter::All)?;
     let mut images = data.images;
     images.sort_by(|a, b| natural_cmp(&a.file_name, &b.file_name));
     let mut next = 1;

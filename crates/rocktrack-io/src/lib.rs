@@ -89,7 +89,7 @@ pub use codec::{
 pub use error::IoError;
 pub use labels::{
     FORMATS_TRIED, LabelFormat, LabelSet, LabelSource, LabelledImage, NameIndex, align_labels,
-    detect_label_format, named_source, read_labels, read_source,
+    detect_label_format, named_source, parse_labels, read_labels, read_source,
 };
 pub use manifest::{
     ManifestEntry, SequenceKind, assign_shards, discover, fnv1a, manifest_to_string,

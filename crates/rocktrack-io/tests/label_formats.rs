@@ -274,3 +274,38 @@ fn predictions_align_by_file_name_then_image_id_then_frame() {
     let err = align_labels(&gt, &read_labels(&stray, None).unwrap()).unwrap_err();
     assert!(err.to_string().contains("image id 6"), "{err}");
 }
+
+mod never_panic {
+    use super::*;
+    use proptest::prelude::*;
+
+    const FORMATS: [LabelFormat; 7] = [
+        LabelFormat::Mot,
+        LabelFormat::Coco,
+        LabelFormat::Jsonl,
+        LabelFormat::Json,
+        LabelFormat::Csv,
+        LabelFormat::Yolo,
+        LabelFormat::Mask,
+    ];
+
+    proptest! {
+        /// Any text, and text made of the formats' own characters, is parsed or refused
+        /// with an error naming the file; never a panic.
+        #[test]
+        fn parsers_return_errors(
+            text in prop_oneof![
+                ".{0,300}",
+                "[0-9a-z,\"{}\\[\\]:. \n_-]{0,300}",
+                "(file,frame,id,x,y,w,h,conf\n)?([0-9a-z\",.-]{1,6},){0,8}[0-9.e-]{0,6}\n{0,2}",
+                "\\[?(\\{\"(frame|x|y|w|h|id|file|image_id|bbox|score|category_id)\":(-?[0-9.e]{1,5}|\"[a-z]{0,3}\"|\\[[0-9,.-]{0,9}\\]|null)(,|\\}\n?|\\},\n?)){0,12}\\]?",
+            ]
+        ) {
+            for format in FORMATS {
+                if let Err(e) = rocktrack_io::parse_labels(&text, Path::new("f.txt"), format) {
+                    prop_assert!(e.to_string().starts_with("f.txt"), "{e}");
+                }
+            }
+        }
+    }
+}
