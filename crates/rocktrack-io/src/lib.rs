@@ -68,6 +68,7 @@ mod atomic;
 mod coco;
 mod codec;
 mod error;
+mod label_rows;
 mod labels;
 mod manifest;
 mod mot;
