@@ -12,6 +12,7 @@ const FUZZ_TARGETS: &[&str] = &[
     "decode_image",
     "mot_text",
     "coco_json",
+    "label_text",
     "yolo_text",
     "seqinfo",
     "config_toml",

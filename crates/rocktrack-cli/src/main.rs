@@ -160,7 +160,7 @@ struct RunArgs {
     format: Option<OutFormat>,
     /// COCO ground truth whose image ids (matched by file name) and rock category the COCO
     /// output uses (default: image id = frame number, category 1).
-    #[arg(long, value_name = "JSON")]
+    #[arg(long, value_name = "JSON", conflicts_with = "manifest")]
     coco_gt: Option<PathBuf>,
     /// Maximum pixels per decoded image (decompression-bomb guard).
     #[arg(long, value_name = "N")]

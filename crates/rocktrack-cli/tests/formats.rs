@@ -587,6 +587,19 @@ fn coco_gt_option_is_checked() {
     ]);
     assert_bad_input(&o, &["instances.json", "000003.png"]);
     assert!(!dir.join("a.json").exists());
+    // Manifest runs write MOT text per sequence: --coco-gt is refused there, not ignored.
+    let o = run(&[
+        "track",
+        "--manifest",
+        s(&dir.join("m.jsonl")),
+        "--coco-gt",
+        s(&gt),
+        s(seq),
+        "-o",
+        s(&dir.join("out")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--coco-gt") && stderr(&o).contains("--manifest"));
     // The COCO ground truth is an input: never an output.
     let o = run(&["detect", s(seq), "--coco-gt", s(&gt), "-o", s(&gt)]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
