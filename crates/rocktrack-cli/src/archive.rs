@@ -384,10 +384,12 @@ fn manifest_line(text: &str, i: usize) -> usize {
 fn options_digest(args: &RunArgs, track: bool) -> Result<String, Failure> {
     let (config, _) = crate::commands::run_config(args)?;
     let json = serde_json::to_string(&config).map_err(Failure::internal)?;
-    let format = match crate::output::format_for(Path::new("x.txt"), args.format) {
+    let format = match crate::output::format_for(Path::new("x.txt"), args.format, false) {
         crate::OutFormat::Mot => "mot",
         crate::OutFormat::Jsonl => "jsonl",
+        crate::OutFormat::Json => "json",
         crate::OutFormat::Csv => "csv",
+        crate::OutFormat::Coco => "coco",
     };
     let mode = if track { "track" } else { "detect" };
     let text = rocktrack_io::run_options(mode, &json, format, &other_options(args));

@@ -1,4 +1,5 @@
-//! `rocktrack eval`: ground truth and predictions from MOTChallenge files or folders.
+//! `rocktrack eval`: ground truth and predictions from MOTChallenge files or folders, or any
+//! other label format (read in `labels.rs`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -12,15 +13,22 @@ use crate::{EvalArgs, Failure, MetricFamily, ReportFormat};
 /// Runs the evaluation and returns the text to print.
 pub(crate) fn run(args: &EvalArgs, quiet: bool) -> Result<String, Failure> {
     let config = crate::eval_options::eval_config(args)?;
-    let pairs = crate::archive::eval_pairs(args.manifest.as_deref(), &args.gt, &args.pred, true)?;
-    let mut loaded = Vec::with_capacity(pairs.len());
-    for (name, gt, pred) in pairs {
-        loaded.push((
-            name,
-            rocktrack_io::read_mot(&gt)?,
-            rocktrack_io::read_mot(&pred)?,
-        ));
-    }
+    let loaded = match args.manifest.as_deref() {
+        // An archive run's output: MOT text per sequence, checked against the manifest.
+        Some(manifest) => {
+            let pairs = crate::archive::eval_pairs(Some(manifest), &args.gt, &args.pred, true)?;
+            let mut loaded = Vec::with_capacity(pairs.len());
+            for (name, gt, pred) in pairs {
+                loaded.push((
+                    name,
+                    rocktrack_io::read_mot(&gt)?,
+                    rocktrack_io::read_mot(&pred)?,
+                ));
+            }
+            loaded
+        }
+        None => crate::labels::eval_inputs(&args.gt, &args.pred, args.gt_format, args.pred_format)?,
+    };
     if let Some(note) = untracked_note(&args.pred, &loaded).filter(|_| !quiet) {
         eprintln!("{note}");
     }

@@ -14,6 +14,7 @@ mod eval_options;
 mod evaluate;
 mod figures;
 mod guard;
+mod labels;
 mod output;
 mod stretch;
 
@@ -168,8 +169,12 @@ enum OutFormat {
     Mot,
     /// One JSON object per line.
     Jsonl,
-    /// Comma-separated values with a header.
+    /// Comma-separated values with a header (file, frame, id, box, conf, area, centroid, Hu).
     Csv,
+    /// One JSON document: an array of the JSON Lines objects.
+    Json,
+    /// COCO detection results (what pycocotools' `loadRes` reads); ids from --coco-gt.
+    Coco,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -207,9 +212,14 @@ struct RunArgs {
     /// (default: none; every pipeline).
     #[arg(long, value_name = "PNG")]
     mask: Option<PathBuf>,
-    /// Output format (default: by extension, `.jsonl`/`.json` → jsonl, `.csv` → csv, else MOT).
+    /// Output format (default: by extension, `.jsonl` → jsonl, `.json` → json, `.csv` → csv,
+    /// else MOT; coco with --coco-gt).
     #[arg(long, value_enum)]
     format: Option<OutFormat>,
+    /// COCO ground truth whose image ids (matched by file name) and rock category the COCO
+    /// output uses (default: image id = frame number, category 1).
+    #[arg(long, value_name = "JSON", conflicts_with = "manifest")]
+    coco_gt: Option<PathBuf>,
     /// Maximum pixels per decoded image (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,
@@ -237,12 +247,20 @@ struct RunArgs {
 
 #[derive(Debug, Args)]
 struct EvalArgs {
-    /// Ground truth: a MOT file, a sequence folder (gt/gt.txt), or a folder of sequence folders.
+    /// Ground truth: a MOT file, a sequence folder (gt/gt.txt), a folder of sequence folders,
+    /// a COCO JSON, a YOLO label folder (beside images/), a mask folder, or detect's output.
     #[arg(long)]
     gt: PathBuf,
-    /// Predictions: a MOT file, or a folder of `<sequence>.txt` files.
+    /// Predictions: a MOT file, a folder of `<sequence>.txt` files, detect's JSON Lines, JSON,
+    /// CSV or COCO results.
     #[arg(long)]
     pred: PathBuf,
+    /// Format of --gt (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    gt_format: Option<labels::LabelFormatArg>,
+    /// Format of --pred (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pred_format: Option<labels::LabelFormatArg>,
     /// IoU threshold of a true positive in the paper metrics (N-MODA, MOTA, TP/FP/FN) and of
     /// AP (also reported at 0.5), in (0, 1]. CLEAR MOT and IDF1 use --clear-iou.
     #[arg(long, default_value_t = 0.2, allow_hyphen_values = true)]
@@ -369,12 +387,18 @@ struct SaliencyArgs {
 
 #[derive(Debug, Args)]
 struct RenderArgs {
-    /// Predictions (MOT text) to draw.
+    /// Predictions to draw (any format eval reads).
     #[arg(long)]
     pred: PathBuf,
-    /// Also draw ground truth boxes (MOT text) in white (default: none).
+    /// Also draw ground truth boxes (any format eval reads) in white (default: none).
     #[arg(long)]
     gt: Option<PathBuf>,
+    /// Format of --pred (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pred_format: Option<labels::LabelFormatArg>,
+    /// Format of --gt (default: recognised from its layout and content).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    gt_format: Option<labels::LabelFormatArg>,
     /// Maximum pixels per decoded frame (decompression-bomb guard; default: 100000000).
     #[arg(long, value_name = "N")]
     max_pixels: Option<u64>,

@@ -445,6 +445,22 @@ fn run_cases(sub: &'static str) -> Vec<(&'static str, &'static str, Case)> {
             ]));
             assert!(out.join("lab3.txt").is_file());
         }),
+        (sub, "--coco-gt", |sub| {
+            // COCO image ids only mean something in COCO output.
+            refused(
+                &[
+                    sub,
+                    "--coco-gt",
+                    s(&fx().gt),
+                    "--format",
+                    "csv",
+                    s(&fx().seq),
+                    "-o",
+                    NOWHERE,
+                ],
+                &["--coco-gt"],
+            )
+        }),
         (sub, "--shard", |sub| {
             refused_by_parser(
                 &[sub, "--shard", "0/2", s(&fx().seq), "-o", NOWHERE],
@@ -455,7 +471,7 @@ fn run_cases(sub: &'static str) -> Vec<(&'static str, &'static str, Case)> {
             let out = dir(&format!("output-{sub}")).join("dets.csv");
             assert_ok(&run(&[sub, "-q", s(&fx().seq), "-o", s(&out)]));
             let text = std::fs::read_to_string(&out).unwrap();
-            assert!(text.starts_with("frame,id,"), "{text}");
+            assert!(text.starts_with("file,frame,id,"), "{text}");
         }),
         (sub, "--quiet", |sub| {
             let out = dir(&format!("quiet-{sub}")).join("x.txt");
@@ -618,6 +634,37 @@ fn eval_cases() -> Vec<(&'static str, &'static str, Case)> {
                     s(&empty),
                 ],
                 &["lab3"],
+            );
+        }),
+        ("eval", "--gt-format", |_| {
+            // MOT ground truth read as COCO is refused, naming the file.
+            let f = fx();
+            refused(
+                &[
+                    "eval",
+                    "--gt",
+                    s(&f.gt),
+                    "--pred",
+                    s(&f.tracks),
+                    "--gt-format",
+                    "coco",
+                ],
+                &[s(&f.gt)],
+            );
+        }),
+        ("eval", "--pred-format", |_| {
+            let f = fx();
+            refused(
+                &[
+                    "eval",
+                    "--gt",
+                    s(&f.gt),
+                    "--pred",
+                    s(&f.tracks),
+                    "--pred-format",
+                    "coco",
+                ],
+                &[s(&f.tracks)],
             );
         }),
         ("eval", "--iou", |_| {
@@ -815,6 +862,40 @@ fn render_cases() -> Vec<(&'static str, &'static str, Case)> {
                 &d.join("b"),
             );
             assert_ne!(a, b);
+        }),
+        ("render", "--gt-format", |_| {
+            let f = fx();
+            refused(
+                &[
+                    "render",
+                    "--pred",
+                    s(&f.tracks),
+                    "--gt",
+                    s(&f.gt),
+                    "--gt-format",
+                    "coco",
+                    s(&f.seq),
+                    "-o",
+                    NOWHERE,
+                ],
+                &[s(&f.gt)],
+            );
+        }),
+        ("render", "--pred-format", |_| {
+            let f = fx();
+            refused(
+                &[
+                    "render",
+                    "--pred",
+                    s(&f.tracks),
+                    "--pred-format",
+                    "coco",
+                    s(&f.seq),
+                    "-o",
+                    NOWHERE,
+                ],
+                &[s(&f.tracks)],
+            );
         }),
         ("render", "--gt", |_| {
             let f = fx();
