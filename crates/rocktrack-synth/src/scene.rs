@@ -98,8 +98,8 @@ impl Scene {
     /// # Errors
     /// [`SynthError::InvalidParam`] when `params` fail [`SceneParams::validate`];
     /// [`SynthError::InvalidInput`] when the ground the trajectory sees is too large (over
-    /// [`MAX_TERRAIN_CELLS`] heightfield cells, [`MAX_ROCK_CANDIDATES`] rocks or
-    /// [`MAX_PEBBLES`] pebbles), checked before anything is allocated.
+    /// 2²⁵ heightfield cells, 200 000 rocks or 20 000 000 pebbles), checked before anything
+    /// is allocated.
     pub fn generate(params: &SceneParams, seed: u64) -> Result<Scene, SynthError> {
         Self::build(params, seed, None)
     }
