@@ -154,20 +154,9 @@ impl Prepared {
     /// Prepares `grey`; `ground` marks the pixels that count for the noise scale (the scene
     /// mask's complement).
     pub fn new(grey: Array2<u8>, ground: &Mask, params: &FusedParams) -> Self {
-        let grey = if grey.is_standard_layout() {
-            grey
-        } else {
-            grey.as_standard_layout().into_owned()
-        };
+        let grey = standard_layout(grey);
         let (h, w) = grey.dim();
-        let block = ((h.min(w) as f64 * params.background_block).round() as usize).max(2);
-        let background = background(grey.view(), block);
-        let mut detrended = Array2::<f32>::zeros((h, w));
-        Zip::from(&mut detrended)
-            .and(&grey)
-            .and(&background)
-            .for_each(|d, &g, &b| *d = f32::from(g) - b);
-        let sigma = noise_sigma(detrended.view(), ground);
+        let (background, detrended, sigma) = detrend(&grey, ground, params);
         // Summed-area tables straight from the planes, in raster order (the frame is a
         // fresh standard-layout array, so `iter` is raster order).
         let values = || grey.iter().map(|&v| f64::from(v));
@@ -227,20 +216,9 @@ impl Prepared {
             self.dim(),
             "chroma plane of the frame's shape"
         );
-        let chroma = if chroma.is_standard_layout() {
-            chroma
-        } else {
-            chroma.as_standard_layout().into_owned()
-        };
+        let chroma = standard_layout(chroma);
         let (h, w) = chroma.dim();
-        let block = ((h.min(w) as f64 * params.background_block).round() as usize).max(2);
-        let bg = background(chroma.view(), block);
-        let mut detrended = Array2::<f32>::zeros((h, w));
-        Zip::from(&mut detrended)
-            .and(&chroma)
-            .and(&bg)
-            .for_each(|d, &c, &b| *d = f32::from(c) - b);
-        let sigma = noise_sigma(detrended.view(), ground);
+        let (_, detrended, sigma) = detrend(&chroma, ground, params);
         let sum = Integral::from_raster(h, w, chroma.iter().map(|&v| f64::from(v)));
         self.chroma = Some(Chroma {
             detrended,
@@ -254,6 +232,34 @@ impl Prepared {
     pub fn dim(&self) -> (usize, usize) {
         self.grey.dim()
     }
+}
+
+/// `plane` in standard layout (so `iter` is raster order).
+fn standard_layout(plane: Array2<u8>) -> Array2<u8> {
+    if plane.is_standard_layout() {
+        plane
+    } else {
+        plane.as_standard_layout().into_owned()
+    }
+}
+
+/// The robust large-scale background of `plane` (blocks of `params.background_block` of the
+/// shorter side), `plane − background`, and the robust noise scale of that over `ground`.
+fn detrend(
+    plane: &Array2<u8>,
+    ground: &Mask,
+    params: &FusedParams,
+) -> (Array2<f32>, Array2<f32>, f64) {
+    let (h, w) = plane.dim();
+    let block = ((h.min(w) as f64 * params.background_block).round() as usize).max(2);
+    let bg = background(plane.view(), block);
+    let mut detrended = Array2::<f32>::zeros((h, w));
+    Zip::from(&mut detrended)
+        .and(plane)
+        .and(&bg)
+        .for_each(|d, &v, &b| *d = f32::from(v) - b);
+    let sigma = noise_sigma(detrended.view(), ground);
+    (bg, detrended, sigma)
 }
 
 /// Every candidate of a prepared frame, deduplicated (identical boxes keep the first, in the

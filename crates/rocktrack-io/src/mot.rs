@@ -176,6 +176,22 @@ pub fn write_mot(path: &Path, frames: &[FrameLabels]) -> Result<(), IoError> {
 
 /// The text [`write_mot`] writes.
 pub fn mot_to_string(frames: &[FrameLabels]) -> String {
+    mot_lines(frames, |out, frame, id, b| {
+        writeln!(
+            out,
+            "{frame},{id},{},{},{},{},{},-1,-1,-1",
+            b.bbox.x, b.bbox.y, b.bbox.width, b.bbox.height, b.confidence
+        )
+    })
+}
+
+/// One line per box, frames ascending (stable for repeated frame numbers), boxes in the
+/// given order, written by `line` with the frame number and the MOT id (an untracked id,
+/// [`is_untracked`], as `-1`).
+fn mot_lines(
+    frames: &[FrameLabels],
+    mut line: impl FnMut(&mut String, u64, i64, &LabelledBox) -> std::fmt::Result,
+) -> String {
     let mut order: Vec<&FrameLabels> = frames.iter().collect();
     order.sort_by_key(|f| f.frame);
     let mut out = String::new();
@@ -188,18 +204,8 @@ pub fn mot_to_string(frames: &[FrameLabels]) -> String {
                 i64::try_from(b.id.0).unwrap_or(-1)
             };
             // Invariant: writing to a String cannot fail.
-            writeln!(
-                out,
-                "{},{},{},{},{},{},{},-1,-1,-1",
-                f.frame.get(),
-                id,
-                b.bbox.x,
-                b.bbox.y,
-                b.bbox.width,
-                b.bbox.height,
-                b.confidence
-            )
-            .expect("writing to a String cannot fail");
+            line(&mut out, u64::from(f.frame.get()), id, b)
+                .expect("writing to a String cannot fail");
         }
     }
     out
@@ -221,31 +227,14 @@ pub fn write_mot_gt(path: &Path, frames: &[FrameLabels]) -> Result<(), IoError> 
 
 /// The text [`write_mot_gt`] writes (frames ascending, boxes in the given order).
 pub fn mot_gt_to_string(frames: &[FrameLabels]) -> String {
-    let mut order: Vec<&FrameLabels> = frames.iter().collect();
-    order.sort_by_key(|f| f.frame);
-    let mut out = String::new();
-    for f in order {
-        for b in &f.boxes {
-            let id = if is_untracked(b.id) {
-                -1
-            } else {
-                i64::try_from(b.id.0).unwrap_or(-1)
-            };
-            let flag = u8::from(b.confidence != 0.0);
-            // Invariant: writing to a String cannot fail.
-            writeln!(
-                out,
-                "{},{id},{},{},{},{},{flag},1,1",
-                f.frame.get(),
-                b.bbox.x,
-                b.bbox.y,
-                b.bbox.width,
-                b.bbox.height,
-            )
-            .expect("writing to a String cannot fail");
-        }
-    }
-    out
+    mot_lines(frames, |out, frame, id, b| {
+        let flag = u8::from(b.confidence != 0.0);
+        writeln!(
+            out,
+            "{frame},{id},{},{},{},{},{flag},1,1",
+            b.bbox.x, b.bbox.y, b.bbox.width, b.bbox.height,
+        )
+    })
 }
 
 /// The fields of one (trimmed, non-empty) line: comma-separated, each trimmed, when the line
