@@ -112,6 +112,12 @@ pub(crate) fn run_shard(args: &RunArgs, g: &Globals, track: bool) -> Result<(), 
         Some(text) => parse_shard(text, |k| std::env::var(k).ok())?,
         None => Shard { index: 0, count: 1 },
     };
+    if let Some(format) = args.format.filter(|f| *f != crate::OutFormat::Mot) {
+        return Err(Failure::input(format!(
+            "--format {}: archive runs write MOT text, OUT/<id>.txt (what eval --manifest reads)",
+            format_name(format)
+        )));
+    }
     let root = &args.input;
     if !root.is_dir() {
         return Err(Failure::input(format!(
@@ -377,6 +383,17 @@ fn manifest_line(text: &str, i: usize) -> usize {
     rocktrack_io::entry_lines(text).get(i).copied().unwrap_or(0)
 }
 
+/// The `--format` value naming `format`.
+fn format_name(format: crate::OutFormat) -> &'static str {
+    match format {
+        crate::OutFormat::Mot => "mot",
+        crate::OutFormat::Jsonl => "jsonl",
+        crate::OutFormat::Json => "json",
+        crate::OutFormat::Csv => "csv",
+        crate::OutFormat::Coco => "coco",
+    }
+}
+
 /// The options digest of a run (see [`rocktrack_io::run_options`]): the resolved config, so
 /// that the same run gets the same digest from the command line or from Python, whichever
 /// flags spelled it, and a re-run with other options does not skip sequences finished with
@@ -384,13 +401,11 @@ fn manifest_line(text: &str, i: usize) -> usize {
 fn options_digest(args: &RunArgs, track: bool) -> Result<String, Failure> {
     let (config, _) = crate::commands::run_config(args)?;
     let json = serde_json::to_string(&config).map_err(Failure::internal)?;
-    let format = match crate::output::format_for(Path::new("x.txt"), args.format, false) {
-        crate::OutFormat::Mot => "mot",
-        crate::OutFormat::Jsonl => "jsonl",
-        crate::OutFormat::Json => "json",
-        crate::OutFormat::Csv => "csv",
-        crate::OutFormat::Coco => "coco",
-    };
+    let format = format_name(crate::output::format_for(
+        Path::new("x.txt"),
+        args.format,
+        false,
+    ));
     let mode = if track { "track" } else { "detect" };
     let text = rocktrack_io::run_options(mode, &json, format, &other_options(args));
     Ok(rocktrack_io::options_digest(&text))

@@ -314,6 +314,20 @@ fn sharded_track_runs_equal_one_run_and_skip_finished_sequences() {
         ]);
         assert_bad_input(&o, &["--shard", spec]);
     }
+    // Archive outputs are MOT text (what `eval --manifest` reads): another format is refused.
+    for format in ["csv", "jsonl", "json", "coco"] {
+        let o = run(&[
+            "track",
+            "--manifest",
+            m,
+            "--format",
+            format,
+            r,
+            "-o",
+            none.to_str().unwrap(),
+        ]);
+        assert_bad_input(&o, &["--format", format]);
+    }
     std::fs::copy(root.join("stills/a.png"), root.join("stills/b.png")).unwrap();
     let o = run(&["track", "--manifest", m, r, "-o", none.to_str().unwrap()]);
     assert_bad_input(
