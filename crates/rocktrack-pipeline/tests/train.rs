@@ -97,7 +97,9 @@ fn tiny_spec_trains_identical_models_twice_and_on_one_or_two_threads() {
 /// Writes `text` as a spec file `name` and returns its path and the error message of reading
 /// it (reading validates the spec; no data is loaded).
 fn refusal(name: &str, text: &str) -> (PathBuf, String) {
-    let path = fresh_dir("refusals").join(name);
+    // One folder per spec: the refusal tests run in parallel, and `fresh_dir` empties its
+    // folder (a shared one raced: one test removed another's file before it was read).
+    let path = fresh_dir(&format!("refusals-{name}")).join(name);
     std::fs::write(&path, text).unwrap();
     let msg = TrainSpec::from_file(&path).unwrap_err().to_string();
     (path, msg)
